@@ -1,0 +1,265 @@
+//! The command line: a thin layer over the library. Parses flags, loads the scenario, runs,
+//! prints. Exit status per SPEC §9: 0 as expected, 1 a check found a failure, 2 bad input.
+
+use crate::controller::{Controller, Paper};
+use crate::engine::{Outcome, Sim, State, Status};
+use crate::error::InputError;
+use crate::fault::{FaultEvent, FaultPlan};
+use crate::render;
+use crate::scenario::Scenario;
+use crate::schedule;
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use serde_json::json;
+use std::io::Write;
+use std::path::PathBuf;
+
+#[derive(Parser, Debug)]
+#[command(name = "swarmcheck", version, about = "A deterministic testbed for swarm-construction controllers")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Run one scenario (a .toml scenario or a bare .pbm shape) and report its outcome.
+    Run(RunArgs),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum RenderMode {
+    Ascii,
+}
+
+/// Overrides that apply to any command that runs a scenario.
+#[derive(Args, Debug, Clone, Default)]
+pub struct WorldArgs {
+    /// Number of bots (keeps the scenario's first starts, places the rest next to factories).
+    #[arg(long)]
+    pub bots: Option<u32>,
+    /// Sensing radius (Chebyshev), at least 1.
+    #[arg(long)]
+    pub radius: Option<u32>,
+    /// Tick limit.
+    #[arg(long)]
+    pub max_ticks: Option<u64>,
+    /// Ticks without any move, load or drop before a run is called deadlocked.
+    #[arg(long)]
+    pub deadlock_ticks: Option<u64>,
+    /// Ticks without a drop before a run is called livelocked.
+    #[arg(long)]
+    pub livelock_ticks: Option<u64>,
+}
+
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    /// Scenario file: .toml, or a .pbm shape that gets the default world.
+    pub file: PathBuf,
+    #[command(flatten)]
+    pub world: WorldArgs,
+    /// Seed of the schedule (and of any random choice a controller makes).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Activation order: round-robin (rotating) or shuffle (a fresh permutation each tick).
+    #[arg(long, default_value = "shuffle")]
+    pub schedule: String,
+    /// Controller.
+    #[arg(long, default_value = "paper")]
+    pub controller: String,
+    /// Fault event KIND@TICK:BOT (crash, remove, pause=K, blind=K); repeatable.
+    #[arg(long = "fault")]
+    pub faults: Vec<String>,
+    /// Draw the grid: at the end, or every K ticks with --every.
+    #[arg(long, value_enum)]
+    pub render: Option<RenderMode>,
+    /// With --render, draw every K ticks as well as at the end.
+    #[arg(long, requires = "render")]
+    pub every: Option<u64>,
+    /// Print the outcome and metrics as one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Parses `std::env::args` and runs; returns the exit status.
+pub fn main() -> i32 {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return code;
+        }
+    };
+    match cli.command {
+        Command::Run(args) => match cmd_run(&args) {
+            Ok(code) => code,
+            Err(e) => {
+                eprintln!("error: {e}");
+                2
+            }
+        },
+    }
+}
+
+/// Loads a scenario and applies the command-line overrides, with errors naming the file.
+pub fn load_scenario(file: &std::path::Path, w: &WorldArgs) -> Result<Scenario, InputError> {
+    let mut s = Scenario::load(file)?;
+    let name = file.display().to_string();
+    if let Some(n) = w.bots {
+        s.set_bots(n).map_err(|m| InputError::new(&name, format!("--bots {n}: {m}")))?;
+    }
+    if let Some(r) = w.radius {
+        if r == 0 {
+            return Err(InputError::new(&name, "--radius 0: radius must be at least 1"));
+        }
+        s.radius = r;
+    }
+    if let Some(t) = w.max_ticks {
+        if t == 0 {
+            return Err(InputError::new(&name, "--max-ticks 0: the tick limit must be at least 1"));
+        }
+        s.max_ticks = t;
+    }
+    if let Some(d) = w.deadlock_ticks {
+        s.bounds.deadlock_ticks = d.max(1);
+    }
+    if let Some(l) = w.livelock_ticks {
+        s.bounds.livelock_ticks = l.max(1);
+    }
+    Ok(s)
+}
+
+fn cmd_run(args: &RunArgs) -> Result<i32, String> {
+    let scenario = load_scenario(&args.file, &args.world).map_err(|e| e.to_string())?;
+    let mut events = Vec::new();
+    for f in &args.faults {
+        events.push(f.parse::<FaultEvent>().map_err(|e| format!("--fault: {e}"))?);
+    }
+    let faults = FaultPlan::new(events);
+    match args.controller.as_str() {
+        "paper" => run_with(&Paper, &scenario, faults, args),
+        other => Err(format!("--controller: unknown controller {other:?}: expected paper")),
+    }
+}
+
+fn run_with<C: Controller>(ctrl: &C, scenario: &Scenario, faults: FaultPlan, args: &RunArgs) -> Result<i32, String> {
+    let sched = schedule::by_name(&args.schedule, args.seed).map_err(|e| format!("--schedule: {e}"))?;
+    let sched_name = sched.name();
+    let mut sim = Sim::new(ctrl, scenario, sched, faults, args.seed);
+    // Pictures go to stdout, unless stdout carries the JSON.
+    let mut pictures: Box<dyn Write> = if args.json { Box::new(std::io::stderr()) } else { Box::new(std::io::stdout()) };
+    let every = args.every.filter(|&k| k > 0);
+    let outcome = sim
+        .run(|st, _| {
+            if let (Some(_), Some(k)) = (args.render, every) {
+                if st.tick % k == 0 && st.outcome.is_none() {
+                    let _ = writeln!(pictures, "tick {}\n{}", st.tick, render::ascii(st, &[]));
+                }
+            }
+        })
+        .clone();
+    let st = &sim.state;
+    if args.render.is_some() {
+        let _ = writeln!(pictures, "tick {} ({})\n{}{}", st.tick, outcome.name(), render::ascii(st, &marks(&outcome)), render::LEGEND);
+    }
+    let summary = summary_json(ctrl.name(), &sched_name, args.seed, scenario, st, &outcome);
+    if args.json {
+        println!("{summary}");
+    }
+    let t = st.totals();
+    eprintln!(
+        "{}: {} after {} ticks; placed {}/{}, moves {}, bumps {}, loads {}, replans {}",
+        scenario.name,
+        outcome.name(),
+        st.tick,
+        st.world.placed(),
+        scenario.arena.targets().len(),
+        t.moves,
+        t.bumps,
+        t.loads,
+        t.replans
+    );
+    if let Some(d) = outcome_detail(&outcome) {
+        eprintln!("  {d}");
+    }
+    Ok(if outcome.is_failure() { 1 } else { 0 })
+}
+
+fn marks(o: &Outcome) -> Vec<crate::world::Pos> {
+    match o {
+        Outcome::Violation { cells, .. } => cells.clone(),
+        _ => Vec::new(),
+    }
+}
+
+fn outcome_detail(o: &Outcome) -> Option<String> {
+    match o {
+        Outcome::Violation { invariant, bots, cells, detail } => Some(format!(
+            "{invariant}: {detail} (bots {bots:?}, cells {})",
+            cells.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(" ")
+        )),
+        Outcome::Deadlock { bots, detail } => Some(format!("deadlock: {detail} (bots {bots:?})")),
+        _ => None,
+    }
+}
+
+/// The `--json` object: outcome and metrics, no wall-clock figures.
+pub fn summary_json<M>(controller: &str, schedule: &str, seed: u64, scenario: &Scenario, st: &State<M>, outcome: &Outcome) -> serde_json::Value {
+    let t = st.totals();
+    let bots: Vec<_> = st
+        .bots
+        .iter()
+        .enumerate()
+        .map(|(i, b)| {
+            let p = st.world.arena.pos(b.at);
+            json!({
+                "id": i,
+                "status": b.status.name(),
+                "at": [p.x, p.y],
+                "carrying": b.carrying,
+                "activations": b.stats.activations,
+                "moves": b.stats.moves,
+                "bumps": b.stats.bumps,
+                "loads": b.stats.loads,
+                "drops": b.stats.drops,
+                "replans": b.stats.replans,
+                "waits": b.stats.waits,
+            })
+        })
+        .collect();
+    let mut v = json!({
+        "scenario": scenario.name,
+        "controller": controller,
+        "schedule": schedule,
+        "seed": seed,
+        "bot_count": st.bots.len(),
+        "radius": st.radius,
+        "targets": scenario.arena.targets().len(),
+        "outcome": outcome.name(),
+        "ticks": st.tick,
+        "placed": st.world.placed(),
+        "moves": t.moves,
+        "bumps": t.bumps,
+        "loads": t.loads,
+        "replans": t.replans,
+        "waits": t.waits,
+        "activations": t.activations,
+        "lost": st.lost,
+        "carried": st.carried(),
+        "bots": bots,
+    });
+    if let Some(d) = outcome_detail(outcome) {
+        v["detail"] = json!(d);
+    }
+    match outcome {
+        Outcome::Violation { invariant, bots, cells, .. } => {
+            v["invariant"] = json!(invariant);
+            v["offending_bots"] = json!(bots);
+            v["cells"] = json!(cells.iter().map(|c| [c.x, c.y]).collect::<Vec<_>>());
+        }
+        Outcome::Deadlock { bots, .. } => v["offending_bots"] = json!(bots),
+        _ => {}
+    }
+    let _ = Status::Active;
+    v
+}

@@ -1,0 +1,100 @@
+//! Controllers: what a bot decides from what it knows. The engine owns the physics and the
+//! bots' sensing; a controller sees only one bot's [`View`] and its own memory, so it can
+//! never cheat by reading the global world, and the oracle can judge it independently.
+//!
+//! The memory is an associated type, so a plugged-in controller keeps whatever it needs and
+//! the engine can still clone, compare, hash and serialize the whole run state.
+
+pub mod nav;
+pub mod paper;
+pub mod placement;
+
+use crate::world::{Arena, BotId, CellId, Dir};
+use fixedbitset::FixedBitSet;
+use serde::{Deserialize, Serialize};
+use serde::de::DeserializeOwned;
+use std::fmt::Debug;
+use std::hash::Hash;
+
+pub use paper::Paper;
+
+/// One action per activation (SPEC §3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Action {
+    Move(Dir),
+    /// Take a block from an adjacent factory.
+    Load,
+    /// Put the carried block into an N4-adjacent target cell.
+    Drop(CellId),
+    Wait,
+    /// The bot believes the work is done and stops for good.
+    Finish,
+}
+
+/// What became of the bot's previous action, so it can learn from a bump (SPEC §3).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Feedback {
+    #[default]
+    None,
+    Done,
+    /// The move or drop into this cell failed: the cell was taken.
+    Bumped(CellId),
+}
+
+/// Everything a bot knows when it decides: the static arena, the blocks it has seen, the
+/// bots it sees right now, and its own body.
+pub struct View<'a> {
+    pub arena: &'a Arena,
+    /// Blocks this bot has seen (never wrong, maybe incomplete).
+    pub known_blocks: &'a FixedBitSet,
+    /// How many blocks the map holds (kept by the engine, so completeness is O(1)).
+    pub known_count: u32,
+    /// Cells of the other bots within sensing range this tick (empty while blind).
+    pub bots_seen: &'a [CellId],
+    pub id: BotId,
+    pub at: CellId,
+    pub carrying: bool,
+    pub feedback: Feedback,
+    /// Sensing radius: the window around `at` that is exact right now.
+    pub radius: u32,
+    pub tick: u64,
+}
+
+impl View<'_> {
+    /// Passable on this bot's map: open terrain and no known block.
+    #[inline]
+    pub fn passable(&self, c: CellId) -> bool {
+        self.arena.is_open(c) && !self.known_blocks.contains(c as usize)
+    }
+    /// The map shows every target cell filled: since maps are never wrong, the work is done.
+    pub fn known_complete(&self) -> bool {
+        self.known_count as usize == self.arena.targets().len()
+    }
+    pub fn sees_bot_at(&self, c: CellId) -> bool {
+        self.bots_seen.contains(&c)
+    }
+}
+
+/// What the controller decided, with what it cost, for the metrics.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Decision {
+    pub action: Action,
+    /// Path plans computed in this activation beyond the first plan towards a goal.
+    pub replans: u32,
+}
+
+/// A bot's decision procedure. Implementations must be deterministic functions of the view
+/// and memory: no clocks, no global state, no iteration over hash containers.
+pub trait Controller: Sync {
+    type Memory: Clone + Debug + PartialEq + Eq + Hash + Serialize + DeserializeOwned + Send + Sync;
+
+    /// A stable name, recorded in traces and reports.
+    fn name(&self) -> &'static str;
+
+    /// The memory of a bot at the start of a run. `seed` is the run's seed, for controllers
+    /// that make random choices (drawn from it deterministically).
+    fn init(&self, arena: &Arena, id: BotId, start: CellId, seed: u64) -> Self::Memory;
+
+    /// One pass of the decision loop for one bot.
+    fn decide(&self, view: &View<'_>, mem: &mut Self::Memory) -> Decision;
+}

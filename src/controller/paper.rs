@@ -1,0 +1,258 @@
+//! The paper's controller (Algorithm 1 with SPEC §5 placement and §6 rules), decided on the
+//! bot's own map. Choices SPEC leaves open are listed in `docs/CHOICES.md`; the ones that
+//! shape behaviour are also named here where they are made.
+//!
+//! One activation is cheap when nothing changes: follow the stored path one step. Path
+//! searches (O(cells)) happen only when a goal changes, the next step is blocked, or a move
+//! bumped; the placement and the rule checks run once per delivery.
+
+use super::nav;
+use super::placement;
+use super::{Action, Controller, Decision, Feedback, View};
+use crate::world::{Arena, BotId, CellId};
+use serde::{Deserialize, Serialize};
+
+/// How many consecutive waits a carrying bot accepts before it gives up its drop cell and
+/// chooses another (an open choice: the paper does not say what a blocked bot does).
+pub const PATIENCE: u32 = 6;
+
+/// The `paper` controller. Stateless itself; each bot's state is its [`PaperMemory`].
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Paper;
+
+/// Where a stored path leads.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Goal {
+    #[default]
+    None,
+    /// Any loading cell.
+    Loading,
+    /// Any cell N4-adjacent to this drop cell.
+    Beside(CellId),
+}
+
+/// One bot's memory beyond its map of blocks (which the engine keeps, as sensing does).
+#[derive(Clone, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct PaperMemory {
+    /// The planned drop cell ("next position").
+    pub drop_at: Option<CellId>,
+    /// Remaining steps, last step first.
+    pub path: Vec<CellId>,
+    pub path_goal: Goal,
+    /// Step 2's preferred candidates.
+    pub remembered: Vec<CellId>,
+    /// Drop cells the rules rejected since the last drop.
+    pub excluded: Vec<CellId>,
+    pub last: Option<Action>,
+    /// Consecutive waits.
+    pub waits: u32,
+}
+
+/// The result of checking rules 3 and 4 for one drop on the bot's map.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Verdict {
+    Ok,
+    /// Rule 3: the drop would cut a visible bot (or the dropper) off from every loading cell.
+    WallsIn,
+    /// Rule 4: the drop would leave these empty target cells unreachable.
+    Orphans(Vec<CellId>),
+}
+
+/// Rules 3 and 4 for filling `d`, judged on the bot's map with the bots it sees now.
+///
+/// The map far from the bot can be stale: a path it remembers may have been closed since.
+/// So a drop that splits `d`'s neighbourhood is accepted as harmless only when the pieces
+/// stay connected through the window the bot has just sensed, or when every piece but one
+/// holds no seen bot and no empty target cell within view; the remembered map then serves
+/// to look for bots and empty cells cut off out of view. (An open choice: SPEC leaves how
+/// a bot weighs its stale memory to the project; see docs/CHOICES.md.)
+pub fn check_drop(view: &View<'_>, d: CellId) -> Verdict {
+    let (arena, known) = (view.arena, view.known_blocks);
+    if !arena.is_loading(d) {
+        // A drop whose neighbourhood stays in one piece cannot disconnect anything; the
+        // 3x3 around `d` is always within view, so this holds in the real world too.
+        if nav::locally_simple(arena, known, d) {
+            return Verdict::Ok;
+        }
+        let groups = nav::window_groups(arena, known, view.at, view.radius, d);
+        if groups.len() <= 1 {
+            return Verdict::Ok;
+        }
+        let valuable = |g: &Vec<CellId>| {
+            g.iter().any(|&c| view.sees_bot_at(c) || c == view.at || (arena.is_target(c) && !known.contains(c as usize)))
+        };
+        if groups.iter().filter(|g| valuable(g)).count() > 1 {
+            return Verdict::WallsIn;
+        }
+    }
+    let reach = nav::reachable_from_loading(arena, known, d);
+    let me = std::iter::once(&view.at);
+    if me.chain(view.bots_seen).any(|&b| b == d || !reach.contains(b as usize)) {
+        return Verdict::WallsIn;
+    }
+    let orphans: Vec<CellId> = arena
+        .targets()
+        .iter()
+        .copied()
+        .filter(|&c| c != d && !known.contains(c as usize) && !reach.contains(c as usize))
+        .collect();
+    if orphans.is_empty() { Verdict::Ok } else { Verdict::Orphans(orphans) }
+}
+
+impl Controller for Paper {
+    type Memory = PaperMemory;
+
+    fn name(&self) -> &'static str {
+        "paper"
+    }
+
+    fn init(&self, _arena: &Arena, _id: BotId, _start: CellId, _seed: u64) -> PaperMemory {
+        PaperMemory::default()
+    }
+
+    fn decide(&self, view: &View<'_>, mem: &mut PaperMemory) -> Decision {
+        let mut replans = 0;
+        learn(view, mem);
+        let action = if view.known_complete() {
+            Action::Finish
+        } else if !view.carrying {
+            if view.arena.is_loading(view.at) {
+                Action::Load
+            } else {
+                navigate(view, mem, Goal::Loading, &mut replans)
+            }
+        } else {
+            deliver(view, mem, &mut replans)
+        };
+        if action == Action::Wait {
+            mem.waits += 1;
+        } else {
+            mem.waits = 0;
+        }
+        mem.last = Some(action);
+        Decision { action, replans }
+    }
+}
+
+/// Takes in what the last action did.
+fn learn(view: &View<'_>, mem: &mut PaperMemory) {
+    match (mem.last, view.feedback) {
+        (Some(Action::Drop(d)), Feedback::Done) => {
+            mem.remembered = placement::remember_after_drop(view.arena, view.known_blocks, d);
+            mem.excluded.clear();
+            mem.drop_at = None;
+            mem.path.clear();
+            mem.path_goal = Goal::None;
+        }
+        (_, Feedback::Bumped(_)) => mem.path.clear(),
+        _ => {}
+    }
+    if mem.path.last() == Some(&view.at) {
+        mem.path.pop();
+    }
+}
+
+fn deliver(view: &View<'_>, mem: &mut PaperMemory, replans: &mut u32) -> Action {
+    let arena = view.arena;
+    if mem.waits >= PATIENCE {
+        if let Some(d) = mem.drop_at.take() {
+            mem.excluded.push(d);
+        }
+        mem.waits = 0;
+    }
+    // Each round either returns or rejects one more cell, so this ends; the cap bounds the
+    // cost of one activation.
+    for _ in 0..8 {
+        // Rule 2: a planned cell that is now known to hold a block is replaced.
+        if mem.drop_at.is_some_and(|d| view.known_blocks.contains(d as usize)) {
+            mem.drop_at = None;
+        }
+        let d = match mem.drop_at {
+            Some(d) => d,
+            None => {
+                let next = placement::next_position(arena, view.known_blocks, view.at, &mem.remembered, &mem.excluded);
+                match next {
+                    Some(d) => {
+                        mem.drop_at = Some(d);
+                        d
+                    }
+                    None => {
+                        // Everything left was rejected: forget the rejections and try again
+                        // next time, when the bots around will have moved.
+                        mem.excluded.clear();
+                        return Action::Wait;
+                    }
+                }
+            }
+        };
+        if !arena.adjacent(view.at, d) {
+            return navigate(view, mem, Goal::Beside(d), replans);
+        }
+        if view.sees_bot_at(d) {
+            reject(mem, d);
+            continue;
+        }
+        match check_drop(view, d) {
+            Verdict::Ok => return Action::Drop(d),
+            Verdict::WallsIn => reject(mem, d),
+            Verdict::Orphans(cells) => {
+                // Rule 4: drop into the cell that would be cut off, if the bot can.
+                let fill = cells
+                    .iter()
+                    .copied()
+                    .find(|&u| arena.adjacent(view.at, u) && !view.sees_bot_at(u) && check_drop(view, u) == Verdict::Ok);
+                match fill {
+                    Some(u) => return Action::Drop(u),
+                    None => reject(mem, d),
+                }
+            }
+        }
+    }
+    Action::Wait
+}
+
+fn reject(mem: &mut PaperMemory, d: CellId) {
+    mem.excluded.push(d);
+    mem.drop_at = None;
+}
+
+/// One step towards `goal`, planning when needed (rule 1 for bots in the way).
+fn navigate(view: &View<'_>, mem: &mut PaperMemory, goal: Goal, replans: &mut u32) -> Action {
+    let arena = view.arena;
+    let at = view.at;
+    let reached = |c: CellId| match goal {
+        Goal::Loading => arena.is_loading(c),
+        Goal::Beside(d) => arena.adjacent(c, d),
+        Goal::None => false,
+    };
+    let usable = mem.path_goal == goal
+        && mem.path.last().is_some_and(|&n| arena.adjacent(at, n) && view.passable(n));
+    if !usable {
+        if mem.path_goal == goal {
+            *replans += 1;
+        }
+        mem.path_goal = goal;
+        match nav::path_to(arena, view.known_blocks, at, reached, |_| false) {
+            Some(p) if !p.is_empty() => mem.path = p,
+            _ => {
+                mem.path.clear();
+                return Action::Wait;
+            }
+        }
+    }
+    let mut next = *mem.path.last().expect("non-empty path");
+    if view.sees_bot_at(next) {
+        *replans += 1;
+        match nav::path_to(arena, view.known_blocks, at, reached, |c| view.sees_bot_at(c)) {
+            Some(p) if !p.is_empty() => {
+                mem.path = p;
+                next = *mem.path.last().expect("non-empty path");
+            }
+            _ => return Action::Wait,
+        }
+    }
+    match arena.dir_to(at, next) {
+        Some(d) => Action::Move(d),
+        None => Action::Wait,
+    }
+}

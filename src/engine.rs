@@ -1,0 +1,456 @@
+//! The lockstep engine: a pure step over a plain state value.
+//!
+//! [`step`] advances a [`State`] by one tick from exactly three inputs: the fault events of
+//! that tick, the schedule's activation order, and the controller (a pure function of each
+//! bot's view and memory). Everything that later work records, replays, fingerprints or
+//! branches on is in `State`; nothing lives in globals, clocks or thread-locals.
+//!
+//! Within a tick, actions take effect at once (SPEC §3): a bot later in the order sees the
+//! effect of an earlier one, so two bots can never share a cell or swap.
+
+use crate::controller::{Action, Controller, Feedback, View};
+use crate::fault::{FaultEvent, FaultKind, FaultPlan};
+use crate::scenario::{Bounds, Scenario};
+use crate::schedule::Schedule;
+use crate::world::{BotId, CellId, Pos, World};
+use fixedbitset::FixedBitSet;
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Status {
+    Active,
+    /// Believes the work is done; stays where it is.
+    Finished,
+    /// Does nothing until this tick, then is active again.
+    Paused { until: u64 },
+    Crashed,
+    Removed,
+}
+
+impl Status {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Status::Active => "active",
+            Status::Finished => "finished",
+            Status::Paused { .. } => "paused",
+            Status::Crashed => "crashed",
+            Status::Removed => "removed",
+        }
+    }
+}
+
+/// Per-bot counters.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct BotStats {
+    pub activations: u64,
+    pub moves: u64,
+    pub bumps: u64,
+    pub loads: u64,
+    pub drops: u64,
+    pub replans: u64,
+    pub waits: u64,
+}
+
+/// One bot: body, senses and the controller's memory `M`.
+#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct Bot<M> {
+    pub at: CellId,
+    pub carrying: bool,
+    pub status: Status,
+    /// Sensing returns nothing new before this tick.
+    pub blind_until: u64,
+    /// The local map: blocks this bot has seen. Kept by the engine because sensing is
+    /// physics; the controller only reads it.
+    pub known: FixedBitSet,
+    pub known_count: u32,
+    pub feedback: Feedback,
+    pub stats: BotStats,
+    pub mem: M,
+}
+
+/// The end of a run (SPEC §7).
+#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Outcome {
+    Complete,
+    Violation { invariant: String, bots: Vec<BotId>, cells: Vec<Pos>, detail: String },
+    Deadlock { bots: Vec<BotId>, detail: String },
+    Livelock,
+    Incomplete,
+    Timeout,
+}
+
+impl Outcome {
+    /// The SPEC §8 name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Outcome::Complete => "complete",
+            Outcome::Violation { .. } => "violation",
+            Outcome::Deadlock { .. } => "deadlock",
+            Outcome::Livelock => "livelock",
+            Outcome::Incomplete => "incomplete",
+            Outcome::Timeout => "timeout",
+        }
+    }
+    /// Whether a check found a failure (exit status 1, the run is worth keeping).
+    pub fn is_failure(&self) -> bool {
+        matches!(self, Outcome::Violation { .. } | Outcome::Deadlock { .. } | Outcome::Livelock)
+    }
+}
+
+/// What happened, in the order it took effect. The SPEC §8 trace is a projection of these.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum EventKind {
+    Move { to: CellId },
+    Load { factory: CellId },
+    Drop { at: CellId },
+    /// A move or drop (or an impossible load) that did not succeed; no state changed.
+    Bump { at: CellId },
+    Finish,
+    Fault(FaultKind),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct Event {
+    pub tick: u64,
+    pub bot: BotId,
+    pub kind: EventKind,
+}
+
+/// The whole run state.
+#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct State<M> {
+    /// The next tick to run (ticks run so far).
+    pub tick: u64,
+    pub world: World,
+    pub bots: Vec<Bot<M>>,
+    pub radius: u32,
+    pub max_ticks: u64,
+    pub bounds: Bounds,
+    /// Blocks taken from factories so far, and blocks lost with removed bots.
+    pub loaded: u64,
+    pub lost: u64,
+    /// The tick count at the end of the last tick in which a bot moved, loaded or dropped.
+    pub last_progress: u64,
+    /// The tick count at the end of the last tick with a successful drop.
+    pub last_drop: u64,
+    pub outcome: Option<Outcome>,
+}
+
+impl<M> State<M> {
+    /// The state at tick 0: bots on their starts, nothing seen yet, no blocks.
+    pub fn new<C: Controller<Memory = M>>(ctrl: &C, scenario: &Scenario, seed: u64) -> Self {
+        let mut world = World::new(scenario.arena.clone());
+        let n = world.arena.len() as usize;
+        let bots = scenario
+            .starts
+            .iter()
+            .enumerate()
+            .map(|(i, &p)| {
+                let at = world.arena.id(p);
+                world.set_occupant(at, i as BotId);
+                Bot {
+                    at,
+                    carrying: false,
+                    status: Status::Active,
+                    blind_until: 0,
+                    known: FixedBitSet::with_capacity(n),
+                    known_count: 0,
+                    feedback: Feedback::None,
+                    stats: BotStats::default(),
+                    mem: ctrl.init(&scenario.arena, i as BotId, at, seed),
+                }
+            })
+            .collect();
+        State {
+            tick: 0,
+            world,
+            bots,
+            radius: scenario.radius,
+            max_ticks: scenario.max_ticks,
+            bounds: scenario.bounds,
+            loaded: 0,
+            lost: 0,
+            last_progress: 0,
+            last_drop: 0,
+            outcome: None,
+        }
+    }
+
+    /// Ids of the bots that can act in the current tick, ascending.
+    pub fn active_ids(&self) -> Vec<BotId> {
+        self.bots.iter().enumerate().filter(|(_, b)| b.status == Status::Active).map(|(i, _)| i as BotId).collect()
+    }
+
+    /// Blocks carried right now.
+    pub fn carried(&self) -> u64 {
+        self.bots.iter().filter(|b| b.carrying).count() as u64
+    }
+
+    /// Run-wide totals of the per-bot counters.
+    pub fn totals(&self) -> BotStats {
+        let mut t = BotStats::default();
+        for b in &self.bots {
+            t.activations += b.stats.activations;
+            t.moves += b.stats.moves;
+            t.bumps += b.stats.bumps;
+            t.loads += b.stats.loads;
+            t.drops += b.stats.drops;
+            t.replans += b.stats.replans;
+            t.waits += b.stats.waits;
+        }
+        t
+    }
+
+    /// Every target cell holds a block, except cells where a crashed bot stands (SPEC §7).
+    pub fn is_complete(&self) -> bool {
+        let remaining = self.world.remaining() as usize;
+        if remaining == 0 {
+            return true;
+        }
+        let crashed_on_empty_target = self
+            .bots
+            .iter()
+            .filter(|b| b.status == Status::Crashed && self.world.arena.is_target(b.at) && !self.world.has_block(b.at))
+            .count();
+        crashed_on_empty_target == remaining
+    }
+}
+
+/// Applies the start-of-tick fault events and resumes paused bots whose pause is over.
+/// Returns nothing; the events are appended to `events`.
+pub fn begin_tick<M>(state: &mut State<M>, faults: &[FaultEvent], events: &mut Vec<Event>) {
+    let t = state.tick;
+    for b in &mut state.bots {
+        if let Status::Paused { until } = b.status {
+            if until <= t {
+                b.status = Status::Active;
+            }
+        }
+    }
+    for f in faults {
+        let Some(bot) = state.bots.get_mut(f.bot as usize) else { continue };
+        if bot.status == Status::Removed {
+            continue;
+        }
+        match f.kind {
+            FaultKind::Crash => bot.status = Status::Crashed,
+            FaultKind::Remove => {
+                bot.status = Status::Removed;
+                state.world.clear_occupant(bot.at);
+                if bot.carrying {
+                    bot.carrying = false;
+                    state.lost += 1;
+                }
+            }
+            FaultKind::Pause(k) => {
+                if bot.status == Status::Active {
+                    bot.status = Status::Paused { until: t + u64::from(k) };
+                }
+            }
+            FaultKind::Blind(k) => bot.blind_until = bot.blind_until.max(t + u64::from(k)),
+        }
+        events.push(Event { tick: t, bot: f.bot, kind: EventKind::Fault(f.kind) });
+    }
+}
+
+/// Runs one tick's activations in `order` (ids not active, or repeated, are skipped), then
+/// judges progress. Call after [`begin_tick`].
+pub fn act<C: Controller>(ctrl: &C, state: &mut State<C::Memory>, order: &[BotId], events: &mut Vec<Event>) {
+    let t = state.tick;
+    let mut progressed = false;
+    let mut dropped = false;
+    let mut seen: Vec<CellId> = Vec::new();
+    let mut acted = FixedBitSet::with_capacity(state.bots.len());
+    for &id in order {
+        let i = id as usize;
+        if i >= state.bots.len() || acted.put(i) || state.bots[i].status != Status::Active {
+            continue;
+        }
+        let world = &mut state.world;
+        let bot = &mut state.bots[i];
+        bot.stats.activations += 1;
+        // Sense.
+        seen.clear();
+        if t >= bot.blind_until {
+            for c in world.arena.window(bot.at, state.radius) {
+                if world.has_block(c) {
+                    if !bot.known.put(c as usize) {
+                        bot.known_count += 1;
+                    }
+                } else if let Some(o) = world.occupant(c) {
+                    if o != id {
+                        seen.push(c);
+                    }
+                }
+            }
+        }
+        // Decide.
+        let view = View {
+            arena: &world.arena,
+            known_blocks: &bot.known,
+            known_count: bot.known_count,
+            bots_seen: &seen,
+            id,
+            at: bot.at,
+            carrying: bot.carrying,
+            feedback: bot.feedback,
+            radius: state.radius,
+            tick: t,
+        };
+        let decision = ctrl.decide(&view, &mut bot.mem);
+        bot.stats.replans += u64::from(decision.replans);
+        // Act.
+        let kind = match decision.action {
+            Action::Move(d) => match world.arena.step(bot.at, d) {
+                Some(n) if world.passable(n) && world.occupant(n).is_none() => {
+                    world.clear_occupant(bot.at);
+                    world.set_occupant(n, id);
+                    bot.at = n;
+                    bot.stats.moves += 1;
+                    Some(EventKind::Move { to: n })
+                }
+                other => Some(EventKind::Bump { at: other.unwrap_or(bot.at) }),
+            },
+            Action::Load => {
+                let factory = world.arena.n4(bot.at).find(|&n| world.arena.terrain(n) == crate::world::Terrain::Factory);
+                match factory {
+                    Some(f) if !bot.carrying => {
+                        bot.carrying = true;
+                        bot.stats.loads += 1;
+                        state.loaded += 1;
+                        Some(EventKind::Load { factory: f })
+                    }
+                    _ => Some(EventKind::Bump { at: bot.at }),
+                }
+            }
+            Action::Drop(c) => {
+                let ok = bot.carrying
+                    && c < world.arena.len()
+                    && world.arena.adjacent(bot.at, c)
+                    && world.arena.is_target(c)
+                    && !world.has_block(c)
+                    && world.occupant(c).is_none();
+                if ok {
+                    world.put_block(c);
+                    bot.carrying = false;
+                    if !bot.known.put(c as usize) {
+                        bot.known_count += 1;
+                    }
+                    bot.stats.drops += 1;
+                    dropped = true;
+                    Some(EventKind::Drop { at: c })
+                } else {
+                    Some(EventKind::Bump { at: c.min(world.arena.len().saturating_sub(1)) })
+                }
+            }
+            Action::Wait => {
+                bot.stats.waits += 1;
+                None
+            }
+            Action::Finish => {
+                bot.status = Status::Finished;
+                Some(EventKind::Finish)
+            }
+        };
+        bot.feedback = match kind {
+            Some(EventKind::Bump { at }) => {
+                bot.stats.bumps += 1;
+                Feedback::Bumped(at)
+            }
+            Some(_) => Feedback::Done,
+            None => Feedback::None,
+        };
+        if let Some(kind) = kind {
+            progressed |= matches!(kind, EventKind::Move { .. } | EventKind::Load { .. } | EventKind::Drop { .. });
+            events.push(Event { tick: t, bot: id, kind });
+        }
+    }
+    state.tick = t + 1;
+    if progressed {
+        state.last_progress = state.tick;
+    }
+    if dropped {
+        state.last_drop = state.tick;
+    }
+    state.outcome = judge(state);
+}
+
+/// The simple progress judge (SPEC §7 outcomes other than violations).
+fn judge<M>(state: &State<M>) -> Option<Outcome> {
+    if state.is_complete() {
+        return Some(Outcome::Complete);
+    }
+    if !state.bots.iter().any(|b| matches!(b.status, Status::Active | Status::Paused { .. })) {
+        return Some(Outcome::Incomplete);
+    }
+    if state.tick - state.last_progress >= state.bounds.deadlock_ticks {
+        let bots = state
+            .bots
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| b.status == Status::Active)
+            .map(|(i, _)| i as BotId)
+            .collect();
+        let detail = format!("no bot moved, loaded or dropped for {} ticks", state.tick - state.last_progress);
+        return Some(Outcome::Deadlock { bots, detail });
+    }
+    if state.tick - state.last_drop >= state.bounds.livelock_ticks {
+        return Some(Outcome::Livelock);
+    }
+    if state.tick >= state.max_ticks {
+        return Some(Outcome::Timeout);
+    }
+    None
+}
+
+/// One whole tick: faults, then the activations in `order`.
+pub fn step<C: Controller>(
+    ctrl: &C,
+    state: &mut State<C::Memory>,
+    faults: &[FaultEvent],
+    order: &[BotId],
+    events: &mut Vec<Event>,
+) {
+    begin_tick(state, faults, events);
+    act(ctrl, state, order, events);
+}
+
+/// A run in progress: the state plus the inputs that drive it.
+pub struct Sim<'a, C: Controller> {
+    pub ctrl: &'a C,
+    pub state: State<C::Memory>,
+    pub schedule: Box<dyn Schedule + 'a>,
+    pub faults: FaultPlan,
+    order: Vec<BotId>,
+}
+
+impl<'a, C: Controller> Sim<'a, C> {
+    pub fn new(ctrl: &'a C, scenario: &Scenario, schedule: Box<dyn Schedule + 'a>, faults: FaultPlan, seed: u64) -> Self {
+        Sim { ctrl, state: State::new(ctrl, scenario, seed), schedule, faults, order: Vec::new() }
+    }
+
+    /// Runs one tick; returns the order the schedule chose. Does nothing once the run ended.
+    pub fn tick(&mut self, events: &mut Vec<Event>) -> &[BotId] {
+        self.order.clear();
+        if self.state.outcome.is_some() {
+            return &self.order;
+        }
+        let t = self.state.tick;
+        begin_tick(&mut self.state, self.faults.at(t), events);
+        let active = self.state.active_ids();
+        self.schedule.order(t, &active, &mut self.order);
+        act(self.ctrl, &mut self.state, &self.order, events);
+        &self.order
+    }
+
+    /// Runs to the end, calling `observe` after every tick with the state and its events.
+    pub fn run(&mut self, mut observe: impl FnMut(&State<C::Memory>, &[Event])) -> &Outcome {
+        let mut events = Vec::new();
+        while self.state.outcome.is_none() {
+            events.clear();
+            self.tick(&mut events);
+            observe(&self.state, &events);
+        }
+        self.state.outcome.as_ref().expect("loop ends with an outcome")
+    }
+}

@@ -1,0 +1,278 @@
+//! The grid (SPEC §1): static terrain that every bot knows from the start, and the dynamic
+//! layer of blocks and bot positions that only the engine sees whole.
+//!
+//! Cells are addressed internally by a dense index `y * width + x` ([`CellId`]) because every
+//! hot loop (sensing, path search, checks) walks neighbours by index arithmetic; [`Pos`] is the
+//! `(x, y)` form used at the edges (scenarios, rendering, JSON).
+
+use fixedbitset::FixedBitSet;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// Dense cell index, `y * width + x`.
+pub type CellId = u32;
+/// Bot identifier, `0..n`.
+pub type BotId = u32;
+
+/// A cell as `(x, y)`: x the column, y the row, `(0, 0)` the top-left corner.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct Pos {
+    pub x: u32,
+    pub y: u32,
+}
+
+impl Pos {
+    pub const fn new(x: u32, y: u32) -> Self {
+        Pos { x, y }
+    }
+}
+
+impl fmt::Display for Pos {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "({},{})", self.x, self.y)
+    }
+}
+
+/// The four moves. The declaration order is the neighbour order used everywhere a search
+/// must break ties, so it is part of the deterministic contract: up, right, down, left.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum Dir {
+    Up,
+    Right,
+    Down,
+    Left,
+}
+
+impl Dir {
+    pub const ALL: [Dir; 4] = [Dir::Up, Dir::Right, Dir::Down, Dir::Left];
+}
+
+/// What a cell is for the whole run. Blocks and bots are dynamic and live in [`World`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Terrain {
+    Free,
+    Target,
+    Factory,
+    Obstacle,
+}
+
+/// The static part of the world: grid size, terrain, and the derived loading cells.
+/// Every bot is given this at the start (SPEC §2); it never changes during a run.
+#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct Arena {
+    width: u32,
+    height: u32,
+    terrain: Vec<Terrain>,
+    /// Cells next to a factory that are not themselves obstacles or factories. A loading cell
+    /// can hold a block when it is a target cell; then it stops being one (SPEC §1).
+    loading: FixedBitSet,
+    target_cells: Vec<CellId>,
+    factories: Vec<CellId>,
+}
+
+impl Arena {
+    /// Builds an arena from a terrain vector in row-major order.
+    ///
+    /// # Panics
+    /// When `terrain.len() != width * height`; scenario loading checks this first.
+    pub fn new(width: u32, height: u32, terrain: Vec<Terrain>) -> Self {
+        assert_eq!(terrain.len(), (width as usize) * (height as usize));
+        let mut a = Arena {
+            width,
+            height,
+            terrain,
+            loading: FixedBitSet::with_capacity((width * height) as usize),
+            target_cells: Vec::new(),
+            factories: Vec::new(),
+        };
+        for c in 0..a.len() {
+            match a.terrain[c as usize] {
+                Terrain::Target => a.target_cells.push(c),
+                Terrain::Factory => a.factories.push(c),
+                _ => {}
+            }
+        }
+        let loading: Vec<CellId> = a
+            .factories
+            .iter()
+            .flat_map(|&f| a.n4(f))
+            .filter(|&n| matches!(a.terrain[n as usize], Terrain::Free | Terrain::Target))
+            .collect();
+        for n in loading {
+            a.loading.insert(n as usize);
+        }
+        a
+    }
+
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+    /// Number of cells.
+    pub fn len(&self) -> u32 {
+        self.width * self.height
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    pub fn terrain(&self, c: CellId) -> Terrain {
+        self.terrain[c as usize]
+    }
+    pub fn is_target(&self, c: CellId) -> bool {
+        self.terrain[c as usize] == Terrain::Target
+    }
+    /// Passable as far as terrain goes (blocks are checked separately).
+    pub fn is_open(&self, c: CellId) -> bool {
+        matches!(self.terrain[c as usize], Terrain::Free | Terrain::Target)
+    }
+    /// Next to a factory; whether it is passable now depends on blocks.
+    pub fn is_loading(&self, c: CellId) -> bool {
+        self.loading.contains(c as usize)
+    }
+    /// Target cells in increasing index order (row-major).
+    pub fn targets(&self) -> &[CellId] {
+        &self.target_cells
+    }
+    pub fn factories(&self) -> &[CellId] {
+        &self.factories
+    }
+    pub fn id(&self, p: Pos) -> CellId {
+        p.y * self.width + p.x
+    }
+    pub fn pos(&self, c: CellId) -> Pos {
+        Pos::new(c % self.width, c / self.width)
+    }
+    pub fn contains(&self, x: i64, y: i64) -> bool {
+        x >= 0 && y >= 0 && x < self.width as i64 && y < self.height as i64
+    }
+
+    /// The neighbour in a direction, if it is on the grid.
+    #[inline]
+    pub fn step(&self, c: CellId, d: Dir) -> Option<CellId> {
+        let (x, y) = (c % self.width, c / self.width);
+        match d {
+            Dir::Up if y > 0 => Some(c - self.width),
+            Dir::Right if x + 1 < self.width => Some(c + 1),
+            Dir::Down if y + 1 < self.height => Some(c + self.width),
+            Dir::Left if x > 0 => Some(c - 1),
+            _ => None,
+        }
+    }
+
+    /// N4 neighbours on the grid, in [`Dir::ALL`] order.
+    #[inline]
+    pub fn n4(&self, c: CellId) -> impl Iterator<Item = CellId> + '_ {
+        Dir::ALL.into_iter().filter_map(move |d| self.step(c, d))
+    }
+
+    /// The direction from `a` to an N4-adjacent `b`.
+    pub fn dir_to(&self, a: CellId, b: CellId) -> Option<Dir> {
+        Dir::ALL.into_iter().find(|&d| self.step(a, d) == Some(b))
+    }
+
+    pub fn adjacent(&self, a: CellId, b: CellId) -> bool {
+        self.dir_to(a, b).is_some()
+    }
+
+    /// Manhattan distance, used only as a deterministic tie-break key.
+    pub fn manhattan(&self, a: CellId, b: CellId) -> u32 {
+        let (pa, pb) = (self.pos(a), self.pos(b));
+        pa.x.abs_diff(pb.x) + pa.y.abs_diff(pb.y)
+    }
+
+    /// Cells within Chebyshev distance `r` of `c`, in row-major order (the sensing window).
+    pub fn window(&self, c: CellId, r: u32) -> impl Iterator<Item = CellId> + '_ {
+        let p = self.pos(c);
+        let x0 = p.x.saturating_sub(r);
+        let y0 = p.y.saturating_sub(r);
+        let x1 = (p.x + r).min(self.width - 1);
+        let y1 = (p.y + r).min(self.height - 1);
+        (y0..=y1).flat_map(move |y| (x0..=x1).map(move |x| y * self.width + x))
+    }
+}
+
+/// Marks "no bot here" in the occupancy array.
+pub const NO_BOT: BotId = BotId::MAX;
+
+/// The dynamic world: which target cells hold blocks and which cell each bot occupies.
+/// Only the engine writes it; bots read only the window their sensing gives them.
+#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct World {
+    pub arena: Arena,
+    blocks: FixedBitSet,
+    occupant: Vec<BotId>,
+    placed: u32,
+}
+
+impl World {
+    pub fn new(arena: Arena) -> Self {
+        let n = arena.len() as usize;
+        World { arena, blocks: FixedBitSet::with_capacity(n), occupant: vec![NO_BOT; n], placed: 0 }
+    }
+    #[inline]
+    pub fn has_block(&self, c: CellId) -> bool {
+        self.blocks.contains(c as usize)
+    }
+    /// Every block, as a bit per cell.
+    pub fn blocks(&self) -> &FixedBitSet {
+        &self.blocks
+    }
+    /// Not an obstacle, not a factory, no block (SPEC §1). Bots do not matter here.
+    #[inline]
+    pub fn passable(&self, c: CellId) -> bool {
+        self.arena.is_open(c) && !self.has_block(c)
+    }
+    #[inline]
+    pub fn occupant(&self, c: CellId) -> Option<BotId> {
+        let b = self.occupant[c as usize];
+        (b != NO_BOT).then_some(b)
+    }
+    pub fn placed(&self) -> u32 {
+        self.placed
+    }
+    /// Target cells still without a block.
+    pub fn remaining(&self) -> u32 {
+        self.arena.targets().len() as u32 - self.placed
+    }
+    pub(crate) fn put_block(&mut self, c: CellId) {
+        debug_assert!(self.arena.is_target(c) && !self.has_block(c));
+        self.blocks.insert(c as usize);
+        self.placed += 1;
+    }
+    pub(crate) fn set_occupant(&mut self, c: CellId, b: BotId) {
+        self.occupant[c as usize] = b;
+    }
+    pub(crate) fn clear_occupant(&mut self, c: CellId) {
+        self.occupant[c as usize] = NO_BOT;
+    }
+    /// A loading cell that is passable now.
+    pub fn is_loading_now(&self, c: CellId) -> bool {
+        self.arena.is_loading(c) && !self.has_block(c)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn neighbours_follow_dir_order_and_stay_on_grid() {
+        let a = Arena::new(3, 2, vec![Terrain::Free; 6]);
+        assert_eq!(a.n4(0).collect::<Vec<_>>(), vec![1, 3]);
+        assert_eq!(a.n4(4).collect::<Vec<_>>(), vec![1, 5, 3]);
+        assert_eq!(a.window(0, 1).collect::<Vec<_>>(), vec![0, 1, 3, 4]);
+    }
+
+    #[test]
+    fn loading_cells_are_open_neighbours_of_factories() {
+        let mut t = vec![Terrain::Free; 9];
+        t[0] = Terrain::Factory;
+        t[1] = Terrain::Obstacle;
+        let a = Arena::new(3, 3, t);
+        assert!(!a.is_loading(1));
+        assert!(a.is_loading(3));
+        assert!(!a.is_loading(4));
+    }
+}
