@@ -9,12 +9,17 @@
 use super::nav;
 use super::placement;
 use super::{Action, Controller, Decision, Feedback, View};
+use crate::schedule::rng::{Rng, SplitMix64};
 use crate::world::{Arena, BotId, CellId};
 use serde::{Deserialize, Serialize};
 
 /// How many consecutive waits a carrying bot accepts before it gives up its drop cell and
 /// chooses another (an open choice: the paper does not say what a blocked bot does).
 pub const PATIENCE: u32 = 6;
+
+/// How many ticks a bot that stepped aside stays aside, at most (drawn uniformly in
+/// `1..=HOLD_MAX`).
+pub const HOLD_MAX: u64 = 4;
 
 /// The `paper` controller. Stateless itself; each bot's state is its [`PaperMemory`].
 #[derive(Clone, Copy, Debug, Default)]
@@ -29,6 +34,9 @@ pub enum Goal {
     Loading,
     /// Any cell N4-adjacent to this drop cell.
     Beside(CellId),
+    /// Any cell off the target and not beside it: where a loaded bot that blocks a passage
+    /// steps out to.
+    Aside,
 }
 
 /// One bot's memory beyond its map of blocks (which the engine keeps, as sensing does).
@@ -46,6 +54,10 @@ pub struct PaperMemory {
     pub last: Option<Action>,
     /// Consecutive waits.
     pub waits: u32,
+    /// Ticks left to stay aside after giving way.
+    pub hold: u32,
+    /// This bot's own random stream, for breaking symmetric stand-offs.
+    pub rng: SplitMix64,
 }
 
 /// The result of checking rules 3 and 4 for one drop on the bot's map.
@@ -106,8 +118,8 @@ impl Controller for Paper {
         "paper"
     }
 
-    fn init(&self, _arena: &Arena, _id: BotId, _start: CellId, _seed: u64) -> PaperMemory {
-        PaperMemory::default()
+    fn init(&self, _arena: &Arena, id: BotId, _start: CellId, seed: u64) -> PaperMemory {
+        PaperMemory { rng: SplitMix64(Rng::derive(seed, 0x1000 + u64::from(id))), ..PaperMemory::default() }
     }
 
     fn decide(&self, view: &View<'_>, mem: &mut PaperMemory) -> Decision {
@@ -115,6 +127,22 @@ impl Controller for Paper {
         learn(view, mem);
         let action = if view.known_complete() {
             Action::Finish
+        } else if mem.hold > 0 {
+            mem.hold -= 1;
+            mem.last = Some(Action::Wait);
+            return Decision { action: Action::Wait, replans };
+        } else if let Some(step) = give_way(view, mem) {
+            step
+        } else if mem.path_goal == Goal::Aside {
+            if !out_of_the_way(view.arena, view.at) {
+                navigate(view, mem, Goal::Aside, &mut replans)
+            } else {
+                // Out of the way: stay a while, then take up the delivery again.
+                mem.path_goal = Goal::None;
+                mem.path.clear();
+                mem.hold = mem.rng.below(2 * u64::from(PATIENCE)) as u32 + 1;
+                Action::Wait
+            }
         } else if !view.carrying {
             if view.arena.is_loading(view.at) {
                 Action::Load
@@ -132,6 +160,30 @@ impl Controller for Paper {
         mem.last = Some(action);
         Decision { action, replans }
     }
+}
+
+/// The paper does not say what a bot does when another stands in its way for good (two
+/// bots meeting in a one-cell passage, both planning through each other). Our choice: a
+/// bot that has waited `3 * PATIENCE` times with a bot next to it steps aside, with probability
+/// 1/2 (its own seeded stream), to a random free neighbour, then stays there 1 to
+/// `HOLD_MAX` ticks before planning again. The coin flip breaks the symmetry that would
+/// otherwise make both give way, or neither, forever.
+fn give_way(view: &View<'_>, mem: &mut PaperMemory) -> Option<Action> {
+    let arena = view.arena;
+    if mem.waits < 3 * PATIENCE || !arena.n4(view.at).any(|n| view.sees_bot_at(n)) {
+        return None;
+    }
+    if mem.rng.below(2) == 0 {
+        return None;
+    }
+    let free: Vec<CellId> = arena.n4(view.at).filter(|&n| view.passable(n) && !view.sees_bot_at(n)).collect();
+    if free.is_empty() {
+        return None;
+    }
+    let to = free[mem.rng.below(free.len() as u64) as usize];
+    mem.hold = mem.rng.below(HOLD_MAX) as u32 + 1;
+    mem.path.clear();
+    arena.dir_to(view.at, to).map(Action::Move)
 }
 
 /// Takes in what the last action did.
@@ -154,7 +206,7 @@ fn learn(view: &View<'_>, mem: &mut PaperMemory) {
 
 fn deliver(view: &View<'_>, mem: &mut PaperMemory, replans: &mut u32) -> Action {
     let arena = view.arena;
-    if mem.waits >= PATIENCE {
+    if mem.waits >= 2 * PATIENCE {
         if let Some(d) = mem.drop_at.take() {
             mem.excluded.push(d);
         }
@@ -180,7 +232,7 @@ fn deliver(view: &View<'_>, mem: &mut PaperMemory, replans: &mut u32) -> Action 
                         // Everything left was rejected: forget the rejections and try again
                         // next time, when the bots around will have moved.
                         mem.excluded.clear();
-                        return Action::Wait;
+                        return step_aside(view, mem).unwrap_or(Action::Wait);
                     }
                 }
             }
@@ -216,6 +268,25 @@ fn reject(mem: &mut PaperMemory, d: CellId) {
     mem.drop_at = None;
 }
 
+/// Off the target and not next to it, so a bot waiting there blocks no passage of the shape.
+fn out_of_the_way(arena: &Arena, c: CellId) -> bool {
+    !arena.is_target(c) && !arena.n4(c).any(|n| arena.is_target(n))
+}
+
+/// Starts walking out of the way (to a cell off the target and not beside it), if the bot is
+/// in the way and such a cell can be reached round the bots it sees.
+fn step_aside(view: &View<'_>, mem: &mut PaperMemory) -> Option<Action> {
+    let (arena, at) = (view.arena, view.at);
+    if out_of_the_way(arena, at) {
+        return None;
+    }
+    let p = nav::path_to(arena, view.known_blocks, at, |c| out_of_the_way(arena, c), |c| view.sees_bot_at(c))?;
+    let next = *p.last()?;
+    mem.path = p;
+    mem.path_goal = Goal::Aside;
+    arena.dir_to(at, next).map(Action::Move)
+}
+
 /// One step towards `goal`, planning when needed (rule 1 for bots in the way).
 fn navigate(view: &View<'_>, mem: &mut PaperMemory, goal: Goal, replans: &mut u32) -> Action {
     let arena = view.arena;
@@ -223,6 +294,7 @@ fn navigate(view: &View<'_>, mem: &mut PaperMemory, goal: Goal, replans: &mut u3
     let reached = |c: CellId| match goal {
         Goal::Loading => arena.is_loading(c),
         Goal::Beside(d) => arena.adjacent(c, d),
+        Goal::Aside => out_of_the_way(arena, c),
         Goal::None => false,
     };
     let usable = mem.path_goal == goal
@@ -248,7 +320,19 @@ fn navigate(view: &View<'_>, mem: &mut PaperMemory, goal: Goal, replans: &mut u3
                 mem.path = p;
                 next = *mem.path.last().expect("non-empty path");
             }
-            _ => return Action::Wait,
+            _ => {
+                // No way round. A loaded bot standing in the shape steps out of it, so that
+                // it never corks a passage that an empty bot needs to leave by.
+                if view.carrying && goal != Goal::Aside {
+                    // The drop cell lies beyond a jam: choose another one (rule 2's "compute
+                    // the next position") once out of the way.
+                    if let Goal::Beside(d) = goal {
+                        reject(mem, d);
+                    }
+                    return step_aside(view, mem).unwrap_or(Action::Wait);
+                }
+                return Action::Wait;
+            }
         }
     }
     match arena.dir_to(at, next) {

@@ -67,6 +67,29 @@ impl Rng {
     }
 }
 
+/// A tiny generator for state that must live inside the run state (controller memories):
+/// one `u64`, so it is `Eq + Hash + serde` and cheap to clone. Its stream is SplitMix64's
+/// outputs, reduced to a range with the same multiply-and-reject method as [`Rng::below`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub struct SplitMix64(pub u64);
+
+impl SplitMix64 {
+    pub fn next_u64(&mut self) -> u64 {
+        splitmix64(&mut self.0)
+    }
+    /// Uniform in `0..n`. `n` must be at least 1.
+    pub fn below(&mut self, n: u64) -> u64 {
+        debug_assert!(n > 0);
+        let threshold = n.wrapping_neg() % n;
+        loop {
+            let m = u128::from(self.next_u64()) * u128::from(n);
+            if (m as u64) >= threshold {
+                return (m >> 64) as u64;
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
