@@ -14,7 +14,11 @@ use std::io::Write;
 use std::path::PathBuf;
 
 #[derive(Parser, Debug)]
-#[command(name = "swarmcheck", version, about = "A deterministic testbed for swarm-construction controllers")]
+#[command(
+    name = "swarmcheck",
+    version,
+    about = "A deterministic testbed for swarm-construction controllers"
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -106,17 +110,24 @@ pub fn load_scenario(file: &std::path::Path, w: &WorldArgs) -> Result<Scenario, 
     let mut s = Scenario::load(file)?;
     let name = file.display().to_string();
     if let Some(n) = w.bots {
-        s.set_bots(n).map_err(|m| InputError::new(&name, format!("--bots {n}: {m}")))?;
+        s.set_bots(n)
+            .map_err(|m| InputError::new(&name, format!("--bots {n}: {m}")))?;
     }
     if let Some(r) = w.radius {
         if r == 0 {
-            return Err(InputError::new(&name, "--radius 0: radius must be at least 1"));
+            return Err(InputError::new(
+                &name,
+                "--radius 0: radius must be at least 1",
+            ));
         }
         s.radius = r;
     }
     if let Some(t) = w.max_ticks {
         if t == 0 {
-            return Err(InputError::new(&name, "--max-ticks 0: the tick limit must be at least 1"));
+            return Err(InputError::new(
+                &name,
+                "--max-ticks 0: the tick limit must be at least 1",
+            ));
         }
         s.max_ticks = t;
     }
@@ -133,21 +144,36 @@ fn cmd_run(args: &RunArgs) -> Result<i32, String> {
     let scenario = load_scenario(&args.file, &args.world).map_err(|e| e.to_string())?;
     let mut events = Vec::new();
     for f in &args.faults {
-        events.push(f.parse::<FaultEvent>().map_err(|e| format!("--fault: {e}"))?);
+        events.push(
+            f.parse::<FaultEvent>()
+                .map_err(|e| format!("--fault: {e}"))?,
+        );
     }
     let faults = FaultPlan::new(events);
     match args.controller.as_str() {
         "paper" => run_with(&Paper, &scenario, faults, args),
-        other => Err(format!("--controller: unknown controller {other:?}: expected paper")),
+        other => Err(format!(
+            "--controller: unknown controller {other:?}: expected paper"
+        )),
     }
 }
 
-fn run_with<C: Controller>(ctrl: &C, scenario: &Scenario, faults: FaultPlan, args: &RunArgs) -> Result<i32, String> {
-    let sched = schedule::by_name(&args.schedule, args.seed).map_err(|e| format!("--schedule: {e}"))?;
+fn run_with<C: Controller>(
+    ctrl: &C,
+    scenario: &Scenario,
+    faults: FaultPlan,
+    args: &RunArgs,
+) -> Result<i32, String> {
+    let sched =
+        schedule::by_name(&args.schedule, args.seed).map_err(|e| format!("--schedule: {e}"))?;
     let sched_name = sched.name();
     let mut sim = Sim::new(ctrl, scenario, sched, faults, args.seed);
     // Pictures go to stdout, unless stdout carries the JSON.
-    let mut pictures: Box<dyn Write> = if args.json { Box::new(std::io::stderr()) } else { Box::new(std::io::stdout()) };
+    let mut pictures: Box<dyn Write> = if args.json {
+        Box::new(std::io::stderr())
+    } else {
+        Box::new(std::io::stdout())
+    };
     let every = args.every.filter(|&k| k > 0);
     let outcome = sim
         .run(|st, _| {
@@ -160,7 +186,14 @@ fn run_with<C: Controller>(ctrl: &C, scenario: &Scenario, faults: FaultPlan, arg
         .clone();
     let st = &sim.state;
     if args.render.is_some() {
-        let _ = writeln!(pictures, "tick {} ({})\n{}{}", st.tick, outcome.name(), render::ascii(st, &marks(&outcome)), render::LEGEND);
+        let _ = writeln!(
+            pictures,
+            "tick {} ({})\n{}{}",
+            st.tick,
+            outcome.name(),
+            render::ascii(st, &marks(&outcome)),
+            render::LEGEND
+        );
     }
     let summary = summary_json(ctrl.name(), &sched_name, args.seed, scenario, st, &outcome);
     if args.json {
@@ -194,9 +227,18 @@ fn marks(o: &Outcome) -> Vec<crate::world::Pos> {
 
 fn outcome_detail(o: &Outcome) -> Option<String> {
     match o {
-        Outcome::Violation { invariant, bots, cells, detail } => Some(format!(
+        Outcome::Violation {
+            invariant,
+            bots,
+            cells,
+            detail,
+        } => Some(format!(
             "{invariant}: {detail} (bots {bots:?}, cells {})",
-            cells.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(" ")
+            cells
+                .iter()
+                .map(|c| c.to_string())
+                .collect::<Vec<_>>()
+                .join(" ")
         )),
         Outcome::Deadlock { bots, detail } => Some(format!("deadlock: {detail} (bots {bots:?})")),
         _ => None,
@@ -204,7 +246,14 @@ fn outcome_detail(o: &Outcome) -> Option<String> {
 }
 
 /// The `--json` object: outcome and metrics, no wall-clock figures.
-pub fn summary_json<M>(controller: &str, schedule: &str, seed: u64, scenario: &Scenario, st: &State<M>, outcome: &Outcome) -> serde_json::Value {
+pub fn summary_json<M>(
+    controller: &str,
+    schedule: &str,
+    seed: u64,
+    scenario: &Scenario,
+    st: &State<M>,
+    outcome: &Outcome,
+) -> serde_json::Value {
     let t = st.totals();
     let bots: Vec<_> = st
         .bots
@@ -252,7 +301,12 @@ pub fn summary_json<M>(controller: &str, schedule: &str, seed: u64, scenario: &S
         v["detail"] = json!(d);
     }
     match outcome {
-        Outcome::Violation { invariant, bots, cells, .. } => {
+        Outcome::Violation {
+            invariant,
+            bots,
+            cells,
+            ..
+        } => {
             v["invariant"] = json!(invariant);
             v["offending_bots"] = json!(bots);
             v["cells"] = json!(cells.iter().map(|c| [c.x, c.y]).collect::<Vec<_>>());

@@ -22,7 +22,9 @@ pub enum Status {
     /// Believes the work is done; stays where it is.
     Finished,
     /// Does nothing until this tick, then is active again.
-    Paused { until: u64 },
+    Paused {
+        until: u64,
+    },
     Crashed,
     Removed,
 }
@@ -72,8 +74,16 @@ pub struct Bot<M> {
 #[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Outcome {
     Complete,
-    Violation { invariant: String, bots: Vec<BotId>, cells: Vec<Pos>, detail: String },
-    Deadlock { bots: Vec<BotId>, detail: String },
+    Violation {
+        invariant: String,
+        bots: Vec<BotId>,
+        cells: Vec<Pos>,
+        detail: String,
+    },
+    Deadlock {
+        bots: Vec<BotId>,
+        detail: String,
+    },
     Livelock,
     Incomplete,
     Timeout,
@@ -93,18 +103,29 @@ impl Outcome {
     }
     /// Whether a check found a failure (exit status 1, the run is worth keeping).
     pub fn is_failure(&self) -> bool {
-        matches!(self, Outcome::Violation { .. } | Outcome::Deadlock { .. } | Outcome::Livelock)
+        matches!(
+            self,
+            Outcome::Violation { .. } | Outcome::Deadlock { .. } | Outcome::Livelock
+        )
     }
 }
 
 /// What happened, in the order it took effect. The SPEC §8 trace is a projection of these.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum EventKind {
-    Move { to: CellId },
-    Load { factory: CellId },
-    Drop { at: CellId },
+    Move {
+        to: CellId,
+    },
+    Load {
+        factory: CellId,
+    },
+    Drop {
+        at: CellId,
+    },
     /// A move or drop (or an impossible load) that did not succeed; no state changed.
-    Bump { at: CellId },
+    Bump {
+        at: CellId,
+    },
     Finish,
     Fault(FaultKind),
 }
@@ -178,7 +199,12 @@ impl<M> State<M> {
 
     /// Ids of the bots that can act in the current tick, ascending.
     pub fn active_ids(&self) -> Vec<BotId> {
-        self.bots.iter().enumerate().filter(|(_, b)| b.status == Status::Active).map(|(i, _)| i as BotId).collect()
+        self.bots
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| b.status == Status::Active)
+            .map(|(i, _)| i as BotId)
+            .collect()
     }
 
     /// Blocks carried right now.
@@ -210,7 +236,11 @@ impl<M> State<M> {
         let crashed_on_empty_target = self
             .bots
             .iter()
-            .filter(|b| b.status == Status::Crashed && self.world.arena.is_target(b.at) && !self.world.has_block(b.at))
+            .filter(|b| {
+                b.status == Status::Crashed
+                    && self.world.arena.is_target(b.at)
+                    && !self.world.has_block(b.at)
+            })
             .count();
         crashed_on_empty_target == remaining
     }
@@ -228,7 +258,9 @@ pub fn begin_tick<M>(state: &mut State<M>, faults: &[FaultEvent], events: &mut V
         }
     }
     for f in faults {
-        let Some(bot) = state.bots.get_mut(f.bot as usize) else { continue };
+        let Some(bot) = state.bots.get_mut(f.bot as usize) else {
+            continue;
+        };
         if bot.status == Status::Removed {
             continue;
         }
@@ -244,18 +276,29 @@ pub fn begin_tick<M>(state: &mut State<M>, faults: &[FaultEvent], events: &mut V
             }
             FaultKind::Pause(k) => {
                 if bot.status == Status::Active {
-                    bot.status = Status::Paused { until: t + u64::from(k) };
+                    bot.status = Status::Paused {
+                        until: t + u64::from(k),
+                    };
                 }
             }
             FaultKind::Blind(k) => bot.blind_until = bot.blind_until.max(t + u64::from(k)),
         }
-        events.push(Event { tick: t, bot: f.bot, kind: EventKind::Fault(f.kind) });
+        events.push(Event {
+            tick: t,
+            bot: f.bot,
+            kind: EventKind::Fault(f.kind),
+        });
     }
 }
 
 /// Runs one tick's activations in `order` (ids not active, or repeated, are skipped), then
 /// judges progress. Call after [`begin_tick`].
-pub fn act<C: Controller>(ctrl: &C, state: &mut State<C::Memory>, order: &[BotId], events: &mut Vec<Event>) {
+pub fn act<C: Controller>(
+    ctrl: &C,
+    state: &mut State<C::Memory>,
+    order: &[BotId],
+    events: &mut Vec<Event>,
+) {
     let t = state.tick;
     let mut progressed = false;
     let mut dropped = false;
@@ -309,10 +352,15 @@ pub fn act<C: Controller>(ctrl: &C, state: &mut State<C::Memory>, order: &[BotId
                     bot.stats.moves += 1;
                     Some(EventKind::Move { to: n })
                 }
-                other => Some(EventKind::Bump { at: other.unwrap_or(bot.at) }),
+                other => Some(EventKind::Bump {
+                    at: other.unwrap_or(bot.at),
+                }),
             },
             Action::Load => {
-                let factory = world.arena.n4(bot.at).find(|&n| world.arena.terrain(n) == crate::world::Terrain::Factory);
+                let factory = world
+                    .arena
+                    .n4(bot.at)
+                    .find(|&n| world.arena.terrain(n) == crate::world::Terrain::Factory);
                 match factory {
                     Some(f) if !bot.carrying => {
                         bot.carrying = true;
@@ -340,7 +388,9 @@ pub fn act<C: Controller>(ctrl: &C, state: &mut State<C::Memory>, order: &[BotId
                     dropped = true;
                     Some(EventKind::Drop { at: c })
                 } else {
-                    Some(EventKind::Bump { at: c.min(world.arena.len().saturating_sub(1)) })
+                    Some(EventKind::Bump {
+                        at: c.min(world.arena.len().saturating_sub(1)),
+                    })
                 }
             }
             Action::Wait => {
@@ -361,8 +411,15 @@ pub fn act<C: Controller>(ctrl: &C, state: &mut State<C::Memory>, order: &[BotId
             None => Feedback::None,
         };
         if let Some(kind) = kind {
-            progressed |= matches!(kind, EventKind::Move { .. } | EventKind::Load { .. } | EventKind::Drop { .. });
-            events.push(Event { tick: t, bot: id, kind });
+            progressed |= matches!(
+                kind,
+                EventKind::Move { .. } | EventKind::Load { .. } | EventKind::Drop { .. }
+            );
+            events.push(Event {
+                tick: t,
+                bot: id,
+                kind,
+            });
         }
     }
     state.tick = t + 1;
@@ -380,7 +437,11 @@ fn judge<M>(state: &State<M>) -> Option<Outcome> {
     if state.is_complete() {
         return Some(Outcome::Complete);
     }
-    if !state.bots.iter().any(|b| matches!(b.status, Status::Active | Status::Paused { .. })) {
+    if !state
+        .bots
+        .iter()
+        .any(|b| matches!(b.status, Status::Active | Status::Paused { .. }))
+    {
         return Some(Outcome::Incomplete);
     }
     if state.tick - state.last_progress >= state.bounds.deadlock_ticks {
@@ -391,7 +452,10 @@ fn judge<M>(state: &State<M>) -> Option<Outcome> {
             .filter(|(_, b)| b.status == Status::Active)
             .map(|(i, _)| i as BotId)
             .collect();
-        let detail = format!("no bot moved, loaded or dropped for {} ticks", state.tick - state.last_progress);
+        let detail = format!(
+            "no bot moved, loaded or dropped for {} ticks",
+            state.tick - state.last_progress
+        );
         return Some(Outcome::Deadlock { bots, detail });
     }
     if state.tick - state.last_drop >= state.bounds.livelock_ticks {
@@ -425,8 +489,20 @@ pub struct Sim<'a, C: Controller> {
 }
 
 impl<'a, C: Controller> Sim<'a, C> {
-    pub fn new(ctrl: &'a C, scenario: &Scenario, schedule: Box<dyn Schedule + 'a>, faults: FaultPlan, seed: u64) -> Self {
-        Sim { ctrl, state: State::new(ctrl, scenario, seed), schedule, faults, order: Vec::new() }
+    pub fn new(
+        ctrl: &'a C,
+        scenario: &Scenario,
+        schedule: Box<dyn Schedule + 'a>,
+        faults: FaultPlan,
+        seed: u64,
+    ) -> Self {
+        Sim {
+            ctrl,
+            state: State::new(ctrl, scenario, seed),
+            schedule,
+            faults,
+            order: Vec::new(),
+        }
     }
 
     /// Runs one tick; returns the order the schedule chose. Does nothing once the run ended.
@@ -451,6 +527,9 @@ impl<'a, C: Controller> Sim<'a, C> {
             self.tick(&mut events);
             observe(&self.state, &events);
         }
-        self.state.outcome.as_ref().expect("loop ends with an outcome")
+        self.state
+            .outcome
+            .as_ref()
+            .expect("loop ends with an outcome")
     }
 }

@@ -14,13 +14,26 @@ pub struct InputError {
 
 impl InputError {
     pub fn new(file: impl Into<String>, msg: impl Into<String>) -> Self {
-        InputError { file: file.into(), at: None, msg: one_line(msg.into()) }
+        InputError {
+            file: file.into(),
+            at: None,
+            msg: one_line(msg.into()),
+        }
     }
     pub fn at(file: impl Into<String>, line: usize, col: usize, msg: impl Into<String>) -> Self {
-        InputError { file: file.into(), at: Some((line, col)), msg: one_line(msg.into()) }
+        InputError {
+            file: file.into(),
+            at: Some((line, col)),
+            msg: one_line(msg.into()),
+        }
     }
     /// Places the error at a byte offset of `text`.
-    pub fn at_offset(file: impl Into<String>, text: &str, offset: usize, msg: impl Into<String>) -> Self {
+    pub fn at_offset(
+        file: impl Into<String>,
+        text: &str,
+        offset: usize,
+        msg: impl Into<String>,
+    ) -> Self {
         let (l, c) = line_col(text, offset);
         Self::at(file, l, c, msg)
     }

@@ -40,7 +40,9 @@ pub struct FaultEvent {
 impl fmt::Display for FaultEvent {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self.kind {
-            FaultKind::Pause(k) | FaultKind::Blind(k) => write!(f, "{}={}@{}:{}", self.kind.name(), k, self.tick, self.bot),
+            FaultKind::Pause(k) | FaultKind::Blind(k) => {
+                write!(f, "{}={}@{}:{}", self.kind.name(), k, self.tick, self.bot)
+            }
             _ => write!(f, "{}@{}:{}", self.kind.name(), self.tick, self.bot),
         }
     }
@@ -51,7 +53,11 @@ impl std::str::FromStr for FaultEvent {
 
     /// `KIND@TICK:BOT`, with `KIND` one of `crash`, `remove`, `pause=K`, `blind=K`.
     fn from_str(s: &str) -> Result<Self, String> {
-        let bad = || format!("bad fault {s:?}: expected KIND@TICK:BOT, KIND one of crash, remove, pause=K, blind=K");
+        let bad = || {
+            format!(
+                "bad fault {s:?}: expected KIND@TICK:BOT, KIND one of crash, remove, pause=K, blind=K"
+            )
+        };
         let (kind, rest) = s.split_once('@').ok_or_else(bad)?;
         let (tick, bot) = rest.split_once(':').ok_or_else(bad)?;
         let tick: u64 = tick.parse().map_err(|_| bad())?;
@@ -114,7 +120,11 @@ mod tests {
 
     #[test]
     fn plan_is_sorted_and_sliced_by_tick() {
-        let p = FaultPlan::new(vec!["crash@5:1".parse().unwrap(), "remove@2:0".parse().unwrap(), "blind=1@5:0".parse().unwrap()]);
+        let p = FaultPlan::new(vec![
+            "crash@5:1".parse().unwrap(),
+            "remove@2:0".parse().unwrap(),
+            "blind=1@5:0".parse().unwrap(),
+        ]);
         assert_eq!(p.at(5).len(), 2);
         assert_eq!(p.at(5)[0].bot, 0);
         assert_eq!(p.at(3).len(), 0);

@@ -209,7 +209,12 @@ pub struct World {
 impl World {
     pub fn new(arena: Arena) -> Self {
         let n = arena.len() as usize;
-        World { arena, blocks: FixedBitSet::with_capacity(n), occupant: vec![NO_BOT; n], placed: 0 }
+        World {
+            arena,
+            blocks: FixedBitSet::with_capacity(n),
+            occupant: vec![NO_BOT; n],
+            placed: 0,
+        }
     }
     #[inline]
     pub fn has_block(&self, c: CellId) -> bool {

@@ -11,8 +11,8 @@ pub mod placement;
 
 use crate::world::{Arena, BotId, CellId, Dir};
 use fixedbitset::FixedBitSet;
-use serde::{Deserialize, Serialize};
 use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
 use std::fmt::Debug;
 use std::hash::Hash;
 

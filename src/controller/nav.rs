@@ -104,29 +104,53 @@ pub fn locally_simple(arena: &Arena, known: &FixedBitSet, c: CellId) -> bool {
     let p = arena.pos(c);
     let (x, y) = (i64::from(p.x), i64::from(p.y));
     // Ring clockwise from north: N, NE, E, SE, S, SW, W, NW.
-    const RING: [(i64, i64); 8] = [(0, -1), (1, -1), (1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1)];
+    const RING: [(i64, i64); 8] = [
+        (0, -1),
+        (1, -1),
+        (1, 0),
+        (1, 1),
+        (0, 1),
+        (-1, 1),
+        (-1, 0),
+        (-1, -1),
+    ];
     let mut bits = [false; 8];
     for (i, (dx, dy)) in RING.iter().enumerate() {
         let (nx, ny) = (x + dx, y + dy);
-        bits[i] = arena.contains(nx, ny) && open(arena, known, (ny as u32) * arena.width() + nx as u32);
+        bits[i] =
+            arena.contains(nx, ny) && open(arena, known, (ny as u32) * arena.width() + nx as u32);
     }
     let sides = [0usize, 2, 4, 6].iter().filter(|&&k| bits[k]).count();
-    let links = [0usize, 2, 4, 6].iter().filter(|&&k| bits[k] && bits[(k + 1) % 8] && bits[(k + 2) % 8]).count();
-    let groups = if sides > 0 && links == 4 { 1 } else { sides - links };
+    let links = [0usize, 2, 4, 6]
+        .iter()
+        .filter(|&&k| bits[k] && bits[(k + 1) % 8] && bits[(k + 2) % 8])
+        .count();
+    let groups = if sides > 0 && links == 4 {
+        1
+    } else {
+        sides - links
+    };
     groups <= 1
 }
 
 /// The groups that `d`'s open N4 neighbours fall into when `d` is filled, counting only paths
 /// through open cells within Chebyshev distance `r` of `centre` (the part of the map the bot
 /// has just sensed, so exact). Each group lists all its cells in the window.
-pub fn window_groups(arena: &Arena, known: &FixedBitSet, centre: CellId, r: u32, d: CellId) -> Vec<Vec<CellId>> {
+pub fn window_groups(
+    arena: &Arena,
+    known: &FixedBitSet,
+    centre: CellId,
+    r: u32,
+    d: CellId,
+) -> Vec<Vec<CellId>> {
     let inside = |c: CellId| {
         let (p, q) = (arena.pos(c), arena.pos(centre));
         p.x.abs_diff(q.x) <= r && p.y.abs_diff(q.y) <= r
     };
     let mut groups: Vec<Vec<CellId>> = Vec::new();
     for start in arena.n4(d) {
-        if !open(arena, known, start) || !inside(start) || groups.iter().any(|g| g.contains(&start)) {
+        if !open(arena, known, start) || !inside(start) || groups.iter().any(|g| g.contains(&start))
+        {
             continue;
         }
         let mut group = vec![start];

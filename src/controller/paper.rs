@@ -91,7 +91,11 @@ pub fn check_drop(view: &View<'_>, d: CellId) -> Verdict {
             return Verdict::Ok;
         }
         let valuable = |g: &Vec<CellId>| {
-            g.iter().any(|&c| view.sees_bot_at(c) || c == view.at || (arena.is_target(c) && !known.contains(c as usize)))
+            g.iter().any(|&c| {
+                view.sees_bot_at(c)
+                    || c == view.at
+                    || (arena.is_target(c) && !known.contains(c as usize))
+            })
         };
         if groups.iter().filter(|g| valuable(g)).count() > 1 {
             return Verdict::WallsIn;
@@ -99,7 +103,10 @@ pub fn check_drop(view: &View<'_>, d: CellId) -> Verdict {
     }
     let reach = nav::reachable_from_loading(arena, known, d);
     let me = std::iter::once(&view.at);
-    if me.chain(view.bots_seen).any(|&b| b == d || !reach.contains(b as usize)) {
+    if me
+        .chain(view.bots_seen)
+        .any(|&b| b == d || !reach.contains(b as usize))
+    {
         return Verdict::WallsIn;
     }
     let orphans: Vec<CellId> = arena
@@ -108,7 +115,11 @@ pub fn check_drop(view: &View<'_>, d: CellId) -> Verdict {
         .copied()
         .filter(|&c| c != d && !known.contains(c as usize) && !reach.contains(c as usize))
         .collect();
-    if orphans.is_empty() { Verdict::Ok } else { Verdict::Orphans(orphans) }
+    if orphans.is_empty() {
+        Verdict::Ok
+    } else {
+        Verdict::Orphans(orphans)
+    }
 }
 
 impl Controller for Paper {
@@ -119,7 +130,10 @@ impl Controller for Paper {
     }
 
     fn init(&self, _arena: &Arena, id: BotId, _start: CellId, seed: u64) -> PaperMemory {
-        PaperMemory { rng: SplitMix64(Rng::derive(seed, 0x1000 + u64::from(id))), ..PaperMemory::default() }
+        PaperMemory {
+            rng: SplitMix64(Rng::derive(seed, 0x1000 + u64::from(id))),
+            ..PaperMemory::default()
+        }
     }
 
     fn decide(&self, view: &View<'_>, mem: &mut PaperMemory) -> Decision {
@@ -130,7 +144,10 @@ impl Controller for Paper {
         } else if mem.hold > 0 {
             mem.hold -= 1;
             mem.last = Some(Action::Wait);
-            return Decision { action: Action::Wait, replans };
+            return Decision {
+                action: Action::Wait,
+                replans,
+            };
         } else if let Some(step) = give_way(view, mem) {
             step
         } else if mem.path_goal == Goal::Aside {
@@ -176,7 +193,10 @@ fn give_way(view: &View<'_>, mem: &mut PaperMemory) -> Option<Action> {
     if mem.rng.below(2) == 0 {
         return None;
     }
-    let free: Vec<CellId> = arena.n4(view.at).filter(|&n| view.passable(n) && !view.sees_bot_at(n)).collect();
+    let free: Vec<CellId> = arena
+        .n4(view.at)
+        .filter(|&n| view.passable(n) && !view.sees_bot_at(n))
+        .collect();
     if free.is_empty() {
         return None;
     }
@@ -216,13 +236,22 @@ fn deliver(view: &View<'_>, mem: &mut PaperMemory, replans: &mut u32) -> Action 
     // cost of one activation.
     for _ in 0..8 {
         // Rule 2: a planned cell that is now known to hold a block is replaced.
-        if mem.drop_at.is_some_and(|d| view.known_blocks.contains(d as usize)) {
+        if mem
+            .drop_at
+            .is_some_and(|d| view.known_blocks.contains(d as usize))
+        {
             mem.drop_at = None;
         }
         let d = match mem.drop_at {
             Some(d) => d,
             None => {
-                let next = placement::next_position(arena, view.known_blocks, view.at, &mem.remembered, &mem.excluded);
+                let next = placement::next_position(
+                    arena,
+                    view.known_blocks,
+                    view.at,
+                    &mem.remembered,
+                    &mem.excluded,
+                );
                 match next {
                     Some(d) => {
                         mem.drop_at = Some(d);
@@ -249,10 +278,11 @@ fn deliver(view: &View<'_>, mem: &mut PaperMemory, replans: &mut u32) -> Action 
             Verdict::WallsIn => reject(mem, d),
             Verdict::Orphans(cells) => {
                 // Rule 4: drop into the cell that would be cut off, if the bot can.
-                let fill = cells
-                    .iter()
-                    .copied()
-                    .find(|&u| arena.adjacent(view.at, u) && !view.sees_bot_at(u) && check_drop(view, u) == Verdict::Ok);
+                let fill = cells.iter().copied().find(|&u| {
+                    arena.adjacent(view.at, u)
+                        && !view.sees_bot_at(u)
+                        && check_drop(view, u) == Verdict::Ok
+                });
                 match fill {
                     Some(u) => return Action::Drop(u),
                     None => reject(mem, d),
@@ -280,7 +310,13 @@ fn step_aside(view: &View<'_>, mem: &mut PaperMemory) -> Option<Action> {
     if out_of_the_way(arena, at) {
         return None;
     }
-    let p = nav::path_to(arena, view.known_blocks, at, |c| out_of_the_way(arena, c), |c| view.sees_bot_at(c))?;
+    let p = nav::path_to(
+        arena,
+        view.known_blocks,
+        at,
+        |c| out_of_the_way(arena, c),
+        |c| view.sees_bot_at(c),
+    )?;
     let next = *p.last()?;
     mem.path = p;
     mem.path_goal = Goal::Aside;
@@ -298,7 +334,10 @@ fn navigate(view: &View<'_>, mem: &mut PaperMemory, goal: Goal, replans: &mut u3
         Goal::None => false,
     };
     let usable = mem.path_goal == goal
-        && mem.path.last().is_some_and(|&n| arena.adjacent(at, n) && view.passable(n));
+        && mem
+            .path
+            .last()
+            .is_some_and(|&n| arena.adjacent(at, n) && view.passable(n));
     if !usable {
         if mem.path_goal == goal {
             *replans += 1;
@@ -315,7 +354,9 @@ fn navigate(view: &View<'_>, mem: &mut PaperMemory, goal: Goal, replans: &mut u3
     let mut next = *mem.path.last().expect("non-empty path");
     if view.sees_bot_at(next) {
         *replans += 1;
-        match nav::path_to(arena, view.known_blocks, at, reached, |c| view.sees_bot_at(c)) {
+        match nav::path_to(arena, view.known_blocks, at, reached, |c| {
+            view.sees_bot_at(c)
+        }) {
             Some(p) if !p.is_empty() => {
                 mem.path = p;
                 next = *mem.path.last().expect("non-empty path");

@@ -41,7 +41,10 @@ pub fn block_neighbours(arena: &Arena, known: &FixedBitSet, c: CellId) -> u32 {
 
 /// Step 2: after a drop at `d`, the empty target cells among its N4 neighbours.
 pub fn remember_after_drop(arena: &Arena, known: &FixedBitSet, d: CellId) -> Vec<CellId> {
-    arena.n4(d).filter(|&n| arena.is_target(n) && !known.contains(n as usize)).collect()
+    arena
+        .n4(d)
+        .filter(|&n| arena.is_target(n) && !known.contains(n as usize))
+        .collect()
 }
 
 /// Step 3: empty target cells (on the map) with at least one N4 neighbour holding a block,
@@ -51,26 +54,45 @@ pub fn candidates(arena: &Arena, known: &FixedBitSet, excluded: &[CellId]) -> Ve
         .targets()
         .iter()
         .copied()
-        .filter(|&c| !known.contains(c as usize) && !excluded.contains(&c) && block_neighbours(arena, known, c) > 0)
+        .filter(|&c| {
+            !known.contains(c as usize)
+                && !excluded.contains(&c)
+                && block_neighbours(arena, known, c) > 0
+        })
         .collect()
 }
 
 /// Step 4: keep the remembered candidates if there are any, else all.
 pub fn prefer_remembered(cands: Vec<CellId>, remembered: &[CellId]) -> Vec<CellId> {
-    let kept: Vec<CellId> = cands.iter().copied().filter(|c| remembered.contains(c)).collect();
+    let kept: Vec<CellId> = cands
+        .iter()
+        .copied()
+        .filter(|c| remembered.contains(c))
+        .collect();
     if kept.is_empty() { cands } else { kept }
 }
 
 /// Step 5: keep the candidates with the most block neighbours.
 pub fn best_scored(arena: &Arena, known: &FixedBitSet, cands: Vec<CellId>) -> Vec<CellId> {
-    let best = cands.iter().map(|&c| block_neighbours(arena, known, c)).max().unwrap_or(0);
-    cands.into_iter().filter(|&c| block_neighbours(arena, known, c) == best).collect()
+    let best = cands
+        .iter()
+        .map(|&c| block_neighbours(arena, known, c))
+        .max()
+        .unwrap_or(0);
+    cands
+        .into_iter()
+        .filter(|&c| block_neighbours(arena, known, c) == best)
+        .collect()
 }
 
 /// Step 6: the closest by path length on the map, ties by y then x. Unreachable candidates
 /// are never chosen: a bot can only drop where it can get to.
 pub fn closest(dist: &[u32], cands: &[CellId]) -> Option<CellId> {
-    cands.iter().copied().filter(|&c| dist[c as usize] != u32::MAX).min_by_key(|&c| (dist[c as usize], c))
+    cands
+        .iter()
+        .copied()
+        .filter(|&c| dist[c as usize] != u32::MAX)
+        .min_by_key(|&c| (dist[c as usize], c))
 }
 
 /// The paper's placement with the project's extension for holes and several pieces: when
@@ -110,12 +132,19 @@ pub fn next_position(
 }
 
 /// The extension's new-piece rule.
-pub fn new_piece(arena: &Arena, known: &FixedBitSet, dist: &[u32], excluded: &[CellId]) -> Option<CellId> {
+pub fn new_piece(
+    arena: &Arena,
+    known: &FixedBitSet,
+    dist: &[u32],
+    excluded: &[CellId],
+) -> Option<CellId> {
     let empty: Vec<CellId> = arena
         .targets()
         .iter()
         .copied()
-        .filter(|&c| !known.contains(c as usize) && !excluded.contains(&c) && dist[c as usize] != u32::MAX)
+        .filter(|&c| {
+            !known.contains(c as usize) && !excluded.contains(&c) && dist[c as usize] != u32::MAX
+        })
         .collect();
     centroid_cell(arena, &empty)
 }
@@ -152,24 +181,36 @@ mod tests {
     #[test]
     fn step1_centroid_cell_when_no_block_is_known() {
         let (a, k) = world(&["F.......", ".###....", ".###....", ".###....", "........"]);
-        assert_eq!(next_position(&a, &k, at(&a, 7, 4), &[], &[]), Some(at(&a, 2, 2)));
+        assert_eq!(
+            next_position(&a, &k, at(&a, 7, 4), &[], &[]),
+            Some(at(&a, 2, 2))
+        );
         // An even-sized shape: the mean falls between cells, ties go to smallest y then x.
         let (a, k) = world(&["F.....", ".##...", ".##...", "......"]);
-        assert_eq!(next_position(&a, &k, at(&a, 5, 3), &[], &[]), Some(at(&a, 1, 1)));
+        assert_eq!(
+            next_position(&a, &k, at(&a, 5, 3), &[], &[]),
+            Some(at(&a, 1, 1))
+        );
     }
 
     #[test]
     fn step2_remembers_empty_target_neighbours_of_the_drop() {
         let (a, k) = world(&["F....", ".###.", ".#o#.", ".###.", "....."]);
         let r = remember_after_drop(&a, &k, at(&a, 2, 2));
-        assert_eq!(r, vec![at(&a, 2, 1), at(&a, 3, 2), at(&a, 2, 3), at(&a, 1, 2)]);
+        assert_eq!(
+            r,
+            vec![at(&a, 2, 1), at(&a, 3, 2), at(&a, 2, 3), at(&a, 1, 2)]
+        );
     }
 
     #[test]
     fn step3_candidates_touch_a_block() {
         let (a, k) = world(&["F.....", ".####.", ".#o##.", ".####.", "......"]);
         let c = candidates(&a, &k, &[]);
-        assert_eq!(c, vec![at(&a, 2, 1), at(&a, 1, 2), at(&a, 3, 2), at(&a, 2, 3)]);
+        assert_eq!(
+            c,
+            vec![at(&a, 2, 1), at(&a, 1, 2), at(&a, 3, 2), at(&a, 2, 3)]
+        );
         assert_eq!(candidates(&a, &k, &[at(&a, 2, 1)]).len(), 3);
     }
 
@@ -178,9 +219,15 @@ mod tests {
         // (1,1) has two block neighbours but is not remembered; (4,2) has one and is.
         let (a, k) = world(&["F......", ".#o....", ".o##o#.", "..##...", "......."]);
         let rem = vec![at(&a, 5, 2)];
-        assert_eq!(next_position(&a, &k, at(&a, 0, 4), &rem, &[]), Some(at(&a, 5, 2)));
+        assert_eq!(
+            next_position(&a, &k, at(&a, 0, 4), &rem, &[]),
+            Some(at(&a, 5, 2))
+        );
         // Without memory the best-scored cell wins.
-        assert_eq!(next_position(&a, &k, at(&a, 0, 4), &[], &[]), Some(at(&a, 1, 1)));
+        assert_eq!(
+            next_position(&a, &k, at(&a, 0, 4), &[], &[]),
+            Some(at(&a, 1, 1))
+        );
         // Remembered cells that are no longer candidates fall back to all.
         assert_eq!(prefer_remembered(vec![1, 2], &[9]), vec![1, 2]);
     }
@@ -188,7 +235,9 @@ mod tests {
     #[test]
     fn step5_u_trap_cell_with_three_block_neighbours_wins() {
         // Fig. 2: a U of blocks; the cell inside it has three block neighbours.
-        let (a, k) = world(&["F.......", ".######.", ".#o#o##.", ".#ooo##.", ".######.", "........"]);
+        let (a, k) = world(&[
+            "F.......", ".######.", ".#o#o##.", ".#ooo##.", ".######.", "........",
+        ]);
         let inside = at(&a, 3, 2);
         assert_eq!(block_neighbours(&a, &k, inside), 3);
         // A bot standing right next to another candidate still picks the trap cell.
@@ -199,21 +248,33 @@ mod tests {
     fn step6_closest_by_path_then_y_then_x() {
         let (a, k) = world(&["F.......", ".#####..", ".##o##..", ".#####..", "........"]);
         // All four candidates score 1; from the right the east one is closest.
-        assert_eq!(next_position(&a, &k, at(&a, 7, 2), &[], &[]), Some(at(&a, 4, 2)));
+        assert_eq!(
+            next_position(&a, &k, at(&a, 7, 2), &[], &[]),
+            Some(at(&a, 4, 2))
+        );
         // From the top-left corner north (3,1) and west (2,2) tie at 3 steps: y wins.
-        assert_eq!(next_position(&a, &k, at(&a, 1, 0), &[], &[]), Some(at(&a, 3, 1)));
+        assert_eq!(
+            next_position(&a, &k, at(&a, 1, 0), &[], &[]),
+            Some(at(&a, 3, 1))
+        );
         // Path length, not straight-line distance: a wall makes the nearer cell far.
         let (a, k) = world(&["F.X...", "#.X...", "o.X...", "..X...", "..X..#", ".....o"]);
         let (near, far) = (at(&a, 0, 1), at(&a, 5, 4));
         let from = at(&a, 3, 1);
         assert!(a.manhattan(from, near) < a.manhattan(from, far));
-        assert_eq!(closest(&nav::distances(&a, &k, from), &[near, far]), Some(far));
+        assert_eq!(
+            closest(&nav::distances(&a, &k, from), &[near, far]),
+            Some(far)
+        );
     }
 
     #[test]
     fn extension_starts_a_new_piece_when_no_candidate_remains() {
         let (a, k) = world(&["F.........", ".oo....##.", ".oo....##.", ".........."]);
-        assert_eq!(next_position(&a, &k, at(&a, 0, 3), &[], &[]), Some(at(&a, 7, 1)));
+        assert_eq!(
+            next_position(&a, &k, at(&a, 0, 3), &[], &[]),
+            Some(at(&a, 7, 1))
+        );
         // And returns None when the map is complete.
         let (a, k) = world(&["F...", ".oo.", "...."]);
         assert_eq!(next_position(&a, &k, at(&a, 0, 2), &[], &[]), None);

@@ -71,7 +71,10 @@ impl Bounds {
     /// for detours around other bots before calling the swarm's motion useless.
     pub fn derive(width: u32, height: u32) -> Self {
         let (w, h) = (u64::from(width), u64::from(height));
-        Bounds { deadlock_ticks: 2 * (w + h) + 64, livelock_ticks: 4 * w * h + 256 }
+        Bounds {
+            deadlock_ticks: 2 * (w + h) + 64,
+            livelock_ticks: 4 * w * h + 256,
+        }
     }
 }
 
@@ -120,9 +123,15 @@ impl Scenario {
     /// Loads a `.toml` scenario or a bare `.pbm` shape (which gets the default world).
     pub fn load(path: &Path) -> Result<Scenario, InputError> {
         let file = path.display().to_string();
-        let bytes = std::fs::read(path).map_err(|e| InputError::new(&file, format!("cannot read: {e}")))?;
-        let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-        let is_pbm = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("pbm"))
+        let bytes =
+            std::fs::read(path).map_err(|e| InputError::new(&file, format!("cannot read: {e}")))?;
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let is_pbm = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("pbm"))
             || bytes.starts_with(b"P1")
             || bytes.starts_with(b"P4");
         if is_pbm {
@@ -134,25 +143,47 @@ impl Scenario {
         let text = String::from_utf8(bytes).map_err(|e| {
             let off = e.utf8_error().valid_up_to();
             let s = String::from_utf8_lossy(e.as_bytes()).into_owned();
-            InputError::at_offset(&file, &s, off, "not UTF-8 text (a TOML scenario or a PBM bitmap was expected)")
+            InputError::at_offset(
+                &file,
+                &s,
+                off,
+                "not UTF-8 text (a TOML scenario or a PBM bitmap was expected)",
+            )
         })?;
         let dir = path.parent().unwrap_or(Path::new("."));
         Self::from_toml(&file, &text, dir, stem)
     }
 
     /// Parses TOML text; `file` names it in errors, `dir` resolves a `pbm` shape path.
-    pub fn from_toml(file: &str, text: &str, dir: &Path, default_name: String) -> Result<Scenario, InputError> {
+    pub fn from_toml(
+        file: &str,
+        text: &str,
+        dir: &Path,
+        default_name: String,
+    ) -> Result<Scenario, InputError> {
         let raw: RawScenario = toml::from_str(text).map_err(|e| match e.span() {
             Some(span) => InputError::at_offset(file, text, span.start, e.message()),
             None => InputError::new(file, e.message()),
         })?;
-        let err_at = |span: std::ops::Range<usize>, msg: String| InputError::at_offset(file, text, span.start, msg);
-        let shape = raw.shape.as_ref().ok_or_else(|| InputError::new(file, "missing the [shape] table"))?;
+        let err_at = |span: std::ops::Range<usize>, msg: String| {
+            InputError::at_offset(file, text, span.start, msg)
+        };
+        let shape = raw
+            .shape
+            .as_ref()
+            .ok_or_else(|| InputError::new(file, "missing the [shape] table"))?;
         let shape_span = shape.span();
         let shape = shape.get_ref();
-        let kinds = [shape.map.is_some(), shape.pbm.is_some(), shape.polygon.is_some()];
+        let kinds = [
+            shape.map.is_some(),
+            shape.pbm.is_some(),
+            shape.polygon.is_some(),
+        ];
         if kinds.iter().filter(|&&k| k).count() != 1 {
-            return Err(err_at(shape_span, "[shape] needs exactly one of `map`, `pbm`, `polygon`".into()));
+            return Err(err_at(
+                shape_span,
+                "[shape] needs exactly one of `map`, `pbm`, `polygon`".into(),
+            ));
         }
         if shape.fill.is_some() && shape.polygon.is_none() {
             let f = shape.fill.as_ref().map(|f| f.span()).unwrap_or(shape_span);
@@ -169,26 +200,48 @@ impl Scenario {
             Layer::from_bitmap(&bm)
         } else {
             let poly = shape.polygon.as_ref().expect("checked above");
-            let fill = match shape.fill.as_ref().map(|f| (f.get_ref().as_str(), f.span())) {
+            let fill = match shape
+                .fill
+                .as_ref()
+                .map(|f| (f.get_ref().as_str(), f.span()))
+            {
                 None | Some(("nonzero", _)) => Fill::NonZero,
                 Some(("evenodd", _)) => Fill::EvenOdd,
                 Some((other, span)) => {
-                    return Err(err_at(span, format!("unknown fill rule {other:?}: expected \"nonzero\" or \"evenodd\"")));
+                    return Err(err_at(
+                        span,
+                        format!("unknown fill rule {other:?}: expected \"nonzero\" or \"evenodd\""),
+                    ));
                 }
             };
             let verts: Vec<(i64, i64)> = poly.get_ref().iter().map(|v| (v[0], v[1])).collect();
             if verts.len() < 3 {
-                return Err(err_at(poly.span(), "a polygon needs at least 3 vertices".into()));
+                return Err(err_at(
+                    poly.span(),
+                    "a polygon needs at least 3 vertices".into(),
+                ));
             }
-            if verts.iter().any(|v| v.0.abs() > polygon::MAX_COORD || v.1.abs() > polygon::MAX_COORD) {
-                return Err(err_at(poly.span(), format!("polygon coordinates must lie within ±{}", polygon::MAX_COORD)));
+            if verts
+                .iter()
+                .any(|v| v.0.abs() > polygon::MAX_COORD || v.1.abs() > polygon::MAX_COORD)
+            {
+                return Err(err_at(
+                    poly.span(),
+                    format!(
+                        "polygon coordinates must lie within ±{}",
+                        polygon::MAX_COORD
+                    ),
+                ));
             }
             let xs = verts.iter().map(|v| v.0);
             let ys = verts.iter().map(|v| v.1);
             let area = (xs.clone().max().unwrap_or(0) - xs.min().unwrap_or(0)) as u64
                 * (ys.clone().max().unwrap_or(0) - ys.min().unwrap_or(0)) as u64;
             if area > MAX_CELLS {
-                return Err(err_at(poly.span(), format!("polygon bounding box exceeds {MAX_CELLS} cells")));
+                return Err(err_at(
+                    poly.span(),
+                    format!("polygon bounding box exceeds {MAX_CELLS} cells"),
+                ));
             }
             Layer::from_cells(polygon::rasterize(&verts, fill))
         };
@@ -202,7 +255,10 @@ impl Scenario {
 
 fn pbm_error(file: &str, bytes: &[u8], e: pbm::PbmError) -> InputError {
     // Header and plain data are text; a raw data offset is reported as a byte offset.
-    let text_end = bytes.iter().position(|b| !(b.is_ascii_graphic() || b.is_ascii_whitespace())).unwrap_or(bytes.len());
+    let text_end = bytes
+        .iter()
+        .position(|b| !(b.is_ascii_graphic() || b.is_ascii_whitespace()))
+        .unwrap_or(bytes.len());
     if e.offset <= text_end {
         let text = String::from_utf8_lossy(&bytes[..text_end]);
         let (l, c) = line_col(&text, e.offset);
@@ -263,7 +319,15 @@ impl Layer {
                 }
             }
         }
-        Layer { width: bm.width, height: bm.height, targets, factories: vec![], obstacles: vec![], starts: vec![], is_map: false }
+        Layer {
+            width: bm.width,
+            height: bm.height,
+            targets,
+            factories: vec![],
+            obstacles: vec![],
+            starts: vec![],
+            is_map: false,
+        }
     }
 
     fn from_cells(cells: Vec<(i64, i64)>) -> Layer {
@@ -271,7 +335,10 @@ impl Layer {
         let y0 = cells.iter().map(|c| c.1).min().unwrap_or(0);
         let x1 = cells.iter().map(|c| c.0).max().unwrap_or(-1);
         let y1 = cells.iter().map(|c| c.1).max().unwrap_or(-1);
-        let targets = cells.iter().map(|&(x, y)| ((x - x0) as u32, (y - y0) as u32)).collect();
+        let targets = cells
+            .iter()
+            .map(|&(x, y)| ((x - x0) as u32, (y - y0) as u32))
+            .collect();
         Layer {
             width: (x1 - x0 + 1).max(0) as u32,
             height: (y1 - y0 + 1).max(0) as u32,
@@ -303,16 +370,43 @@ impl Layer {
             content_start += 1; // a one-line "..." string
         }
         let (line0, col0) = line_col(text, content_start);
-        let rows: Vec<&str> = map.get_ref().lines().map(|l| l.trim_end()).filter(|l| !l.is_empty()).collect();
-        let first_row = map.get_ref().lines().position(|l| !l.trim_end().is_empty()).unwrap_or(0);
+        let rows: Vec<&str> = map
+            .get_ref()
+            .lines()
+            .map(|l| l.trim_end())
+            .filter(|l| !l.is_empty())
+            .collect();
+        let first_row = map
+            .get_ref()
+            .lines()
+            .position(|l| !l.trim_end().is_empty())
+            .unwrap_or(0);
         let width = rows.iter().map(|r| r.chars().count()).max().unwrap_or(0) as u32;
-        let mut layer = Layer { width, height: rows.len() as u32, targets: vec![], factories: vec![], obstacles: vec![], starts: vec![], is_map: true };
+        let mut layer = Layer {
+            width,
+            height: rows.len() as u32,
+            targets: vec![],
+            factories: vec![],
+            obstacles: vec![],
+            starts: vec![],
+            is_map: true,
+        };
         for (y, row) in rows.iter().enumerate() {
             let n = row.chars().count() as u32;
             let line = line0 + first_row + y;
             let col_base = if first_row + y == 0 { col0 } else { 1 };
             if n != width {
-                return Err(InputError::at(file, line, col_base + n as usize, format!("map row {} has {} cells, the widest has {}", y + 1, n, width)));
+                return Err(InputError::at(
+                    file,
+                    line,
+                    col_base + n as usize,
+                    format!(
+                        "map row {} has {} cells, the widest has {}",
+                        y + 1,
+                        n,
+                        width
+                    ),
+                ));
             }
             for (x, ch) in row.chars().enumerate() {
                 let xy = (x as u32, y as u32);
@@ -327,7 +421,9 @@ impl Layer {
                             file,
                             line,
                             col_base + x,
-                            format!("unknown map character {other:?}: expected '#' target, 'F' factory, 'X' obstacle, 'B' bot or '.' free"),
+                            format!(
+                                "unknown map character {other:?}: expected '#' target, 'F' factory, 'X' obstacle, 'B' bot or '.' free"
+                            ),
                         ));
                     }
                 }
@@ -339,31 +435,63 @@ impl Layer {
 
 type Span = Option<std::ops::Range<usize>>;
 
-fn positive(v: &Option<Spanned<i64>>, what: &str, min: i64, max: i64) -> Result<Option<i64>, (Span, String)> {
+fn positive(
+    v: &Option<Spanned<i64>>,
+    what: &str,
+    min: i64,
+    max: i64,
+) -> Result<Option<i64>, (Span, String)> {
     match v {
         None => Ok(None),
-        Some(s) if *s.get_ref() < min => Err((Some(s.span()), format!("{what} must be at least {min}, got {}", s.get_ref()))),
-        Some(s) if *s.get_ref() > max => Err((Some(s.span()), format!("{what} must be at most {max}, got {}", s.get_ref()))),
+        Some(s) if *s.get_ref() < min => Err((
+            Some(s.span()),
+            format!("{what} must be at least {min}, got {}", s.get_ref()),
+        )),
+        Some(s) if *s.get_ref() > max => Err((
+            Some(s.span()),
+            format!("{what} must be at most {max}, got {}", s.get_ref()),
+        )),
         Some(s) => Ok(Some(*s.get_ref())),
     }
 }
 
-fn build(file: &str, _text: Option<&str>, name: String, raw: RawScenario, layer: Layer) -> Result<Scenario, (Span, String)> {
+fn build(
+    file: &str,
+    _text: Option<&str>,
+    name: String,
+    raw: RawScenario,
+    layer: Layer,
+) -> Result<Scenario, (Span, String)> {
     let _ = file;
     if layer.targets.is_empty() {
         let span = raw.shape.as_ref().map(|s| s.span());
         return Err((span, "the shape has no target cells".into()));
     }
-    let margin_default = if layer.is_map { 0 } else { i64::from(DEFAULT_MARGIN) };
+    let margin_default = if layer.is_map {
+        0
+    } else {
+        i64::from(DEFAULT_MARGIN)
+    };
     let margin = positive(&raw.margin, "margin", 0, 1 << 16)?.unwrap_or(margin_default) as u32;
-    let width = positive(&raw.width, "width", 1, 1 << 16)?.map_or(layer.width + 2 * margin, |w| w as u32);
-    let height = positive(&raw.height, "height", 1, 1 << 16)?.map_or(layer.height + 2 * margin, |h| h as u32);
+    let width =
+        positive(&raw.width, "width", 1, 1 << 16)?.map_or(layer.width + 2 * margin, |w| w as u32);
+    let height = positive(&raw.height, "height", 1, 1 << 16)?
+        .map_or(layer.height + 2 * margin, |h| h as u32);
     if u64::from(width) * u64::from(height) > MAX_CELLS {
-        return Err((None, format!("grid {width}x{height} is larger than {MAX_CELLS} cells")));
+        return Err((
+            None,
+            format!("grid {width}x{height} is larger than {MAX_CELLS} cells"),
+        ));
     }
     if layer.width + margin > width || layer.height + margin > height {
         let span = raw.width.as_ref().or(raw.height.as_ref()).map(|s| s.span());
-        return Err((span, format!("the shape ({}x{} at margin {margin}) is off the {width}x{height} grid", layer.width, layer.height)));
+        return Err((
+            span,
+            format!(
+                "the shape ({}x{} at margin {margin}) is off the {width}x{height} grid",
+                layer.width, layer.height
+            ),
+        ));
     }
     let n = (width * height) as usize;
     let mut terrain = vec![Terrain::Free; n];
@@ -374,15 +502,25 @@ fn build(file: &str, _text: Option<&str>, name: String, raw: RawScenario, layer:
     for &(x, y) in &layer.obstacles {
         terrain[at(x, y)] = Terrain::Obstacle;
     }
-    let in_grid = |p: &Xy| p[0] >= 0 && p[1] >= 0 && p[0] < i64::from(width) && p[1] < i64::from(height);
+    let in_grid =
+        |p: &Xy| p[0] >= 0 && p[1] >= 0 && p[0] < i64::from(width) && p[1] < i64::from(height);
     let cell = |p: &Xy| (p[1] as u32 * width + p[0] as u32) as usize;
     if let Some(obs) = &raw.obstacles {
         for p in obs.get_ref() {
             if !in_grid(p) {
-                return Err((Some(obs.span()), format!("obstacle ({},{}) is off the {width}x{height} grid", p[0], p[1])));
+                return Err((
+                    Some(obs.span()),
+                    format!(
+                        "obstacle ({},{}) is off the {width}x{height} grid",
+                        p[0], p[1]
+                    ),
+                ));
             }
             if terrain[cell(p)] == Terrain::Target {
-                return Err((Some(obs.span()), format!("obstacle ({},{}) is on the target", p[0], p[1])));
+                return Err((
+                    Some(obs.span()),
+                    format!("obstacle ({},{}) is on the target", p[0], p[1]),
+                ));
             }
             terrain[cell(p)] = Terrain::Obstacle;
         }
@@ -391,12 +529,21 @@ fn build(file: &str, _text: Option<&str>, name: String, raw: RawScenario, layer:
         let mut v = Vec::new();
         for p in fs.get_ref() {
             if !in_grid(p) {
-                return Err((Some(fs.span()), format!("factory ({},{}) is off the {width}x{height} grid", p[0], p[1])));
+                return Err((
+                    Some(fs.span()),
+                    format!(
+                        "factory ({},{}) is off the {width}x{height} grid",
+                        p[0], p[1]
+                    ),
+                ));
             }
             v.push(cell(p));
         }
         if v.is_empty() {
-            return Err((Some(fs.span()), "a scenario needs at least one factory".into()));
+            return Err((
+                Some(fs.span()),
+                "a scenario needs at least one factory".into(),
+            ));
         }
         v.extend(layer.factories.iter().map(|&(x, y)| at(x, y)));
         v
@@ -423,10 +570,20 @@ fn build(file: &str, _text: Option<&str>, name: String, raw: RawScenario, layer:
     let radius = positive(&raw.radius, "radius", 1, 1 << 12)?.map_or(DEFAULT_RADIUS, |r| r as u32);
     let mut given: Vec<CellId> = Vec::new();
     let sspan = raw.starts.as_ref().map(|s| s.span());
-    let explicit = raw.starts.as_ref().map(|s| s.get_ref().clone()).unwrap_or_default();
+    let explicit = raw
+        .starts
+        .as_ref()
+        .map(|s| s.get_ref().clone())
+        .unwrap_or_default();
     for p in &explicit {
         if !in_grid(p) {
-            return Err((sspan, format!("bot start ({},{}) is off the {width}x{height} grid", p[0], p[1])));
+            return Err((
+                sspan,
+                format!(
+                    "bot start ({},{}) is off the {width}x{height} grid",
+                    p[0], p[1]
+                ),
+            ));
         }
         given.push(cell(p) as CellId);
     }
@@ -441,14 +598,21 @@ fn build(file: &str, _text: Option<&str>, name: String, raw: RawScenario, layer:
         }
     }
     let bots = match positive(&raw.bots, "bots", 0, 1 << 16)? {
-        Some(0) => return Err((raw.bots.as_ref().map(|s| s.span()), "bots must be at least 1".into())),
+        Some(0) => {
+            return Err((
+                raw.bots.as_ref().map(|s| s.span()),
+                "bots must be at least 1".into(),
+            ));
+        }
         Some(b) => b as u32,
         None if !given.is_empty() => given.len() as u32,
         None => DEFAULT_BOTS,
     };
     given.truncate(bots as usize);
-    let starts = default_starts(&arena, &given, bots).map_err(|m| (raw.bots.as_ref().map(|s| s.span()), m))?;
-    let max_ticks = positive(&raw.max_ticks, "max_ticks", 1, i64::MAX)?.map_or_else(|| Scenario::default_max_ticks(&arena), |t| t as u64);
+    let starts = default_starts(&arena, &given, bots)
+        .map_err(|m| (raw.bots.as_ref().map(|s| s.span()), m))?;
+    let max_ticks = positive(&raw.max_ticks, "max_ticks", 1, i64::MAX)?
+        .map_or_else(|| Scenario::default_max_ticks(&arena), |t| t as u64);
     let mut bounds = Bounds::derive(width, height);
     if let Some(d) = positive(&raw.deadlock_ticks, "deadlock_ticks", 1, i64::MAX)? {
         bounds.deadlock_ticks = d as u64;
@@ -457,7 +621,14 @@ fn build(file: &str, _text: Option<&str>, name: String, raw: RawScenario, layer:
         bounds.livelock_ticks = l as u64;
     }
     let starts = starts.into_iter().map(|c| arena.pos(c)).collect();
-    Ok(Scenario { name, arena, starts, radius, max_ticks, bounds })
+    Ok(Scenario {
+        name,
+        arena,
+        starts,
+        radius,
+        max_ticks,
+        bounds,
+    })
 }
 
 /// Completes `given` to `n` bot starts. New bots go round the factories in order (bot `i`
@@ -475,7 +646,9 @@ pub fn default_starts(arena: &Arena, given: &[CellId], n: u32) -> Result<Vec<Cel
         return Err("the scenario has no factory".into());
     }
     // For each factory, its candidate cells sorted by distance; consumed lazily.
-    let free: Vec<CellId> = (0..arena.len()).filter(|&c| arena.terrain(c) == Terrain::Free).collect();
+    let free: Vec<CellId> = (0..arena.len())
+        .filter(|&c| arena.terrain(c) == Terrain::Free)
+        .collect();
     let mut lists: Vec<Vec<CellId>> = Vec::new();
     let mut cursor = vec![0usize; facs.len()];
     let mut k = 0usize;
@@ -498,7 +671,10 @@ pub fn default_starts(arena: &Arena, given: &[CellId], n: u32) -> Result<Vec<Cel
                 out.push(c);
             }
             None => {
-                return Err(format!("no room for {n} bots: only {} free cells off the target", free.len()));
+                return Err(format!(
+                    "no room for {n} bots: only {} free cells off the target",
+                    free.len()
+                ));
             }
         }
     }

@@ -28,7 +28,10 @@ struct Cursor<'a> {
 
 impl Cursor<'_> {
     fn err<T>(&self, msg: impl Into<String>) -> Result<T, PbmError> {
-        Err(PbmError { offset: self.i, msg: msg.into() })
+        Err(PbmError {
+            offset: self.i,
+            msg: msg.into(),
+        })
     }
     /// Skips whitespace and `#` comments (to end of line).
     fn skip_ws(&mut self) {
@@ -81,10 +84,14 @@ pub fn parse(bytes: &[u8]) -> Result<Bitmap, PbmError> {
     let width = c.number("width")?;
     let height = c.number("height")?;
     if width == 0 || height == 0 {
-        return c.err(format!("bitmap is {width}x{height}; both sides must be at least 1"));
+        return c.err(format!(
+            "bitmap is {width}x{height}; both sides must be at least 1"
+        ));
     }
     if u64::from(width) * u64::from(height) > MAX_CELLS {
-        return c.err(format!("bitmap {width}x{height} is larger than {MAX_CELLS} cells"));
+        return c.err(format!(
+            "bitmap {width}x{height} is larger than {MAX_CELLS} cells"
+        ));
     }
     let n = (width as usize) * (height as usize);
     let mut bits = Vec::with_capacity(n);
@@ -100,7 +107,9 @@ pub fn parse(bytes: &[u8]) -> Result<Bitmap, PbmError> {
         let have = bytes.len() - c.i;
         if have < need {
             c.i = bytes.len();
-            return c.err(format!("raw data is {have} bytes, expected {need} for {width}x{height}"));
+            return c.err(format!(
+                "raw data is {have} bytes, expected {need} for {width}x{height}"
+            ));
         }
         for y in 0..height as usize {
             let row = &bytes[c.i + y * row_bytes..c.i + (y + 1) * row_bytes];
@@ -131,7 +140,11 @@ pub fn parse(bytes: &[u8]) -> Result<Bitmap, PbmError> {
             return c.err(format!("unexpected data after the {n} pixels"));
         }
     }
-    Ok(Bitmap { width, height, bits })
+    Ok(Bitmap {
+        width,
+        height,
+        bits,
+    })
 }
 
 #[cfg(test)]
@@ -150,7 +163,10 @@ mod tests {
 
     #[test]
     fn plain_pixels_need_no_separators() {
-        assert_eq!(parse(b"P1 2 2 1001").unwrap().bits, vec![true, false, false, true]);
+        assert_eq!(
+            parse(b"P1 2 2 1001").unwrap().bits,
+            vec![true, false, false, true]
+        );
     }
 
     #[test]
@@ -158,10 +174,25 @@ mod tests {
         let e = parse(b"P1\n2 2\n1 0\n1 2\n").unwrap_err();
         assert_eq!(e.offset, 13);
         assert!(e.msg.contains("expected pixel"), "{}", e.msg);
-        assert!(parse(b"P4\n8 2\n\x01").unwrap_err().msg.contains("expected 2"));
+        assert!(
+            parse(b"P4\n8 2\n\x01")
+                .unwrap_err()
+                .msg
+                .contains("expected 2")
+        );
         assert!(parse(b"P2\n").unwrap_err().msg.contains("magic"));
         assert!(parse(b"P1\n0 3\n").unwrap_err().msg.contains("at least 1"));
-        assert!(parse(b"P1\n99999 99999\n").unwrap_err().msg.contains("larger"));
-        assert!(parse(b"P1\n2 1\n1").unwrap_err().msg.contains("ends after 1 of 2"));
+        assert!(
+            parse(b"P1\n99999 99999\n")
+                .unwrap_err()
+                .msg
+                .contains("larger")
+        );
+        assert!(
+            parse(b"P1\n2 1\n1")
+                .unwrap_err()
+                .msg
+                .contains("ends after 1 of 2")
+        );
     }
 }

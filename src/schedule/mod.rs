@@ -29,6 +29,8 @@ pub fn by_name(name: &str, seed: u64) -> Result<Box<dyn Schedule>, String> {
     match name {
         "round-robin" => Ok(Box::new(RoundRobin)),
         "shuffle" => Ok(Box::new(Shuffle::new(seed))),
-        other => Err(format!("unknown schedule {other:?}: expected round-robin or shuffle")),
+        other => Err(format!(
+            "unknown schedule {other:?}: expected round-robin or shuffle"
+        )),
     }
 }

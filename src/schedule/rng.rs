@@ -70,7 +70,9 @@ impl Rng {
 /// A tiny generator for state that must live inside the run state (controller memories):
 /// one `u64`, so it is `Eq + Hash + serde` and cheap to clone. Its stream is SplitMix64's
 /// outputs, reduced to a range with the same multiply-and-reject method as [`Rng::below`].
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize,
+)]
 pub struct SplitMix64(pub u64);
 
 impl SplitMix64 {
@@ -105,8 +107,14 @@ mod tests {
         assert_eq!(v, PINNED_SHUFFLE);
     }
 
-    const PINNED: [u64; 6] = [0, 0, 0, 0, 0, 0];
-    const PINNED_SHUFFLE: [u32; 8] = [0, 0, 0, 0, 0, 0, 0, 0];
+    const PINNED: [u64; 6] = [191, 91, 968, 723, 28, 251];
+    const PINNED_SHUFFLE: [u32; 8] = [6, 1, 4, 2, 0, 7, 5, 3];
+
+    /// SplitMix64 from state 0 must give the reference implementation's first output.
+    #[test]
+    fn splitmix64_matches_the_reference() {
+        assert_eq!(SplitMix64(0).next_u64(), 0xE220_A839_7B1D_CDAF);
+    }
 
     #[test]
     fn below_is_in_range_and_covers_it() {

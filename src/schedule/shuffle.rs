@@ -12,7 +12,10 @@ pub struct Shuffle {
 
 impl Shuffle {
     pub fn new(seed: u64) -> Self {
-        Shuffle { seed, rng: Rng::new(Rng::derive(seed, 1)) }
+        Shuffle {
+            seed,
+            rng: Rng::new(Rng::derive(seed, 1)),
+        }
     }
 }
 

@@ -1,0 +1,268 @@
+//! The command line as a user meets it: exit codes, one-line errors, JSON output.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_swarmcheck"))
+}
+
+fn spec(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("specs")
+        .join(name)
+}
+
+fn write(dir: &tempfile::TempDir, name: &str, text: &[u8]) -> PathBuf {
+    let p = dir.path().join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().unwrap()
+}
+
+/// Asserts exit 2 with exactly one line on stderr that names `file` and contains `want`.
+fn assert_bad_input(out: &Output, file: &Path, want: &str) -> String {
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(2), "stderr: {err}");
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "one line expected: {err}"
+    );
+    assert!(
+        err.contains(&file.display().to_string()),
+        "does not name {}: {err}",
+        file.display()
+    );
+    assert!(err.contains(want), "{want:?} not in: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    err
+}
+
+const SHAPE: &str = "[shape]\npolygon = [[0,0],[4,0],[4,4],[0,4]]\n";
+
+#[test]
+fn malformed_toml_names_line_and_column() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(&d, "bad.toml", b"name = \"x\"\nbots = = 3\n");
+    let err = assert_bad_input(&run(&["run", f.to_str().unwrap()]), &f, "bad.toml:2:");
+    assert!(err.starts_with("error: "), "{err}");
+}
+
+#[test]
+fn unknown_key_is_rejected_with_its_place() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(&d, "typo.toml", format!("robots = 3\n{SHAPE}").as_bytes());
+    assert_bad_input(&run(&["run", f.to_str().unwrap()]), &f, "typo.toml:1:1:");
+}
+
+#[test]
+fn malformed_pbm_names_line_and_column() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(&d, "bad.pbm", b"P1\n3 2\n1 0 1\n0 7 0\n");
+    assert_bad_input(
+        &run(&["run", f.to_str().unwrap()]),
+        &f,
+        "bad.pbm:4:3: expected pixel 0 or 1",
+    );
+    let g = write(&d, "short.pbm", b"P4\n16 4\n\x01\x02");
+    assert_bad_input(&run(&["run", g.to_str().unwrap()]), &g, "expected 8");
+}
+
+#[test]
+fn pbm_shape_referenced_from_toml_names_the_bitmap() {
+    let d = tempfile::tempdir().unwrap();
+    let bm = write(&d, "s.pbm", b"P1\n2 2\n1 1\n1 x\n");
+    let _ = bm;
+    let f = write(&d, "s.toml", b"[shape]\npbm = \"s.pbm\"\n");
+    let out = run(&["run", f.to_str().unwrap()]);
+    assert_bad_input(&out, &d.path().join("s.pbm"), "s.pbm:4:3:");
+}
+
+#[test]
+fn shape_off_the_grid() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(
+        &d,
+        "off.toml",
+        format!("width = 6\nheight = 12\n{SHAPE}").as_bytes(),
+    );
+    assert_bad_input(&run(&["run", f.to_str().unwrap()]), &f, "off the 6x12 grid");
+}
+
+#[test]
+fn factory_on_the_target() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(
+        &d,
+        "fac.toml",
+        format!("factories = [[4, 4]]\n{SHAPE}").as_bytes(),
+    );
+    assert_bad_input(
+        &run(&["run", f.to_str().unwrap()]),
+        &f,
+        "fac.toml:1:13: factory (4,4) is on the target",
+    );
+}
+
+#[test]
+fn no_room_for_the_bots() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(
+        &d,
+        "room.toml",
+        b"bots = 3\n[shape]\nmap = \"\"\"\nF#\n#.\n\"\"\"\n",
+    );
+    assert_bad_input(
+        &run(&["run", f.to_str().unwrap()]),
+        &f,
+        "no room for 3 bots",
+    );
+    let sq = spec("square.toml");
+    assert_bad_input(
+        &run(&["run", sq.to_str().unwrap(), "--bots", "100000"]),
+        &sq,
+        "no room for 100000 bots",
+    );
+}
+
+#[test]
+fn zero_bots() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(&d, "zero.toml", format!("bots = 0\n{SHAPE}").as_bytes());
+    assert_bad_input(
+        &run(&["run", f.to_str().unwrap()]),
+        &f,
+        "zero.toml:1:8: bots must be at least 1",
+    );
+    let sq = spec("square.toml");
+    assert_bad_input(
+        &run(&["run", sq.to_str().unwrap(), "--bots", "0"]),
+        &sq,
+        "bots must be at least 1",
+    );
+}
+
+#[test]
+fn radius_zero() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(&d, "r.toml", format!("radius = 0\n{SHAPE}").as_bytes());
+    assert_bad_input(
+        &run(&["run", f.to_str().unwrap()]),
+        &f,
+        "r.toml:1:10: radius must be at least 1",
+    );
+    let sq = spec("square.toml");
+    assert_bad_input(
+        &run(&["run", sq.to_str().unwrap(), "--radius", "0"]),
+        &sq,
+        "radius must be at least 1",
+    );
+}
+
+#[test]
+fn missing_file_and_binary_garbage() {
+    let d = tempfile::tempdir().unwrap();
+    let missing = d.path().join("nope.toml");
+    assert_bad_input(
+        &run(&["run", missing.to_str().unwrap()]),
+        &missing,
+        "cannot read",
+    );
+    let f = write(&d, "junk.toml", &[0xff, 0xfe, 0x00, 0x41]);
+    assert_bad_input(&run(&["run", f.to_str().unwrap()]), &f, "not UTF-8");
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    let out = run(&[
+        "run",
+        spec("square.toml").to_str().unwrap(),
+        "--schedule",
+        "chaos",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let out = run(&["frobnicate"]);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn json_output_is_deterministic_and_complete() {
+    let p = spec("pentagram.toml");
+    let a = run(&["run", p.to_str().unwrap(), "--seed", "5", "--json"]);
+    let b = run(&["run", p.to_str().unwrap(), "--seed", "5", "--json"]);
+    assert_eq!(a.status.code(), Some(0));
+    assert_eq!(a.stdout, b.stdout, "same inputs must print the same bytes");
+    let v: serde_json::Value = serde_json::from_slice(&a.stdout).unwrap();
+    for k in [
+        "outcome", "ticks", "placed", "moves", "bumps", "loads", "replans", "bots",
+    ] {
+        assert!(v.get(k).is_some(), "missing key {k}");
+    }
+    assert_eq!(v["outcome"], "complete");
+    assert_eq!(v["bots"].as_array().unwrap().len(), 4);
+    let moves: u64 = v["bots"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|b| b["moves"].as_u64().unwrap())
+        .sum();
+    assert_eq!(moves, v["moves"].as_u64().unwrap());
+}
+
+#[test]
+fn render_draws_the_finished_shape() {
+    let out = run(&[
+        "run",
+        spec("square.toml").to_str().unwrap(),
+        "--render",
+        "ascii",
+    ]);
+    assert_eq!(out.status.code(), Some(0));
+    let text = String::from_utf8(out.stdout).unwrap();
+    let grid: Vec<&str> = text
+        .lines()
+        .filter(|l| !l.starts_with("legend") && !l.starts_with("tick"))
+        .collect();
+    assert_eq!(grid.len(), 20, "{text}");
+    let blocks: usize = grid.iter().map(|l| l.matches('#').count()).sum();
+    assert_eq!(blocks, 144, "{text}");
+    assert!(
+        grid.iter().all(|l| !l.contains('o')),
+        "no empty target cell should remain:\n{text}"
+    );
+}
+
+#[test]
+fn bare_pbm_gets_the_default_world() {
+    let out = run(&["run", spec("shapes/cross.pbm").to_str().unwrap(), "--json"]);
+    assert_eq!(out.status.code(), Some(0));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["targets"], 125);
+    assert_eq!(v["bot_count"], 4);
+}
+
+#[test]
+fn a_stuck_swarm_is_a_failure_exit_1() {
+    // The target is walled off by obstacles: nobody can ever drop. The bots still shuffle
+    // about (giving way to each other), so the run ends as a livelock.
+    let d = tempfile::tempdir().unwrap();
+    let f = write(
+        &d,
+        "walled.toml",
+        b"[shape]\nmap = \"\"\"\nF.......\n..XXX...\n..X#X...\n..XXX...\n........\n\"\"\"\n",
+    );
+    let out = run(&["run", f.to_str().unwrap(), "--json"]);
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["outcome"], "livelock");
+    assert_eq!(v["placed"], 0);
+}

@@ -1,0 +1,213 @@
+//! Whole runs of the `paper` controller: completion, physics, determinism.
+
+use std::collections::hash_map::DefaultHasher;
+use std::hash::{Hash, Hasher};
+use std::path::Path;
+use swarmcheck::engine::{Outcome, Sim, State};
+use swarmcheck::fault::FaultPlan;
+use swarmcheck::schedule::{RoundRobin, Schedule, Shuffle};
+use swarmcheck::{Paper, Scenario};
+
+fn spec(name: &str, bots: u32) -> Scenario {
+    let mut s = Scenario::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("specs")
+            .join(name),
+    )
+    .unwrap();
+    s.set_bots(bots).unwrap();
+    s
+}
+
+fn run(
+    s: &Scenario,
+    schedule: Box<dyn Schedule>,
+    seed: u64,
+) -> (
+    State<swarmcheck::controller::paper::PaperMemory>,
+    Vec<Vec<u32>>,
+) {
+    let mut sim = Sim::new(&Paper, s, schedule, FaultPlan::default(), seed);
+    let mut orders = Vec::new();
+    let mut events = Vec::new();
+    while sim.state.outcome.is_none() {
+        events.clear();
+        let o = sim.tick(&mut events).to_vec();
+        orders.push(o);
+    }
+    (sim.state, orders)
+}
+
+/// Every target cell holds exactly one block, no block is off the target, and blocks are
+/// conserved.
+fn assert_built(s: &Scenario, st: &State<swarmcheck::controller::paper::PaperMemory>, what: &str) {
+    assert_eq!(
+        st.outcome,
+        Some(Outcome::Complete),
+        "{what}: ended {:?} at tick {}",
+        st.outcome,
+        st.tick
+    );
+    let a = &s.arena;
+    for c in 0..a.len() {
+        assert_eq!(
+            st.world.has_block(c),
+            a.is_target(c),
+            "{what}: cell {} block/target mismatch",
+            a.pos(c)
+        );
+    }
+    assert_eq!(
+        st.world.placed() as usize,
+        a.targets().len(),
+        "{what}: one block per target cell"
+    );
+    assert_eq!(st.world.blocks().count_ones(..), a.targets().len());
+    assert_eq!(
+        st.loaded,
+        u64::from(st.world.placed()) + st.carried() + st.lost,
+        "{what}: conservation"
+    );
+}
+
+fn pentagram_completes(bots: u32) {
+    let s = spec("pentagram.toml", bots);
+    for seed in 0..20 {
+        let (st, _) = run(&s, Box::new(Shuffle::new(seed)), seed);
+        assert_built(&s, &st, &format!("pentagram, {bots} bots, seed {seed}"));
+    }
+}
+
+#[test]
+fn pentagram_completes_with_1_bot_over_20_seeds() {
+    pentagram_completes(1);
+}
+
+#[test]
+fn pentagram_completes_with_4_bots_over_20_seeds() {
+    pentagram_completes(4);
+}
+
+#[test]
+fn pentagram_completes_with_16_bots_over_20_seeds() {
+    pentagram_completes(16);
+}
+
+#[test]
+fn round_robin_builds_the_square() {
+    let s = spec("square.toml", 4);
+    let (st, _) = run(&s, Box::new(RoundRobin), 0);
+    assert_built(&s, &st, "square, round-robin");
+}
+
+fn hash_of<T: Hash>(v: &T) -> u64 {
+    let mut h = DefaultHasher::new();
+    v.hash(&mut h);
+    h.finish()
+}
+
+#[test]
+fn same_inputs_same_state_and_counters() {
+    let s = spec("pentagram.toml", 4);
+    let (a, oa) = run(&s, Box::new(Shuffle::new(7)), 7);
+    let (b, ob) = run(&s, Box::new(Shuffle::new(7)), 7);
+    assert_eq!(a, b, "final state values differ");
+    assert_eq!(hash_of(&a), hash_of(&b));
+    assert_eq!(a.totals(), b.totals());
+    assert_eq!(oa, ob, "activation orders differ");
+    // The state value round-trips through serde (bincode, the trace encoding) unchanged.
+    let bytes = bincode::serde::encode_to_vec(&a, bincode::config::standard()).unwrap();
+    let (back, _): (State<swarmcheck::controller::paper::PaperMemory>, usize) =
+        bincode::serde::decode_from_slice(&bytes, bincode::config::standard()).unwrap();
+    assert_eq!(a, back);
+}
+
+#[test]
+fn different_seeds_give_different_activation_orders() {
+    let s = spec("square.toml", 4);
+    let (_, oa) = run(&s, Box::new(Shuffle::new(1)), 1);
+    let (_, ob) = run(&s, Box::new(Shuffle::new(2)), 2);
+    let n = oa.len().min(ob.len()).min(50);
+    assert!(
+        oa[..n] != ob[..n],
+        "seeds 1 and 2 chose the same first {n} orders"
+    );
+}
+
+#[test]
+fn every_spec_loads_and_runs_to_an_outcome() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("specs");
+    let mut names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    names.sort();
+    for want in [
+        "pentagram",
+        "square",
+        "l-shape",
+        "u-trap",
+        "cross",
+        "ring",
+        "two-islands",
+        "corridor",
+    ] {
+        assert!(
+            names.iter().any(|p| p.file_stem().unwrap() == want),
+            "specs/{want}.toml is missing"
+        );
+    }
+    for p in names {
+        let s = Scenario::load(&p).unwrap_or_else(|e| panic!("{e}"));
+        assert!(!s.arena.targets().is_empty());
+        let (st, _) = run(&s, Box::new(Shuffle::new(0)), 0);
+        assert!(st.outcome.is_some());
+        assert_eq!(
+            st.loaded,
+            u64::from(st.world.placed()) + st.carried() + st.lost,
+            "{}: conservation",
+            s.name
+        );
+    }
+}
+
+#[test]
+fn faults_take_effect() {
+    let s = spec("square.toml", 4);
+    let plan = FaultPlan::new(vec![
+        "remove@30:0".parse().unwrap(),
+        "crash@40:1".parse().unwrap(),
+        "pause=20@10:2".parse().unwrap(),
+    ]);
+    let mut sim = Sim::new(&Paper, &s, Box::new(Shuffle::new(3)), plan, 3);
+    let mut events = Vec::new();
+    let mut pos_at_40 = None;
+    while sim.state.outcome.is_none() {
+        events.clear();
+        sim.tick(&mut events);
+        if sim.state.tick == 41 {
+            pos_at_40 = Some(sim.state.bots[1].at);
+        }
+        if sim.state.tick == 30 {
+            // Paused for ticks 10..30: ten activations only.
+            assert_eq!(sim.state.bots[2].stats.activations, 10);
+        }
+        if sim.state.tick == 31 {
+            assert_eq!(sim.state.bots[2].stats.activations, 11);
+        }
+    }
+    let st = &sim.state;
+    assert_eq!(st.bots[0].status, swarmcheck::engine::Status::Removed);
+    assert_eq!(st.bots[1].status, swarmcheck::engine::Status::Crashed);
+    assert_eq!(
+        Some(st.bots[1].at),
+        pos_at_40,
+        "a crashed bot stays where it is"
+    );
+    assert_eq!(st.bots[0].stats.activations, 30);
+    assert_eq!(
+        st.loaded,
+        u64::from(st.world.placed()) + st.carried() + st.lost
+    );
+}
