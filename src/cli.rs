@@ -2,7 +2,7 @@
 //! prints. Exit status per SPEC §9: 0 as expected, 1 a check found a failure, 2 bad input.
 
 use crate::controller::{Controller, Paper};
-use crate::engine::{Outcome, Sim, State, Status};
+use crate::engine::{Outcome, Sim, State};
 use crate::error::InputError;
 use crate::fault::{FaultEvent, FaultPlan};
 use crate::render;
@@ -314,6 +314,5 @@ pub fn summary_json<M>(
         Outcome::Deadlock { bots, .. } => v["offending_bots"] = json!(bots),
         _ => {}
     }
-    let _ = Status::Active;
     v
 }

@@ -137,7 +137,7 @@ impl Scenario {
         if is_pbm {
             let bm = pbm::parse(&bytes).map_err(|e| pbm_error(&file, &bytes, e))?;
             let layer = Layer::from_bitmap(&bm);
-            return build(&file, None, stem, RawScenario::default(), layer)
+            return build(stem, RawScenario::default(), layer)
                 .map_err(|(_, msg)| InputError::new(&file, msg));
         }
         let text = String::from_utf8(bytes).map_err(|e| {
@@ -246,7 +246,7 @@ impl Scenario {
             Layer::from_cells(polygon::rasterize(&verts, fill))
         };
         let name = raw.name.clone().unwrap_or(default_name);
-        build(file, Some(text), name, raw, layer).map_err(|(span, msg)| match span {
+        build(name, raw, layer).map_err(|(span, msg)| match span {
             Some(s) => err_at(s, msg),
             None => InputError::new(file, msg),
         })
@@ -455,14 +455,7 @@ fn positive(
     }
 }
 
-fn build(
-    file: &str,
-    _text: Option<&str>,
-    name: String,
-    raw: RawScenario,
-    layer: Layer,
-) -> Result<Scenario, (Span, String)> {
-    let _ = file;
+fn build(name: String, raw: RawScenario, layer: Layer) -> Result<Scenario, (Span, String)> {
     if layer.targets.is_empty() {
         let span = raw.shape.as_ref().map(|s| s.span());
         return Err((span, "the shape has no target cells".into()));
