@@ -163,8 +163,31 @@ impl Arena {
 
     /// N4 neighbours on the grid, in [`Dir::ALL`] order.
     #[inline]
-    pub fn n4(&self, c: CellId) -> impl Iterator<Item = CellId> + '_ {
-        Dir::ALL.into_iter().filter_map(move |d| self.step(c, d))
+    pub fn n4(&self, c: CellId) -> N4 {
+        let (x, y) = (c % self.width, c / self.width);
+        let mut cells = [0; 4];
+        let mut n = 0;
+        if y > 0 {
+            cells[n] = c - self.width;
+            n += 1;
+        }
+        if x + 1 < self.width {
+            cells[n] = c + 1;
+            n += 1;
+        }
+        if y + 1 < self.height {
+            cells[n] = c + self.width;
+            n += 1;
+        }
+        if x > 0 {
+            cells[n] = c - 1;
+            n += 1;
+        }
+        N4 {
+            cells,
+            len: n as u8,
+            next: 0,
+        }
     }
 
     /// The direction from `a` to an N4-adjacent `b`.
@@ -190,6 +213,28 @@ impl Arena {
         let x1 = (p.x + r).min(self.width - 1);
         let y1 = (p.y + r).min(self.height - 1);
         (y0..=y1).flat_map(move |y| (x0..=x1).map(move |x| y * self.width + x))
+    }
+}
+
+/// The N4 neighbours of a cell: a small array, so the hot searches pay no iterator-adapter
+/// overhead per neighbour.
+#[derive(Clone, Copy, Debug)]
+pub struct N4 {
+    cells: [CellId; 4],
+    len: u8,
+    next: u8,
+}
+
+impl Iterator for N4 {
+    type Item = CellId;
+    #[inline]
+    fn next(&mut self) -> Option<CellId> {
+        if self.next < self.len {
+            self.next += 1;
+            Some(self.cells[self.next as usize - 1])
+        } else {
+            None
+        }
     }
 }
 

@@ -30,8 +30,9 @@ pub fn centroid_cell(arena: &Arena, cells: &[CellId]) -> Option<CellId> {
 }
 
 /// Step 1's condition: the bot knows of no block in the target.
-pub fn knows_no_block(arena: &Arena, known: &FixedBitSet) -> bool {
-    arena.targets().iter().all(|&c| !known.contains(c as usize))
+pub fn knows_no_block(_arena: &Arena, known: &FixedBitSet) -> bool {
+    // Blocks lie only on target cells, so any known block is in the target.
+    known.is_clear()
 }
 
 /// Number of N4 neighbours of `c` holding a known block (step 5's score).
