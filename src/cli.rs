@@ -144,10 +144,17 @@ fn cmd_run(args: &RunArgs) -> Result<i32, String> {
     let scenario = load_scenario(&args.file, &args.world).map_err(|e| e.to_string())?;
     let mut events = Vec::new();
     for f in &args.faults {
-        events.push(
-            f.parse::<FaultEvent>()
-                .map_err(|e| format!("--fault: {e}"))?,
-        );
+        let e = f
+            .parse::<FaultEvent>()
+            .map_err(|e| format!("--fault: {e}"))?;
+        if e.bot >= scenario.bot_count() {
+            return Err(format!(
+                "--fault {f}: there is no bot {} (the run has {} bots)",
+                e.bot,
+                scenario.bot_count()
+            ));
+        }
+        events.push(e);
     }
     let faults = FaultPlan::new(events);
     match args.controller.as_str() {

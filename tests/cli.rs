@@ -190,6 +190,32 @@ fn usage_errors_exit_2() {
 }
 
 #[test]
+fn bad_faults_exit_2() {
+    let sq = spec("square.toml");
+    for (f, want) in [
+        ("crash@10:9", "there is no bot 9"),
+        ("melt@1:0", "bad fault"),
+    ] {
+        let out = run(&["run", sq.to_str().unwrap(), "--fault", f]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains(want) && err.trim_end().lines().count() == 1,
+            "{err}"
+        );
+    }
+    let out = run(&[
+        "run",
+        sq.to_str().unwrap(),
+        "--fault",
+        "crash@10:1",
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["bots"][1]["status"], "crashed");
+}
+
+#[test]
 fn json_output_is_deterministic_and_complete() {
     let p = spec("pentagram.toml");
     let a = run(&["run", p.to_str().unwrap(), "--seed", "5", "--json"]);
