@@ -388,9 +388,8 @@ pub fn act<C: Controller>(
                     dropped = true;
                     Some(EventKind::Drop { at: c })
                 } else {
-                    Some(EventKind::Bump {
-                        at: c.min(world.arena.len().saturating_sub(1)),
-                    })
+                    let at = if c < world.arena.len() { c } else { bot.at };
+                    Some(EventKind::Bump { at })
                 }
             }
             Action::Wait => {

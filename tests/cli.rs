@@ -44,121 +44,104 @@ fn assert_bad_input(out: &Output, file: &Path, want: &str) -> String {
 
 const SHAPE: &str = "[shape]\npolygon = [[0,0],[4,0],[4,4],[0,4]]\n";
 
+/// Writes `contents` to a fresh file `name`, runs it, and expects bad input naming it.
+fn bad_file(name: &str, contents: &[u8], want: &str) -> String {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(&d, name, contents);
+    assert_bad_input(&run(&["run", f.to_str().unwrap()]), &f, want)
+}
+
+/// Runs a spec with extra flags and expects bad input naming the spec.
+fn bad_flags(spec_name: &str, flags: &[&str], want: &str) {
+    let p = spec(spec_name);
+    let mut args = vec!["run", p.to_str().unwrap()];
+    args.extend_from_slice(flags);
+    assert_bad_input(&run(&args), &p, want);
+}
+
 #[test]
 fn malformed_toml_names_line_and_column() {
-    let d = tempfile::tempdir().unwrap();
-    let f = write(&d, "bad.toml", b"name = \"x\"\nbots = = 3\n");
-    let err = assert_bad_input(&run(&["run", f.to_str().unwrap()]), &f, "bad.toml:2:");
+    let err = bad_file("bad.toml", b"name = \"x\"\nbots = = 3\n", "bad.toml:2:");
     assert!(err.starts_with("error: "), "{err}");
 }
 
 #[test]
 fn unknown_key_is_rejected_with_its_place() {
-    let d = tempfile::tempdir().unwrap();
-    let f = write(&d, "typo.toml", format!("robots = 3\n{SHAPE}").as_bytes());
-    assert_bad_input(&run(&["run", f.to_str().unwrap()]), &f, "typo.toml:1:1:");
+    bad_file(
+        "typo.toml",
+        format!("robots = 3\n{SHAPE}").as_bytes(),
+        "typo.toml:1:1:",
+    );
 }
 
 #[test]
 fn malformed_pbm_names_line_and_column() {
-    let d = tempfile::tempdir().unwrap();
-    let f = write(&d, "bad.pbm", b"P1\n3 2\n1 0 1\n0 7 0\n");
-    assert_bad_input(
-        &run(&["run", f.to_str().unwrap()]),
-        &f,
+    bad_file(
+        "bad.pbm",
+        b"P1\n3 2\n1 0 1\n0 7 0\n",
         "bad.pbm:4:3: expected pixel 0 or 1",
     );
-    let g = write(&d, "short.pbm", b"P4\n16 4\n\x01\x02");
-    assert_bad_input(&run(&["run", g.to_str().unwrap()]), &g, "expected 8");
+    bad_file("short.pbm", b"P4\n16 4\n\x01\x02", "expected 8");
 }
 
 #[test]
 fn pbm_shape_referenced_from_toml_names_the_bitmap() {
     let d = tempfile::tempdir().unwrap();
-    let bm = write(&d, "s.pbm", b"P1\n2 2\n1 1\n1 x\n");
-    let _ = bm;
+    let bitmap = write(&d, "s.pbm", b"P1\n2 2\n1 1\n1 x\n");
     let f = write(&d, "s.toml", b"[shape]\npbm = \"s.pbm\"\n");
     let out = run(&["run", f.to_str().unwrap()]);
-    assert_bad_input(&out, &d.path().join("s.pbm"), "s.pbm:4:3:");
+    assert_bad_input(&out, &bitmap, "s.pbm:4:3:");
 }
 
 #[test]
 fn shape_off_the_grid() {
-    let d = tempfile::tempdir().unwrap();
-    let f = write(
-        &d,
-        "off.toml",
-        format!("width = 6\nheight = 12\n{SHAPE}").as_bytes(),
-    );
-    assert_bad_input(&run(&["run", f.to_str().unwrap()]), &f, "off the 6x12 grid");
+    let text = format!("width = 6\nheight = 12\n{SHAPE}");
+    bad_file("off.toml", text.as_bytes(), "off the 6x12 grid");
 }
 
 #[test]
 fn factory_on_the_target() {
-    let d = tempfile::tempdir().unwrap();
-    let f = write(
-        &d,
+    let text = format!("factories = [[4, 4]]\n{SHAPE}");
+    bad_file(
         "fac.toml",
-        format!("factories = [[4, 4]]\n{SHAPE}").as_bytes(),
-    );
-    assert_bad_input(
-        &run(&["run", f.to_str().unwrap()]),
-        &f,
+        text.as_bytes(),
         "fac.toml:1:13: factory (4,4) is on the target",
     );
 }
 
 #[test]
 fn no_room_for_the_bots() {
-    let d = tempfile::tempdir().unwrap();
-    let f = write(
-        &d,
-        "room.toml",
-        b"bots = 3\n[shape]\nmap = \"\"\"\nF#\n#.\n\"\"\"\n",
-    );
-    assert_bad_input(
-        &run(&["run", f.to_str().unwrap()]),
-        &f,
-        "no room for 3 bots",
-    );
-    let sq = spec("square.toml");
-    assert_bad_input(
-        &run(&["run", sq.to_str().unwrap(), "--bots", "100000"]),
-        &sq,
+    let text = b"bots = 3\n[shape]\nmap = \"\"\"\nF#\n#.\n\"\"\"\n";
+    bad_file("room.toml", text, "no room for 3 bots");
+    bad_flags(
+        "square.toml",
+        &["--bots", "100000"],
         "no room for 100000 bots",
     );
 }
 
 #[test]
 fn zero_bots() {
-    let d = tempfile::tempdir().unwrap();
-    let f = write(&d, "zero.toml", format!("bots = 0\n{SHAPE}").as_bytes());
-    assert_bad_input(
-        &run(&["run", f.to_str().unwrap()]),
-        &f,
+    let text = format!("bots = 0\n{SHAPE}");
+    bad_file(
+        "zero.toml",
+        text.as_bytes(),
         "zero.toml:1:8: bots must be at least 1",
     );
-    let sq = spec("square.toml");
-    assert_bad_input(
-        &run(&["run", sq.to_str().unwrap(), "--bots", "0"]),
-        &sq,
-        "bots must be at least 1",
-    );
+    bad_flags("square.toml", &["--bots", "0"], "bots must be at least 1");
 }
 
 #[test]
 fn radius_zero() {
-    let d = tempfile::tempdir().unwrap();
-    let f = write(&d, "r.toml", format!("radius = 0\n{SHAPE}").as_bytes());
-    assert_bad_input(
-        &run(&["run", f.to_str().unwrap()]),
-        &f,
+    let text = format!("radius = 0\n{SHAPE}");
+    bad_file(
+        "r.toml",
+        text.as_bytes(),
         "r.toml:1:10: radius must be at least 1",
     );
-    let sq = spec("square.toml");
-    assert_bad_input(
-        &run(&["run", sq.to_str().unwrap(), "--radius", "0"]),
-        &sq,
+    bad_flags(
+        "square.toml",
+        &["--radius", "0"],
         "radius must be at least 1",
     );
 }

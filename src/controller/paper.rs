@@ -139,15 +139,13 @@ impl Controller for Paper {
     fn decide(&self, view: &View<'_>, mem: &mut PaperMemory) -> Decision {
         let mut replans = 0;
         learn(view, mem);
+        // Staying aside is a wait that does not try the bot's patience.
+        let holding = mem.hold > 0 && !view.known_complete();
         let action = if view.known_complete() {
             Action::Finish
-        } else if mem.hold > 0 {
+        } else if holding {
             mem.hold -= 1;
-            mem.last = Some(Action::Wait);
-            return Decision {
-                action: Action::Wait,
-                replans,
-            };
+            Action::Wait
         } else if let Some(step) = give_way(view, mem) {
             step
         } else if mem.path_goal == Goal::Aside {
@@ -169,10 +167,10 @@ impl Controller for Paper {
         } else {
             deliver(view, mem, &mut replans)
         };
-        if action == Action::Wait {
-            mem.waits += 1;
-        } else {
+        if action != Action::Wait {
             mem.waits = 0;
+        } else if !holding {
+            mem.waits += 1;
         }
         mem.last = Some(action);
         Decision { action, replans }
@@ -227,13 +225,15 @@ fn learn(view: &View<'_>, mem: &mut PaperMemory) {
 fn deliver(view: &View<'_>, mem: &mut PaperMemory, replans: &mut u32) -> Action {
     let arena = view.arena;
     if mem.waits >= 2 * PATIENCE {
-        if let Some(d) = mem.drop_at.take() {
-            mem.excluded.push(d);
+        if let Some(d) = mem.drop_at {
+            reject(mem, d);
         }
         mem.waits = 0;
     }
     // Each round either returns or rejects one more cell, so this ends; the cap bounds the
-    // cost of one activation.
+    // cost of one activation. The bot does not move in between, so one search of its map
+    // serves every placement it computes here.
+    let mut dist: Option<Vec<u32>> = None;
     for _ in 0..8 {
         // Rule 2: a planned cell that is now known to hold a block is replaced.
         if mem
@@ -245,10 +245,12 @@ fn deliver(view: &View<'_>, mem: &mut PaperMemory, replans: &mut u32) -> Action 
         let d = match mem.drop_at {
             Some(d) => d,
             None => {
+                let dist =
+                    dist.get_or_insert_with(|| nav::distances(arena, view.known_blocks, view.at));
                 let next = placement::next_position(
                     arena,
                     view.known_blocks,
-                    view.at,
+                    dist,
                     &mem.remembered,
                     &mem.excluded,
                 );

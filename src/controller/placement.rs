@@ -3,7 +3,6 @@
 //! Each of the six steps is a separate function so each can be tested on its own; the order
 //! of candidates and every tie-break are exact integer comparisons.
 
-use super::nav;
 use crate::world::{Arena, CellId};
 use fixedbitset::FixedBitSet;
 
@@ -30,8 +29,8 @@ pub fn centroid_cell(arena: &Arena, cells: &[CellId]) -> Option<CellId> {
 }
 
 /// Step 1's condition: the bot knows of no block in the target.
-pub fn knows_no_block(_arena: &Arena, known: &FixedBitSet) -> bool {
-    // Blocks lie only on target cells, so any known block is in the target.
+/// Blocks lie only on target cells, so any known block is in the target.
+pub fn knows_no_block(known: &FixedBitSet) -> bool {
     known.is_clear()
 }
 
@@ -100,36 +99,33 @@ pub fn closest(dist: &[u32], cands: &[CellId]) -> Option<CellId> {
 /// no candidate exists but empty target cells remain, start a new piece at the empty target
 /// cell nearest the centroid of the remaining empty target cells (among those reachable).
 ///
-/// `excluded` are cells the rules rejected since the last drop. `None` when the bot knows
-/// of nothing left to fill that it can reach.
+/// `dist` is [`super::nav::distances`] from the bot (taken as an argument so that a bot trying
+/// several positions in one activation searches its map once). `excluded` are cells the
+/// rules rejected since the last drop. `None` when the bot knows of nothing left to fill
+/// that it can reach.
 pub fn next_position(
     arena: &Arena,
     known: &FixedBitSet,
-    from: CellId,
+    dist: &[u32],
     remembered: &[CellId],
     excluded: &[CellId],
 ) -> Option<CellId> {
-    let dist = nav::distances(arena, known, from);
-    if knows_no_block(arena, known) {
+    if knows_no_block(known) {
         if let Some(c) = centroid_cell(arena, arena.targets()) {
             if !excluded.contains(&c) && dist[c as usize] != u32::MAX {
                 return Some(c);
             }
         }
     } else {
-        let cands = candidates(arena, known, excluded);
-        let cands = prefer_remembered(cands, remembered);
-        let cands = best_scored(arena, known, cands);
-        if let Some(c) = closest(&dist, &cands) {
-            return Some(c);
-        }
-        // Remembered or top-scored cells may all be unreachable; fall back to any candidate.
         let all = candidates(arena, known, excluded);
-        if let Some(c) = closest(&dist, &all) {
+        let cands = prefer_remembered(all.clone(), remembered);
+        let cands = best_scored(arena, known, cands);
+        // Remembered or top-scored cells may all be unreachable; fall back to any candidate.
+        if let Some(c) = closest(dist, &cands).or_else(|| closest(dist, &all)) {
             return Some(c);
         }
     }
-    new_piece(arena, known, &dist, excluded)
+    new_piece(arena, known, dist, excluded)
 }
 
 /// The extension's new-piece rule.
@@ -153,6 +149,7 @@ pub fn new_piece(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::controller::nav;
     use crate::world::{Pos, Terrain};
 
     /// `#` target, `o` target holding a known block, `X` obstacle, `F` factory.
@@ -175,6 +172,17 @@ mod tests {
         (Arena::new(w, rows.len() as u32, t), known)
     }
 
+    /// Placement from a bot standing at `from`.
+    fn place(
+        a: &Arena,
+        k: &FixedBitSet,
+        from: CellId,
+        rem: &[CellId],
+        excl: &[CellId],
+    ) -> Option<CellId> {
+        next_position(a, k, &nav::distances(a, k, from), rem, excl)
+    }
+
     fn at(a: &Arena, x: u32, y: u32) -> CellId {
         a.id(Pos::new(x, y))
     }
@@ -182,16 +190,10 @@ mod tests {
     #[test]
     fn step1_centroid_cell_when_no_block_is_known() {
         let (a, k) = world(&["F.......", ".###....", ".###....", ".###....", "........"]);
-        assert_eq!(
-            next_position(&a, &k, at(&a, 7, 4), &[], &[]),
-            Some(at(&a, 2, 2))
-        );
+        assert_eq!(place(&a, &k, at(&a, 7, 4), &[], &[]), Some(at(&a, 2, 2)));
         // An even-sized shape: the mean falls between cells, ties go to smallest y then x.
         let (a, k) = world(&["F.....", ".##...", ".##...", "......"]);
-        assert_eq!(
-            next_position(&a, &k, at(&a, 5, 3), &[], &[]),
-            Some(at(&a, 1, 1))
-        );
+        assert_eq!(place(&a, &k, at(&a, 5, 3), &[], &[]), Some(at(&a, 1, 1)));
     }
 
     #[test]
@@ -220,15 +222,9 @@ mod tests {
         // (1,1) has two block neighbours but is not remembered; (4,2) has one and is.
         let (a, k) = world(&["F......", ".#o....", ".o##o#.", "..##...", "......."]);
         let rem = vec![at(&a, 5, 2)];
-        assert_eq!(
-            next_position(&a, &k, at(&a, 0, 4), &rem, &[]),
-            Some(at(&a, 5, 2))
-        );
+        assert_eq!(place(&a, &k, at(&a, 0, 4), &rem, &[]), Some(at(&a, 5, 2)));
         // Without memory the best-scored cell wins.
-        assert_eq!(
-            next_position(&a, &k, at(&a, 0, 4), &[], &[]),
-            Some(at(&a, 1, 1))
-        );
+        assert_eq!(place(&a, &k, at(&a, 0, 4), &[], &[]), Some(at(&a, 1, 1)));
         // Remembered cells that are no longer candidates fall back to all.
         assert_eq!(prefer_remembered(vec![1, 2], &[9]), vec![1, 2]);
     }
@@ -242,22 +238,16 @@ mod tests {
         let inside = at(&a, 3, 2);
         assert_eq!(block_neighbours(&a, &k, inside), 3);
         // A bot standing right next to another candidate still picks the trap cell.
-        assert_eq!(next_position(&a, &k, at(&a, 6, 4), &[], &[]), Some(inside));
+        assert_eq!(place(&a, &k, at(&a, 6, 4), &[], &[]), Some(inside));
     }
 
     #[test]
     fn step6_closest_by_path_then_y_then_x() {
         let (a, k) = world(&["F.......", ".#####..", ".##o##..", ".#####..", "........"]);
         // All four candidates score 1; from the right the east one is closest.
-        assert_eq!(
-            next_position(&a, &k, at(&a, 7, 2), &[], &[]),
-            Some(at(&a, 4, 2))
-        );
+        assert_eq!(place(&a, &k, at(&a, 7, 2), &[], &[]), Some(at(&a, 4, 2)));
         // From the top-left corner north (3,1) and west (2,2) tie at 3 steps: y wins.
-        assert_eq!(
-            next_position(&a, &k, at(&a, 1, 0), &[], &[]),
-            Some(at(&a, 3, 1))
-        );
+        assert_eq!(place(&a, &k, at(&a, 1, 0), &[], &[]), Some(at(&a, 3, 1)));
         // Path length, not straight-line distance: a wall makes the nearer cell far.
         let (a, k) = world(&["F.X...", "#.X...", "o.X...", "..X...", "..X..#", ".....o"]);
         let (near, far) = (at(&a, 0, 1), at(&a, 5, 4));
@@ -272,12 +262,9 @@ mod tests {
     #[test]
     fn extension_starts_a_new_piece_when_no_candidate_remains() {
         let (a, k) = world(&["F.........", ".oo....##.", ".oo....##.", ".........."]);
-        assert_eq!(
-            next_position(&a, &k, at(&a, 0, 3), &[], &[]),
-            Some(at(&a, 7, 1))
-        );
+        assert_eq!(place(&a, &k, at(&a, 0, 3), &[], &[]), Some(at(&a, 7, 1)));
         // And returns None when the map is complete.
         let (a, k) = world(&["F...", ".oo.", "...."]);
-        assert_eq!(next_position(&a, &k, at(&a, 0, 2), &[], &[]), None);
+        assert_eq!(place(&a, &k, at(&a, 0, 2), &[], &[]), None);
     }
 }

@@ -25,6 +25,18 @@ fn splitmix64(state: &mut u64) -> u64 {
     z ^ (z >> 31)
 }
 
+/// Lemire's multiply-and-reject: uniform in `0..n` from uniform 64-bit words, unbiased.
+fn below(mut next: impl FnMut() -> u64, n: u64) -> u64 {
+    debug_assert!(n > 0);
+    let threshold = n.wrapping_neg() % n;
+    loop {
+        let m = u128::from(next()) * u128::from(n);
+        if (m as u64) >= threshold {
+            return (m >> 64) as u64;
+        }
+    }
+}
+
 impl Rng {
     pub fn new(seed: u64) -> Self {
         let mut key = [0u8; 32];
@@ -48,14 +60,7 @@ impl Rng {
 
     /// Uniform in `0..n`. `n` must be at least 1.
     pub fn below(&mut self, n: u64) -> u64 {
-        debug_assert!(n > 0);
-        let threshold = n.wrapping_neg() % n;
-        loop {
-            let m = u128::from(self.next_u64()) * u128::from(n);
-            if (m as u64) >= threshold {
-                return (m >> 64) as u64;
-            }
-        }
+        below(|| self.next_u64(), n)
     }
 
     /// Fisher–Yates, from the last element down.
@@ -81,14 +86,7 @@ impl SplitMix64 {
     }
     /// Uniform in `0..n`. `n` must be at least 1.
     pub fn below(&mut self, n: u64) -> u64 {
-        debug_assert!(n > 0);
-        let threshold = n.wrapping_neg() % n;
-        loop {
-            let m = u128::from(self.next_u64()) * u128::from(n);
-            if (m as u64) >= threshold {
-                return (m >> 64) as u64;
-            }
-        }
+        below(|| self.next_u64(), n)
     }
 }
 
