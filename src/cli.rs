@@ -5,6 +5,7 @@ use crate::controller::{Controller, Paper};
 use crate::engine::{Outcome, Sim, State};
 use crate::error::InputError;
 use crate::fault::{FaultEvent, FaultPlan};
+use crate::oracle::{CheckMode, Oracle};
 use crate::render;
 use crate::scenario::Scenario;
 use crate::schedule;
@@ -53,6 +54,12 @@ pub struct WorldArgs {
     /// Ticks without a drop before a run is called livelocked.
     #[arg(long)]
     pub livelock_ticks: Option<u64>,
+    /// Ticks a wait-for cycle must last before it is a deadlock (1: at once).
+    #[arg(long)]
+    pub cycle_ticks: Option<u64>,
+    /// How the oracle judges drops: fast (O(1) local proof, else a full search) or full.
+    #[arg(long, default_value = "fast")]
+    pub check: CheckMode,
 }
 
 #[derive(Args, Debug)]
@@ -137,6 +144,9 @@ pub fn load_scenario(file: &std::path::Path, w: &WorldArgs) -> Result<Scenario, 
     if let Some(l) = w.livelock_ticks {
         s.bounds.livelock_ticks = l.max(1);
     }
+    if let Some(c) = w.cycle_ticks {
+        s.bounds.cycle_ticks = c.max(1);
+    }
     Ok(s)
 }
 
@@ -175,6 +185,7 @@ fn run_with<C: Controller>(
         schedule::by_name(&args.schedule, args.seed).map_err(|e| format!("--schedule: {e}"))?;
     let sched_name = sched.name();
     let mut sim = Sim::new(ctrl, scenario, sched, faults, args.seed);
+    sim.oracle = Oracle::new(args.world.check);
     // Pictures go to stdout, unless stdout carries the JSON.
     let mut pictures: Box<dyn Write> = if args.json {
         Box::new(std::io::stderr())
@@ -198,7 +209,7 @@ fn run_with<C: Controller>(
             "tick {} ({})\n{}{}",
             st.tick,
             outcome.name(),
-            render::ascii(st, &marks(&outcome)),
+            render::ascii(st, &marks(&outcome, st)),
             render::LEGEND
         );
     }
@@ -225,9 +236,14 @@ fn run_with<C: Controller>(
     Ok(if outcome.is_failure() { 1 } else { 0 })
 }
 
-fn marks(o: &Outcome) -> Vec<crate::world::Pos> {
+/// The cells a picture marks: a violation's cells, or where the deadlocked bots stand.
+fn marks<M>(o: &Outcome, st: &State<M>) -> Vec<crate::world::Pos> {
     match o {
         Outcome::Violation { cells, .. } => cells.clone(),
+        Outcome::Deadlock { bots, .. } => bots
+            .iter()
+            .map(|&b| st.world.arena.pos(st.bots[b as usize].at))
+            .collect(),
         _ => Vec::new(),
     }
 }
@@ -236,18 +252,21 @@ fn outcome_detail(o: &Outcome) -> Option<String> {
     match o {
         Outcome::Violation {
             invariant,
+            tick,
             bots,
             cells,
             detail,
         } => Some(format!(
-            "{invariant}: {detail} (bots {bots:?}, cells {})",
+            "{invariant} at tick {tick}: {detail} (bots {bots:?}, cells {})",
             cells
                 .iter()
                 .map(|c| c.to_string())
                 .collect::<Vec<_>>()
                 .join(" ")
         )),
-        Outcome::Deadlock { bots, detail } => Some(format!("deadlock: {detail} (bots {bots:?})")),
+        Outcome::Deadlock { tick, bots, detail } => {
+            Some(format!("deadlock at tick {tick}: {detail} (bots {bots:?})"))
+        }
         _ => None,
     }
 }
@@ -310,15 +329,20 @@ pub fn summary_json<M>(
     match outcome {
         Outcome::Violation {
             invariant,
+            tick,
             bots,
             cells,
             ..
         } => {
             v["invariant"] = json!(invariant);
+            v["failed_at_tick"] = json!(tick);
             v["offending_bots"] = json!(bots);
             v["cells"] = json!(cells.iter().map(|c| [c.x, c.y]).collect::<Vec<_>>());
         }
-        Outcome::Deadlock { bots, .. } => v["offending_bots"] = json!(bots),
+        Outcome::Deadlock { tick, bots, .. } => {
+            v["failed_at_tick"] = json!(tick);
+            v["offending_bots"] = json!(bots);
+        }
         _ => {}
     }
     v

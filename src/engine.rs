@@ -1,4 +1,4 @@
-//! The lockstep engine: a pure step over a plain state value.
+//! The lockstep engine: a pure step over a plain state value, judged by the oracle.
 //!
 //! [`step`] advances a [`State`] by one tick from exactly three inputs: the fault events of
 //! that tick, the schedule's activation order, and the controller (a pure function of each
@@ -10,6 +10,7 @@
 
 use crate::controller::{Action, Controller, Feedback, View};
 use crate::fault::{FaultEvent, FaultKind, FaultPlan};
+use crate::oracle::{self, CheckMode, Finding, Oracle};
 use crate::scenario::{Bounds, Scenario};
 use crate::schedule::Schedule;
 use crate::world::{BotId, CellId, Pos, World};
@@ -66,6 +67,9 @@ pub struct Bot<M> {
     pub known: FixedBitSet,
     pub known_count: u32,
     pub feedback: Feedback,
+    /// The cell this bot said it waited for in its last activation (its declared intent,
+    /// not its plan): the wait-for graph's edge goes to whoever stands there.
+    pub waiting_for: Option<CellId>,
     pub stats: BotStats,
     pub mem: M,
 }
@@ -74,13 +78,17 @@ pub struct Bot<M> {
 #[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Outcome {
     Complete,
+    /// The first broken invariant; the run stopped in `tick`, right after the action.
     Violation {
         invariant: String,
+        tick: u64,
         bots: Vec<BotId>,
         cells: Vec<Pos>,
         detail: String,
     },
+    /// Declared in `tick`: a wait-for cycle among `bots`, or no progress by anyone.
     Deadlock {
+        tick: u64,
         bots: Vec<BotId>,
         detail: String,
     },
@@ -154,6 +162,8 @@ pub struct State<M> {
     pub last_progress: u64,
     /// The tick count at the end of the last tick with a successful drop.
     pub last_drop: u64,
+    /// The wait-for cycle seen at the end of the last tick, and the tick it first appeared.
+    pub cycle: Option<(Vec<BotId>, u64)>,
     pub outcome: Option<Outcome>,
 }
 
@@ -177,6 +187,7 @@ impl<M> State<M> {
                     known: FixedBitSet::with_capacity(n),
                     known_count: 0,
                     feedback: Feedback::None,
+                    waiting_for: None,
                     stats: BotStats::default(),
                     mem: ctrl.init(&scenario.arena, i as BotId, at, seed),
                 }
@@ -193,6 +204,7 @@ impl<M> State<M> {
             lost: 0,
             last_progress: 0,
             last_drop: 0,
+            cycle: None,
             outcome: None,
         }
     }
@@ -248,8 +260,16 @@ impl<M> State<M> {
 
 /// Applies the start-of-tick fault events and resumes paused bots whose pause is over.
 /// Returns nothing; the events are appended to `events`.
-pub fn begin_tick<M>(state: &mut State<M>, faults: &[FaultEvent], events: &mut Vec<Event>) {
+pub fn begin_tick<M>(
+    state: &mut State<M>,
+    faults: &[FaultEvent],
+    events: &mut Vec<Event>,
+    oracle: &mut Oracle,
+) {
     let t = state.tick;
+    if state.outcome.is_some() {
+        return;
+    }
     for b in &mut state.bots {
         if let Status::Paused { until } = b.status {
             if until <= t {
@@ -283,12 +303,30 @@ pub fn begin_tick<M>(state: &mut State<M>, faults: &[FaultEvent], events: &mut V
             }
             FaultKind::Blind(k) => bot.blind_until = bot.blind_until.max(t + u64::from(k)),
         }
+        let kind = EventKind::Fault(f.kind);
         events.push(Event {
             tick: t,
             bot: f.bot,
-            kind: EventKind::Fault(f.kind),
+            kind,
         });
+        if let Some(found) = oracle.after_action(state, f.bot, &kind) {
+            stop(state, t, found);
+            return;
+        }
     }
+}
+
+/// Ends the run in tick `t` with the oracle's finding.
+fn stop<M>(state: &mut State<M>, t: u64, f: Finding) {
+    let a = &state.world.arena;
+    state.outcome = Some(Outcome::Violation {
+        invariant: f.invariant.to_string(),
+        tick: t,
+        bots: f.bots,
+        cells: f.cells.iter().map(|&c| a.pos(c)).collect(),
+        detail: f.detail,
+    });
+    state.tick = t + 1;
 }
 
 /// Runs one tick's activations in `order` (ids not active, or repeated, are skipped), then
@@ -298,8 +336,12 @@ pub fn act<C: Controller>(
     state: &mut State<C::Memory>,
     order: &[BotId],
     events: &mut Vec<Event>,
+    oracle: &mut Oracle,
 ) {
     let t = state.tick;
+    if state.outcome.is_some() {
+        return;
+    }
     let mut progressed = false;
     let mut dropped = false;
     let mut seen: Vec<CellId> = Vec::new();
@@ -342,6 +384,10 @@ pub fn act<C: Controller>(
         };
         let decision = ctrl.decide(&view, &mut bot.mem);
         bot.stats.replans += u64::from(decision.replans);
+        bot.waiting_for = match decision.action {
+            Action::Wait => decision.wants,
+            _ => None,
+        };
         // Act.
         let kind = match decision.action {
             Action::Move(d) => match world.arena.step(bot.at, d) {
@@ -419,6 +465,17 @@ pub fn act<C: Controller>(
                 bot: id,
                 kind,
             });
+            // The judge, after every action and every drop; its first finding ends the run.
+            let found = oracle
+                .after_action(state, id, &kind)
+                .or_else(|| match kind {
+                    EventKind::Drop { at } => oracle.after_drop(state, id, at),
+                    _ => None,
+                });
+            if let Some(f) = found {
+                stop(state, t, f);
+                return;
+            }
         }
     }
     state.tick = t + 1;
@@ -428,6 +485,11 @@ pub fn act<C: Controller>(
     if dropped {
         state.last_drop = state.tick;
     }
+    state.cycle = match (oracle::wait_for_cycle(state), state.cycle.take()) {
+        (Some(c), Some((prev, since))) if c == prev => Some((c, since)),
+        (Some(c), _) => Some((c, t)),
+        (None, _) => None,
+    };
     state.outcome = judge(state);
 }
 
@@ -443,6 +505,17 @@ fn judge<M>(state: &State<M>) -> Option<Outcome> {
     {
         return Some(Outcome::Incomplete);
     }
+    let t = state.tick - 1;
+    if let Some((bots, since)) = &state.cycle {
+        if state.tick - since >= state.bounds.cycle_ticks {
+            let detail = format!("bots {bots:?} wait on each other in a cycle since tick {since}");
+            return Some(Outcome::Deadlock {
+                tick: t,
+                bots: bots.clone(),
+                detail,
+            });
+        }
+    }
     if state.tick - state.last_progress >= state.bounds.deadlock_ticks {
         let bots = state
             .bots
@@ -455,7 +528,11 @@ fn judge<M>(state: &State<M>) -> Option<Outcome> {
             "no bot moved, loaded or dropped for {} ticks",
             state.tick - state.last_progress
         );
-        return Some(Outcome::Deadlock { bots, detail });
+        return Some(Outcome::Deadlock {
+            tick: t,
+            bots,
+            detail,
+        });
     }
     if state.tick - state.last_drop >= state.bounds.livelock_ticks {
         return Some(Outcome::Livelock);
@@ -473,9 +550,10 @@ pub fn step<C: Controller>(
     faults: &[FaultEvent],
     order: &[BotId],
     events: &mut Vec<Event>,
+    oracle: &mut Oracle,
 ) {
-    begin_tick(state, faults, events);
-    act(ctrl, state, order, events);
+    begin_tick(state, faults, events, oracle);
+    act(ctrl, state, order, events, oracle);
 }
 
 /// A run in progress: the state plus the inputs that drive it.
@@ -484,6 +562,8 @@ pub struct Sim<'a, C: Controller> {
     pub state: State<C::Memory>,
     pub schedule: Box<dyn Schedule + 'a>,
     pub faults: FaultPlan,
+    /// The judge. Its counters are instrumentation, not run state.
+    pub oracle: Oracle,
     order: Vec<BotId>,
 }
 
@@ -500,6 +580,7 @@ impl<'a, C: Controller> Sim<'a, C> {
             state: State::new(ctrl, scenario, seed),
             schedule,
             faults,
+            oracle: Oracle::new(CheckMode::Fast),
             order: Vec::new(),
         }
     }
@@ -511,10 +592,19 @@ impl<'a, C: Controller> Sim<'a, C> {
             return &self.order;
         }
         let t = self.state.tick;
-        begin_tick(&mut self.state, self.faults.at(t), events);
+        begin_tick(&mut self.state, self.faults.at(t), events, &mut self.oracle);
+        if self.state.outcome.is_some() {
+            return &self.order;
+        }
         let active = self.state.active_ids();
         self.schedule.order(t, &active, &mut self.order);
-        act(self.ctrl, &mut self.state, &self.order, events);
+        act(
+            self.ctrl,
+            &mut self.state,
+            &self.order,
+            events,
+            &mut self.oracle,
+        );
         &self.order
     }
 

@@ -10,6 +10,7 @@ pub mod controller;
 pub mod engine;
 pub mod error;
 pub mod fault;
+pub mod oracle;
 pub mod render;
 pub mod scenario;
 pub mod schedule;

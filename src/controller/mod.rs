@@ -81,6 +81,9 @@ pub struct Decision {
     pub action: Action,
     /// Path plans computed in this activation beyond the first plan towards a goal.
     pub replans: u32,
+    /// With [`Action::Wait`]: the N4-adjacent cell the bot waits to enter, because another
+    /// bot stands there. The oracle's wait-for graph is built from these declarations.
+    pub wants: Option<CellId>,
 }
 
 /// A bot's decision procedure. Implementations must be deterministic functions of the view

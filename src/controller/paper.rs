@@ -173,7 +173,15 @@ impl Controller for Paper {
             mem.waits += 1;
         }
         mem.last = Some(action);
-        Decision { action, replans }
+        // A bot that waits with a bot on the next step of its path waits for that cell.
+        let wants = mem.path.last().copied().filter(|&n| {
+            action == Action::Wait && view.arena.adjacent(view.at, n) && view.sees_bot_at(n)
+        });
+        Decision {
+            action,
+            replans,
+            wants,
+        }
     }
 }
 

@@ -17,6 +17,7 @@
 //! max_ticks = 100000       # default: derived, see `Scenario::default_max_ticks`
 //! deadlock_ticks = 200     # default: derived, see `Bounds`
 //! livelock_ticks = 5000
+//! cycle_ticks = 64         # a wait-for cycle this long is a deadlock (see `Bounds`)
 //! [shape]                  # exactly one of:
 //! map = """                # '#' target, 'F' factory, 'X' obstacle, 'B' bot start, '.' free
 //! ...
@@ -59,6 +60,8 @@ pub struct Bounds {
     /// Ticks without a successful drop, while work remains, before a run whose bots still
     /// move is declared livelocked.
     pub livelock_ticks: u64,
+    /// Ticks a wait-for cycle among the same bots must last before it is a deadlock.
+    pub cycle_ticks: u64,
 }
 
 impl Bounds {
@@ -69,11 +72,17 @@ impl Bounds {
     /// `livelock_ticks = 4·w·h + 256`: one delivery is a trip from a loading cell to the drop
     /// site and back, at most `2·w·h` moves even through a maze; twice that again leaves room
     /// for detours around other bots before calling the swarm's motion useless.
+    ///
+    /// `cycle_ticks = 64`: a controller may break a stand-off by backing off (the `paper`
+    /// controller gives way after 18 waits with a coin flip per tick), so a cycle that lasts
+    /// a moment is not yet a deadlock; one that outlives every reasonable back-off is. Set it
+    /// to 1 to call every cycle a deadlock the moment it forms.
     pub fn derive(width: u32, height: u32) -> Self {
         let (w, h) = (u64::from(width), u64::from(height));
         Bounds {
             deadlock_ticks: 2 * (w + h) + 64,
             livelock_ticks: 4 * w * h + 256,
+            cycle_ticks: 64,
         }
     }
 }
@@ -285,6 +294,7 @@ struct RawScenario {
     max_ticks: Option<Spanned<i64>>,
     deadlock_ticks: Option<Spanned<i64>>,
     livelock_ticks: Option<Spanned<i64>>,
+    cycle_ticks: Option<Spanned<i64>>,
     shape: Option<Spanned<RawShape>>,
 }
 
@@ -612,6 +622,9 @@ fn build(name: String, raw: RawScenario, layer: Layer) -> Result<Scenario, (Span
     }
     if let Some(l) = positive(&raw.livelock_ticks, "livelock_ticks", 1, i64::MAX)? {
         bounds.livelock_ticks = l as u64;
+    }
+    if let Some(c) = positive(&raw.cycle_ticks, "cycle_ticks", 1, i64::MAX)? {
+        bounds.cycle_ticks = c as u64;
     }
     let starts = starts.into_iter().map(|c| arena.pos(c)).collect();
     Ok(Scenario {

@@ -1,0 +1,203 @@
+//! The world's passable cells as an implicit petgraph graph, without copying the grid.
+//!
+//! Nodes are all cell indices `0..w·h` (so index maps are plain bit sets), and edges join
+//! N4 neighbours that are both passable (SPEC §1: not an obstacle, not a factory, no block;
+//! bots never count). Impassable cells are nodes without edges; `node_identifiers` lists
+//! only passable cells, so traversals and articulation points see just the free space.
+
+use crate::world::{CellId, N4, World};
+use fixedbitset::FixedBitSet;
+use petgraph::Undirected;
+use petgraph::visit::{
+    Data, GraphBase, GraphProp, IntoEdgeReferences, IntoEdges, IntoNeighbors, IntoNodeIdentifiers,
+    IntoNodeReferences, NodeCount, NodeIndexable, Visitable,
+};
+
+/// A read-only view of a world's free space.
+#[derive(Clone, Copy)]
+pub struct Grid<'a> {
+    pub world: &'a World,
+}
+
+impl<'a> Grid<'a> {
+    pub fn new(world: &'a World) -> Self {
+        Grid { world }
+    }
+    #[inline]
+    fn open(&self, c: CellId) -> bool {
+        self.world.passable(c)
+    }
+}
+
+impl GraphBase for Grid<'_> {
+    type NodeId = CellId;
+    type EdgeId = (CellId, CellId);
+}
+
+impl Data for Grid<'_> {
+    type NodeWeight = ();
+    type EdgeWeight = ();
+}
+
+impl GraphProp for Grid<'_> {
+    type EdgeType = Undirected;
+}
+
+impl NodeIndexable for Grid<'_> {
+    fn node_bound(&self) -> usize {
+        self.world.arena.len() as usize
+    }
+    fn to_index(&self, a: CellId) -> usize {
+        a as usize
+    }
+    fn from_index(&self, i: usize) -> CellId {
+        i as CellId
+    }
+}
+
+impl NodeCount for Grid<'_> {
+    fn node_count(&self) -> usize {
+        self.world.arena.len() as usize
+    }
+}
+
+impl Visitable for Grid<'_> {
+    type Map = FixedBitSet;
+    fn visit_map(&self) -> FixedBitSet {
+        FixedBitSet::with_capacity(self.node_bound())
+    }
+    fn reset_map(&self, map: &mut FixedBitSet) {
+        map.clear();
+        map.grow(self.node_bound());
+    }
+}
+
+/// Passable neighbours of a passable cell (none for an impassable one).
+pub struct Neighbors<'a> {
+    grid: Grid<'a>,
+    inner: N4,
+    from_open: bool,
+}
+
+impl Iterator for Neighbors<'_> {
+    type Item = CellId;
+    #[inline]
+    fn next(&mut self) -> Option<CellId> {
+        if !self.from_open {
+            return None;
+        }
+        self.inner.by_ref().find(|&n| self.grid.open(n))
+    }
+}
+
+impl<'a> IntoNeighbors for &Grid<'a> {
+    type Neighbors = Neighbors<'a>;
+    fn neighbors(self, a: CellId) -> Neighbors<'a> {
+        Neighbors {
+            grid: *self,
+            inner: self.world.arena.n4(a),
+            from_open: self.open(a),
+        }
+    }
+}
+
+/// Passable cells in index order.
+pub struct NodeIds<'a> {
+    grid: Grid<'a>,
+    next: CellId,
+}
+
+impl Iterator for NodeIds<'_> {
+    type Item = CellId;
+    fn next(&mut self) -> Option<CellId> {
+        while self.next < self.grid.world.arena.len() {
+            let c = self.next;
+            self.next += 1;
+            if self.grid.open(c) {
+                return Some(c);
+            }
+        }
+        None
+    }
+}
+
+impl<'a> IntoNodeIdentifiers for &Grid<'a> {
+    type NodeIdentifiers = NodeIds<'a>;
+    fn node_identifiers(self) -> NodeIds<'a> {
+        NodeIds {
+            grid: *self,
+            next: 0,
+        }
+    }
+}
+
+impl<'a> IntoNodeReferences for &Grid<'a> {
+    type NodeRef = (CellId, ());
+    type NodeReferences = std::iter::Map<NodeIds<'a>, fn(CellId) -> (CellId, ())>;
+    fn node_references(self) -> Self::NodeReferences {
+        self.node_identifiers().map(|c| (c, ()))
+    }
+}
+
+static UNIT: () = ();
+
+/// Every edge once, as (cell, right or lower neighbour), in index order.
+pub struct EdgeRefs<'a> {
+    grid: Grid<'a>,
+    cell: CellId,
+    /// 0: the right neighbour of `cell` is next, 1: the lower one.
+    side: u8,
+}
+
+impl<'a> Iterator for EdgeRefs<'a> {
+    type Item = (CellId, CellId, &'static ());
+    fn next(&mut self) -> Option<Self::Item> {
+        let a = &self.grid.world.arena;
+        while self.cell < a.len() {
+            let c = self.cell;
+            let side = self.side;
+            if side == 0 {
+                self.side = 1;
+            } else {
+                self.side = 0;
+                self.cell += 1;
+            }
+            if !self.grid.open(c) {
+                continue;
+            }
+            let d = if side == 0 {
+                crate::world::Dir::Right
+            } else {
+                crate::world::Dir::Down
+            };
+            if let Some(n) = a.step(c, d).filter(|&n| self.grid.open(n)) {
+                return Some((c, n, &UNIT));
+            }
+        }
+        None
+    }
+}
+
+impl<'a> IntoEdgeReferences for &Grid<'a> {
+    type EdgeRef = (CellId, CellId, &'static ());
+    type EdgeReferences = EdgeRefs<'a>;
+    fn edge_references(self) -> EdgeRefs<'a> {
+        EdgeRefs {
+            grid: *self,
+            cell: 0,
+            side: 0,
+        }
+    }
+}
+
+impl<'a> IntoEdges for &Grid<'a> {
+    type Edges = std::iter::Map<
+        std::iter::Zip<std::iter::Repeat<CellId>, Neighbors<'a>>,
+        fn((CellId, CellId)) -> (CellId, CellId, &'static ()),
+    >;
+    fn edges(self, a: CellId) -> Self::Edges {
+        std::iter::repeat(a)
+            .zip(self.neighbors(a))
+            .map(|(a, n)| (a, n, &UNIT))
+    }
+}

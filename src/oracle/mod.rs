@@ -1,0 +1,371 @@
+//! The oracle: global truth about a run (SPEC §7), independent of every controller.
+//!
+//! It reads only the world (terrain, blocks, bot positions and statuses, counters) — never
+//! a bot's map, plan or memory — and the controller module never imports it. The engine
+//! calls it after every action and every successful drop; its first finding ends the run.
+//!
+//! The per-drop check has a fast path that costs O(1): filling a cell whose 3×3
+//! neighbourhood keeps its free cells in one piece (Yokoi's 4-connectivity number ≤ 1)
+//! cannot disconnect anything, so if the world was sound before the drop it is sound after.
+//! Otherwise, or before the oracle has seen a sound world, it runs the full check: a
+//! petgraph breadth-first search over the implicit grid graph of [`grid::Grid`].
+
+pub mod grid;
+
+use crate::engine::{EventKind, State, Status};
+use crate::world::{BotId, CellId, World};
+use grid::Grid;
+use petgraph::visit::{Bfs, Visitable};
+use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
+
+/// How drops are judged.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum CheckMode {
+    /// The O(1) local test where it proves the drop safe, else the full search.
+    #[default]
+    Fast,
+    /// The full search after every drop.
+    Full,
+}
+
+impl std::str::FromStr for CheckMode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "fast" => Ok(CheckMode::Fast),
+            "full" => Ok(CheckMode::Full),
+            o => Err(format!("unknown check mode {o:?}: expected fast or full")),
+        }
+    }
+}
+
+/// Counts of what the oracle did, for tests and benchmarks (not part of the run state).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct OracleStats {
+    pub drops: u64,
+    /// Drops the local test proved safe.
+    pub fast_accepts: u64,
+    /// Full reachability searches run.
+    pub full_checks: u64,
+    pub actions: u64,
+}
+
+/// A broken invariant.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Finding {
+    /// The SPEC §7 name: `no-enclosure`, `no-unreachable-hole`, `no-shared-cells`,
+    /// `bots-on-passable`, `blocks-on-target`, `conservation`.
+    pub invariant: &'static str,
+    pub bots: Vec<BotId>,
+    pub cells: Vec<CellId>,
+    pub detail: String,
+}
+
+/// The judge of one run.
+#[derive(Clone, Debug, Default)]
+pub struct Oracle {
+    pub mode: CheckMode,
+    pub stats: OracleStats,
+    /// A full check has passed, so the fast path may reason from a sound world.
+    verified: bool,
+}
+
+/// Bit `k` of a ring mask is ring cell `k` around the centre, counter-clockwise from east
+/// (Yokoi's x1..x8): E, NE, N, NW, W, SW, S, SE.
+const RING: [(i64, i64); 8] = [
+    (1, 0),
+    (1, -1),
+    (0, -1),
+    (-1, -1),
+    (-1, 0),
+    (-1, 1),
+    (0, 1),
+    (1, 1),
+];
+
+/// Yokoi's connectivity number for 4-connected free space, for every ring mask:
+/// `Σ_{k∈{1,3,5,7}} x_k − x_k·x_{k+1}·x_{k+2}` (indices mod 8). It counts the groups of free
+/// side neighbours that the ring links, except that a fully free ring (one group) and a ring
+/// with no free side (no group) both give 0. Filling the centre is locally harmless exactly
+/// when the number is at most 1.
+pub const C4: [u8; 256] = yokoi_table();
+
+const fn yokoi_table() -> [u8; 256] {
+    let mut t = [0u8; 256];
+    let mut m = 0;
+    while m < 256 {
+        let mut n = 0;
+        let mut k = 0;
+        while k < 8 {
+            n += bit(m, k) - bit(m, k) * bit(m, k + 1) * bit(m, k + 2);
+            k += 2;
+        }
+        t[m] = n;
+        m += 1;
+    }
+    t
+}
+
+const fn bit(mask: usize, k: usize) -> u8 {
+    ((mask >> (k % 8)) & 1) as u8
+}
+
+/// The ring mask of passable cells around `c` (off-grid counts as blocked).
+pub fn ring_mask(world: &World, c: CellId) -> u8 {
+    let a = &world.arena;
+    let p = a.pos(c);
+    let mut mask = 0u8;
+    for (k, (dx, dy)) in RING.iter().enumerate() {
+        let (x, y) = (i64::from(p.x) + dx, i64::from(p.y) + dy);
+        if a.contains(x, y) && world.passable(a.id(crate::world::Pos::new(x as u32, y as u32))) {
+            mask |= 1 << k;
+        }
+    }
+    mask
+}
+
+/// Whether filling `d` (already filled or not) provably disconnects nothing: it is not a
+/// loading cell and its ring's connectivity number is at most 1.
+pub fn locally_safe(world: &World, d: CellId) -> bool {
+    !world.arena.is_loading(d) && C4[ring_mask(world, d) as usize] <= 1
+}
+
+/// Cells reachable through passable cells from any passable loading cell: a petgraph BFS
+/// over the implicit grid, seeded with every loading cell.
+pub fn reachable(world: &World) -> fixedbitset::FixedBitSet {
+    let g = Grid::new(world);
+    let mut bfs = Bfs {
+        stack: VecDeque::new(),
+        discovered: g.visit_map(),
+    };
+    for &f in world.arena.factories() {
+        for n in world.arena.n4(f) {
+            if world.passable(n) && !bfs.discovered.put(n as usize) {
+                bfs.stack.push_back(n);
+            }
+        }
+    }
+    while bfs.next(&g).is_some() {}
+    bfs.discovered
+}
+
+/// The full SPEC §7 drop invariants on a world: every bot not removed, and every empty
+/// target cell, connects to a loading cell. `blame` names the drop being judged, if any.
+pub fn full_check<M>(st: &State<M>, blame: Option<(BotId, CellId)>) -> Option<Finding> {
+    let world = &st.world;
+    let reach = reachable(world);
+    let (who, lead) = match blame {
+        Some((b, d)) => (vec![b], vec![d]),
+        None => (vec![], vec![]),
+    };
+    let at = |d: &[CellId]| {
+        d.first()
+            .map(|&d| format!(" at {}", world.arena.pos(d)))
+            .unwrap_or_default()
+    };
+    let walled: Vec<BotId> = st
+        .bots
+        .iter()
+        .enumerate()
+        .filter(|(_, b)| b.status != Status::Removed && !reach.contains(b.at as usize))
+        .map(|(i, _)| i as BotId)
+        .collect();
+    if !walled.is_empty() {
+        let mut bots = who.clone();
+        bots.extend(walled.iter().filter(|b| !who.contains(b)));
+        let mut cells = lead.clone();
+        cells.extend(walled.iter().map(|&b| st.bots[b as usize].at));
+        let detail = format!(
+            "the drop{} walls in bot(s) {:?}: no path to any loading cell",
+            at(&lead),
+            walled
+        );
+        return Some(Finding {
+            invariant: "no-enclosure",
+            bots,
+            cells,
+            detail,
+        });
+    }
+    let cut: Vec<CellId> = world
+        .arena
+        .targets()
+        .iter()
+        .copied()
+        .filter(|&c| !world.has_block(c) && !reach.contains(c as usize))
+        .collect();
+    if !cut.is_empty() {
+        let detail = format!(
+            "the drop{} cuts off {} empty target cell(s) from every loading cell",
+            at(&lead),
+            cut.len()
+        );
+        let mut cells = lead;
+        cells.extend(cut);
+        return Some(Finding {
+            invariant: "no-unreachable-hole",
+            bots: who,
+            cells,
+            detail,
+        });
+    }
+    None
+}
+
+impl Oracle {
+    pub fn new(mode: CheckMode) -> Self {
+        Oracle {
+            mode,
+            stats: OracleStats::default(),
+            verified: false,
+        }
+    }
+
+    /// Judges a successful drop into `d` by `bot`.
+    pub fn after_drop<M>(&mut self, st: &State<M>, bot: BotId, d: CellId) -> Option<Finding> {
+        self.stats.drops += 1;
+        if self.mode == CheckMode::Fast && self.verified && locally_safe(&st.world, d) {
+            self.stats.fast_accepts += 1;
+            return None;
+        }
+        self.stats.full_checks += 1;
+        let f = full_check(st, Some((bot, d)));
+        self.verified = f.is_none();
+        f
+    }
+
+    /// The physical invariants after an action by `bot` (or a fault on it): no shared
+    /// cells, bots only on passable cells, blocks only on target cells, conservation of
+    /// blocks. O(bots), independent of the grid size.
+    pub fn after_action<M>(
+        &mut self,
+        st: &State<M>,
+        bot: BotId,
+        kind: &EventKind,
+    ) -> Option<Finding> {
+        self.stats.actions += 1;
+        let w = &st.world;
+        let b = &st.bots[bot as usize];
+        if b.status != Status::Removed {
+            if !w.passable(b.at) {
+                let detail = format!(
+                    "bot {bot} stands on {}, which is not passable",
+                    w.arena.pos(b.at)
+                );
+                return Some(Finding {
+                    invariant: "bots-on-passable",
+                    bots: vec![bot],
+                    cells: vec![b.at],
+                    detail,
+                });
+            }
+            let others: Vec<BotId> = st
+                .bots
+                .iter()
+                .enumerate()
+                .filter(|&(i, o)| i as BotId != bot && o.status != Status::Removed && o.at == b.at)
+                .map(|(i, _)| i as BotId)
+                .collect();
+            if !others.is_empty() {
+                let mut bots = vec![bot];
+                bots.extend(others);
+                let detail = format!("bots {bots:?} share {}", w.arena.pos(b.at));
+                return Some(Finding {
+                    invariant: "no-shared-cells",
+                    bots,
+                    cells: vec![b.at],
+                    detail,
+                });
+            }
+        }
+        if let EventKind::Drop { at } = *kind {
+            if !w.arena.is_target(at) || !w.has_block(at) {
+                let detail = format!(
+                    "a block lies on {}, which is not a target cell",
+                    w.arena.pos(at)
+                );
+                return Some(Finding {
+                    invariant: "blocks-on-target",
+                    bots: vec![bot],
+                    cells: vec![at],
+                    detail,
+                });
+            }
+        }
+        let carried = st
+            .bots
+            .iter()
+            .filter(|b| b.carrying && b.status != Status::Removed)
+            .count() as u64;
+        let placed = u64::from(w.placed());
+        if st.loaded != placed + carried + st.lost {
+            let detail = format!(
+                "loaded {} != dropped {placed} + carried {carried} + lost {}",
+                st.loaded, st.lost
+            );
+            return Some(Finding {
+                invariant: "conservation",
+                bots: vec![bot],
+                cells: vec![],
+                detail,
+            });
+        }
+        None
+    }
+}
+
+/// The bots that wait on each other in a cycle right now, if any: the wait-for graph has an
+/// edge from each active bot that waited for a cell to the bot standing on that cell, and
+/// petgraph's strongly connected components find the cycle. The smallest such cycle (by its
+/// smallest id) is returned, sorted.
+pub fn wait_for_cycle<M>(st: &State<M>) -> Option<Vec<BotId>> {
+    let n = st.bots.len();
+    let mut g = petgraph::graph::DiGraph::<(), ()>::with_capacity(n, n);
+    for _ in 0..n {
+        g.add_node(());
+    }
+    let mut any = false;
+    for (i, b) in st.bots.iter().enumerate() {
+        if b.status != Status::Active {
+            continue;
+        }
+        if let Some(o) = b.waiting_for.and_then(|c| st.world.occupant(c)) {
+            if o as usize != i {
+                g.add_edge((i as u32).into(), o.into(), ());
+                any = true;
+            }
+        }
+    }
+    if !any {
+        return None;
+    }
+    petgraph::algo::tarjan_scc(&g)
+        .into_iter()
+        .filter(|scc| scc.len() > 1)
+        .map(|scc| {
+            let mut v: Vec<BotId> = scc.into_iter().map(|x| x.index() as BotId).collect();
+            v.sort_unstable();
+            v
+        })
+        .min()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn yokoi_numbers() {
+        assert_eq!(C4[0], 0, "isolated");
+        assert_eq!(C4[0xff], 0, "interior");
+        // E and W free, everything else blocked: two groups.
+        assert_eq!(C4[0b0001_0001], 2);
+        // E, NE, N free: one group.
+        assert_eq!(C4[0b0000_0111], 1);
+        // E and N free without NE: two groups.
+        assert_eq!(C4[0b0000_0101], 2);
+        // All four sides free, no corner: four groups.
+        assert_eq!(C4[0b0101_0101], 4);
+    }
+}
