@@ -1,16 +1,17 @@
 //! The world's passable cells as an implicit petgraph graph, without copying the grid.
 //!
-//! Nodes are all cell indices `0..w·h` (so index maps are plain bit sets), and edges join
-//! N4 neighbours that are both passable (SPEC §1: not an obstacle, not a factory, no block;
-//! bots never count). Impassable cells are nodes without edges; `node_identifiers` lists
-//! only passable cells, so traversals and articulation points see just the free space.
+//! Nodes are all cell indices `0..w·h` (a compact index space, so visit maps are plain bit
+//! sets and every petgraph algorithm that wants `NodeCompactIndexable` works), and edges
+//! join N4 neighbours that are both passable (SPEC §1: not an obstacle, not a factory, no
+//! block; bots never count). Impassable cells are isolated nodes: they are never an
+//! articulation point and never on a path, but `connected_components` counts each of them.
 
 use crate::world::{CellId, N4, World};
 use fixedbitset::FixedBitSet;
 use petgraph::Undirected;
 use petgraph::visit::{
     Data, GraphBase, GraphProp, IntoEdgeReferences, IntoEdges, IntoNeighbors, IntoNodeIdentifiers,
-    IntoNodeReferences, NodeCount, NodeIndexable, Visitable,
+    IntoNodeReferences, NodeCompactIndexable, NodeCount, NodeIndexable, Visitable,
 };
 
 /// A read-only view of a world's free space.
@@ -101,43 +102,22 @@ impl<'a> IntoNeighbors for &Grid<'a> {
     }
 }
 
-/// Passable cells in index order.
-pub struct NodeIds<'a> {
-    grid: Grid<'a>,
-    next: CellId,
-}
-
-impl Iterator for NodeIds<'_> {
-    type Item = CellId;
-    fn next(&mut self) -> Option<CellId> {
-        while self.next < self.grid.world.arena.len() {
-            let c = self.next;
-            self.next += 1;
-            if self.grid.open(c) {
-                return Some(c);
-            }
-        }
-        None
+impl IntoNodeIdentifiers for &Grid<'_> {
+    type NodeIdentifiers = std::ops::Range<CellId>;
+    fn node_identifiers(self) -> Self::NodeIdentifiers {
+        0..self.world.arena.len()
     }
 }
 
-impl<'a> IntoNodeIdentifiers for &Grid<'a> {
-    type NodeIdentifiers = NodeIds<'a>;
-    fn node_identifiers(self) -> NodeIds<'a> {
-        NodeIds {
-            grid: *self,
-            next: 0,
-        }
-    }
-}
-
-impl<'a> IntoNodeReferences for &Grid<'a> {
+impl IntoNodeReferences for &Grid<'_> {
     type NodeRef = (CellId, ());
-    type NodeReferences = std::iter::Map<NodeIds<'a>, fn(CellId) -> (CellId, ())>;
+    type NodeReferences = std::iter::Map<std::ops::Range<CellId>, fn(CellId) -> (CellId, ())>;
     fn node_references(self) -> Self::NodeReferences {
         self.node_identifiers().map(|c| (c, ()))
     }
 }
+
+impl NodeCompactIndexable for Grid<'_> {}
 
 static UNIT: () = ();
 

@@ -369,3 +369,6 @@ mod tests {
         assert_eq!(C4[0b0101_0101], 4);
     }
 }
+
+#[cfg(test)]
+mod props;
