@@ -286,7 +286,9 @@ impl World {
     pub fn remaining(&self) -> u32 {
         self.arena.targets().len() as u32 - self.placed
     }
-    pub(crate) fn put_block(&mut self, c: CellId) {
+    /// Places a block on an empty target cell. During a run only the engine calls this;
+    /// it is public so that tests and benchmarks can build worlds by hand.
+    pub fn put_block(&mut self, c: CellId) {
         debug_assert!(self.arena.is_target(c) && !self.has_block(c));
         self.blocks.insert(c as usize);
         self.placed += 1;

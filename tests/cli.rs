@@ -275,3 +275,61 @@ fn a_stuck_swarm_is_a_failure_exit_1() {
     assert_eq!(v["outcome"], "livelock");
     assert_eq!(v["placed"], 0);
 }
+
+#[test]
+fn a_violation_exits_1_names_itself_and_marks_its_cells() {
+    let ring = spec("ring.toml");
+    let fast = run(&["run", ring.to_str().unwrap(), "--seed", "0", "--json"]);
+    assert_eq!(fast.status.code(), Some(1));
+    let v: serde_json::Value = serde_json::from_slice(&fast.stdout).unwrap();
+    assert_eq!(v["outcome"], "violation");
+    assert_eq!(v["invariant"], "no-unreachable-hole");
+    let tick = v["failed_at_tick"].as_u64().unwrap();
+    assert_eq!(
+        v["ticks"].as_u64().unwrap(),
+        tick + 1,
+        "the run stops in the tick of the violation"
+    );
+    let cells = v["cells"].as_array().unwrap().clone();
+    assert!(
+        cells.len() >= 2,
+        "the drop cell and at least one cut-off cell"
+    );
+    // The full check finds the same thing at the same tick.
+    let full = run(&[
+        "run",
+        ring.to_str().unwrap(),
+        "--seed",
+        "0",
+        "--json",
+        "--check",
+        "full",
+    ]);
+    assert_eq!(full.stdout, fast.stdout);
+    // The picture marks every named cell.
+    let pic = run(&[
+        "run",
+        ring.to_str().unwrap(),
+        "--seed",
+        "0",
+        "--render",
+        "ascii",
+    ]);
+    let text = String::from_utf8(pic.stdout).unwrap();
+    let grid: Vec<&str> = text
+        .lines()
+        .skip(1)
+        .take_while(|l| !l.starts_with("legend"))
+        .collect();
+    for c in &cells {
+        let (x, y) = (
+            c[0].as_u64().unwrap() as usize,
+            c[1].as_u64().unwrap() as usize,
+        );
+        assert_eq!(
+            grid[y].as_bytes()[x],
+            b'!',
+            "cell ({x},{y}) not marked:\n{text}"
+        );
+    }
+}
