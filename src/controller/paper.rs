@@ -81,8 +81,9 @@ pub enum Verdict {
 pub fn check_drop(view: &View<'_>, d: CellId) -> Verdict {
     let (arena, known) = (view.arena, view.known_blocks);
     if !arena.is_loading(d) {
-        // A drop whose neighbourhood stays in one piece cannot disconnect anything; the
-        // 3x3 around `d` is always within view, so this holds in the real world too.
+        // A drop whose neighbourhood stays in one piece cannot disconnect anything. At
+        // radius 2 or more the 3x3 around `d` is within view, so this holds in the real
+        // world too; at radius 1 its corners may be remembered, and so stale.
         if nav::locally_simple(arena, known, d) {
             return Verdict::Ok;
         }
