@@ -320,26 +320,25 @@ impl Oracle {
 /// petgraph's strongly connected components find the cycle. The smallest such cycle (by its
 /// smallest id) is returned, sorted.
 pub fn wait_for_cycle<M>(st: &State<M>) -> Option<Vec<BotId>> {
-    let n = st.bots.len();
-    let mut g = petgraph::graph::DiGraph::<(), ()>::with_capacity(n, n);
-    for _ in 0..n {
-        g.add_node(());
-    }
-    let mut any = false;
-    for (i, b) in st.bots.iter().enumerate() {
-        if b.status != Status::Active {
-            continue;
-        }
-        if let Some(o) = b.waiting_for.and_then(|c| st.world.occupant(c)) {
-            if o as usize != i {
-                g.add_edge((i as u32).into(), o.into(), ());
-                any = true;
-            }
-        }
-    }
-    if !any {
+    // Most ticks nobody waits on anybody: find the edges first, build a graph only if any.
+    let edges: Vec<(u32, u32)> = st
+        .bots
+        .iter()
+        .enumerate()
+        .filter(|(_, b)| b.status == Status::Active)
+        .filter_map(|(i, b)| {
+            let o = b.waiting_for.and_then(|c| st.world.occupant(c))?;
+            (o as usize != i).then_some((i as u32, o))
+        })
+        .collect();
+    if edges.len() < 2 {
         return None;
     }
+    let mut g = petgraph::graph::DiGraph::<(), ()>::with_capacity(st.bots.len(), edges.len());
+    for _ in 0..st.bots.len() {
+        g.add_node(());
+    }
+    g.extend_with_edges(&edges);
     petgraph::algo::tarjan_scc(&g)
         .into_iter()
         .filter(|scc| scc.len() > 1)
