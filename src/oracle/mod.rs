@@ -260,16 +260,17 @@ impl Oracle {
                     detail,
                 });
             }
-            let others: Vec<BotId> = st
-                .bots
-                .iter()
-                .enumerate()
-                .filter(|&(i, o)| i as BotId != bot && o.status != Status::Removed && o.at == b.at)
-                .map(|(i, _)| i as BotId)
-                .collect();
-            if !others.is_empty() {
-                let mut bots = vec![bot];
-                bots.extend(others);
+            let shares = |(i, o): &(usize, &crate::engine::Bot<M>)| {
+                *i as BotId != bot && o.status != Status::Removed && o.at == b.at
+            };
+            if st.bots.iter().enumerate().any(|x| shares(&x)) {
+                let others = st
+                    .bots
+                    .iter()
+                    .enumerate()
+                    .filter(shares)
+                    .map(|(i, _)| i as BotId);
+                let bots: Vec<BotId> = std::iter::once(bot).chain(others).collect();
                 let detail = format!("bots {bots:?} share {}", w.arena.pos(b.at));
                 return Some(Finding {
                     invariant: "no-shared-cells",
