@@ -121,12 +121,17 @@ fn physics_findings_name_the_invariant_bot_and_cell() {
     let mut shared = st.clone();
     shared.bots[1].at = shared.bots[0].at;
     let f = o.after_action(&shared, 1, &EventKind::Finish).unwrap();
-    assert_eq!((f.invariant, f.bots, f.cells), ("no-shared-cells", vec![1, 0], vec![1]));
+    assert_eq!(
+        (f.invariant, f.bots, f.cells),
+        ("no-shared-cells", vec![1, 0], vec![1])
+    );
 
     let mut on_block = st.clone();
     on_block.world.put_block(5);
     on_block.bots[0].at = 5;
-    let f = o.after_action(&on_block, 0, &EventKind::Move { to: 5 }).unwrap();
+    let f = o
+        .after_action(&on_block, 0, &EventKind::Move { to: 5 })
+        .unwrap();
     assert_eq!((f.invariant, f.cells), ("bots-on-passable", vec![5]));
 
     let f = o.after_action(&st, 0, &EventKind::Drop { at: 9 }).unwrap();
@@ -134,8 +139,13 @@ fn physics_findings_name_the_invariant_bot_and_cell() {
 
     let mut leak = st.clone();
     leak.loaded = 1;
-    let f = o.after_action(&leak, 0, &EventKind::Load { factory: 0 }).unwrap();
+    let f = o
+        .after_action(&leak, 0, &EventKind::Load { factory: 0 })
+        .unwrap();
     assert_eq!(f.invariant, "conservation");
     leak.bots[0].carrying = true;
-    assert_eq!(o.after_action(&leak, 0, &EventKind::Load { factory: 0 }), None);
+    assert_eq!(
+        o.after_action(&leak, 0, &EventKind::Load { factory: 0 }),
+        None
+    );
 }
