@@ -9,6 +9,7 @@ use crate::oracle::{CheckMode, Oracle};
 use crate::render;
 use crate::scenario::Scenario;
 use crate::schedule;
+use crate::trace::{Recorder, Trace, jsonl, replay, save_to_corpus, write_atomic};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use serde_json::json;
 use std::io::Write;
@@ -28,7 +29,47 @@ pub struct Cli {
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Run one scenario (a .toml scenario or a bare .pbm shape) and report its outcome.
-    Run(RunArgs),
+    Run(Box<RunArgs>),
+    /// Re-run a trace from its embedded inputs and check that every tick reproduces.
+    Replay(ReplayArgs),
+    /// The first tick at which two traces differ, with diffs of grids and events.
+    Diff(DiffArgs),
+    /// Write a trace in the SPEC §8 JSON Lines form.
+    Export(ExportArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct ReplayArgs {
+    pub trace: PathBuf,
+    /// Draw the re-run grid (at the end, or with --at / --every).
+    #[arg(long, value_enum)]
+    pub render: Option<RenderMode>,
+    /// With --render, draw the grid after this tick only.
+    #[arg(long, requires = "render", conflicts_with = "every")]
+    pub at: Option<u64>,
+    /// With --render, draw every K ticks.
+    #[arg(long, requires = "render")]
+    pub every: Option<u64>,
+    /// Print the verdict as one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct DiffArgs {
+    pub a: PathBuf,
+    pub b: PathBuf,
+}
+
+#[derive(Args, Debug)]
+pub struct ExportArgs {
+    pub trace: PathBuf,
+    /// JSON Lines (SPEC §8), the one export format.
+    #[arg(long, required = true)]
+    pub jsonl: bool,
+    /// Write here (atomically) instead of stdout.
+    #[arg(short = 'o', long = "output")]
+    pub output: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -89,6 +130,28 @@ pub struct RunArgs {
     /// Print the outcome and metrics as one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Record the run into this binary trace file.
+    #[arg(long)]
+    pub trace: Option<PathBuf>,
+    /// Write the run in the SPEC §8 JSON Lines form to this file.
+    #[arg(long)]
+    pub jsonl: Option<PathBuf>,
+    /// Where failing runs are saved.
+    #[arg(long, default_value = "corpus")]
+    pub corpus: PathBuf,
+}
+
+/// Runs `$body` with `$c` bound to the controller named `$name`.
+macro_rules! with_controller {
+    ($name:expr, |$c:ident| $body:expr) => {
+        match $name {
+            "paper" => {
+                let $c = &Paper;
+                $body
+            }
+            other => Err(format!("unknown controller {other:?}: expected paper")),
+        }
+    };
 }
 
 /// Parses `std::env::args` and runs; returns the exit status.
@@ -101,14 +164,18 @@ pub fn main() -> i32 {
             return code;
         }
     };
-    match cli.command {
-        Command::Run(args) => match cmd_run(&args) {
-            Ok(code) => code,
-            Err(e) => {
-                eprintln!("error: {e}");
-                2
-            }
-        },
+    let result = match cli.command {
+        Command::Run(args) => cmd_run(&args),
+        Command::Replay(args) => cmd_replay(&args),
+        Command::Diff(args) => cmd_diff(&args),
+        Command::Export(args) => cmd_export(&args),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e}");
+            2
+        }
     }
 }
 
@@ -167,12 +234,16 @@ fn cmd_run(args: &RunArgs) -> Result<i32, String> {
         events.push(e);
     }
     let faults = FaultPlan::new(events);
-    match args.controller.as_str() {
-        "paper" => run_with(&Paper, &scenario, faults, args),
-        other => Err(format!(
-            "--controller: unknown controller {other:?}: expected paper"
-        )),
-    }
+    with_controller!(args.controller.as_str(), |c| run_with(
+        c, &scenario, faults, args
+    ))
+    .map_err(|e| {
+        if e.starts_with("unknown controller") {
+            format!("--controller: {e}")
+        } else {
+            e
+        }
+    })
 }
 
 fn run_with<C: Controller>(
@@ -186,6 +257,7 @@ fn run_with<C: Controller>(
     let sched_name = sched.name();
     let mut sim = Sim::new(ctrl, scenario, sched, faults, args.seed);
     sim.oracle = Oracle::new(args.world.check);
+    let mut rec = Recorder::new(&sim.state);
     // Pictures go to stdout, unless stdout carries the JSON.
     let mut pictures: Box<dyn Write> = if args.json {
         Box::new(std::io::stderr())
@@ -193,15 +265,43 @@ fn run_with<C: Controller>(
         Box::new(std::io::stdout())
     };
     let every = args.every.filter(|&k| k > 0);
-    let outcome = sim
-        .run(|st, _| {
-            if let (Some(_), Some(k)) = (args.render, every) {
-                if st.tick % k == 0 && st.outcome.is_none() {
-                    let _ = writeln!(pictures, "tick {}\n{}", st.tick, render::ascii(st, &[]));
-                }
+    let mut events = Vec::new();
+    while sim.state.outcome.is_none() {
+        events.clear();
+        let order = sim.tick(&mut events).to_vec();
+        rec.tick(&order, &events, &sim.state);
+        let st = &sim.state;
+        if let (Some(_), Some(k)) = (args.render, every) {
+            if st.tick % k == 0 && st.outcome.is_none() {
+                let _ = writeln!(pictures, "tick {}\n{}", st.tick, render::ascii(st, &[]));
             }
-        })
-        .clone();
+        }
+    }
+    let outcome = sim
+        .state
+        .outcome
+        .clone()
+        .expect("the loop ends with an outcome");
+    let trace = rec.finish(&sim, scenario, args.seed, sched_name.clone());
+    if let Some(p) = &args.trace {
+        write_atomic(p, &trace.encode())
+            .map_err(|e| format!("{}: cannot write: {e}", p.display()))?;
+    }
+    if let Some(p) = &args.jsonl {
+        write_atomic(p, jsonl::export(&trace).as_bytes())
+            .map_err(|e| format!("{}: cannot write: {e}", p.display()))?;
+    }
+    let saved = if outcome.is_failure() {
+        let p = save_to_corpus(&trace, &args.corpus).map_err(|e| {
+            format!(
+                "{}: cannot save the failing run: {e}",
+                args.corpus.display()
+            )
+        })?;
+        Some(p)
+    } else {
+        None
+    };
     let st = &sim.state;
     if args.render.is_some() {
         let _ = writeln!(
@@ -233,7 +333,119 @@ fn run_with<C: Controller>(
     if let Some(d) = outcome_detail(&outcome) {
         eprintln!("  {d}");
     }
+    if let Some(p) = saved {
+        eprintln!("  saved {}", p.display());
+    }
     Ok(if outcome.is_failure() { 1 } else { 0 })
+}
+
+fn cmd_replay(args: &ReplayArgs) -> Result<i32, String> {
+    let trace = Trace::load(&args.trace).map_err(|e| e.to_string())?;
+    let every = args.every.filter(|&k| k > 0);
+    let report = with_controller!(trace.controller.as_str(), |c| Ok(replay::replay(
+        c,
+        &trace,
+        |st| {
+            let t = st.tick - 1;
+            let draw = args.render.is_some()
+                && (args.at == Some(t) || every.is_some_and(|k| st.tick % k == 0));
+            if draw {
+                let out = format!("tick {t}\n{}", render::ascii(st, &[]));
+                if args.json {
+                    eprintln!("{out}")
+                } else {
+                    println!("{out}")
+                }
+            }
+        }
+    )))
+    .map_err(|e| format!("{}: {e}", args.trace.display()))?;
+    if args.render.is_some() && args.at.is_none() && every.is_none() {
+        let out = format!("{}{}", trace_picture_end(&trace), render::LEGEND);
+        if args.json {
+            eprintln!("{out}")
+        } else {
+            println!("{out}")
+        }
+    }
+    let outcome = report.outcome.as_ref().map_or("none", |o| o.name());
+    match &report.divergence {
+        None => {
+            if args.json {
+                println!(
+                    "{}",
+                    json!({"identical": true, "ticks": report.ticks, "outcome": outcome})
+                );
+            } else {
+                println!("identical over {} ticks, outcome {}", report.ticks, outcome);
+            }
+            Ok(0)
+        }
+        Some(d) => {
+            let at = d
+                .tick
+                .map_or("the start".to_string(), |t| format!("tick {t}"));
+            if args.json {
+                println!(
+                    "{}",
+                    json!({"identical": false, "ticks": report.ticks, "diverged_at": d.tick, "what": d.what, "grid_diff": d.grid_diff()})
+                );
+            } else {
+                println!("diverges at {at}: {}", d.what);
+                print!("{}", d.grid_diff());
+            }
+            Ok(1)
+        }
+    }
+}
+
+/// The recorded final grid, rebuilt from the trace's events.
+fn trace_picture_end(trace: &Trace) -> String {
+    let last = trace.ticks.len().checked_sub(1).map(|t| t as u64);
+    format!(
+        "tick {} ({})\n{}",
+        last.map_or(0, |t| t + 1),
+        trace.outcome.name(),
+        crate::trace::picture_from_events(trace, last)
+    )
+}
+
+fn cmd_diff(args: &DiffArgs) -> Result<i32, String> {
+    let a = Trace::load(&args.a).map_err(|e| e.to_string())?;
+    let b = Trace::load(&args.b).map_err(|e| e.to_string())?;
+    match replay::diff(&a, &b) {
+        None => {
+            println!(
+                "no difference over {} ticks, outcome {}",
+                a.ticks.len(),
+                a.outcome.name()
+            );
+            Ok(0)
+        }
+        Some(d) => {
+            println!("first difference at tick {} ({})", d.tick, d.kind);
+            if d.grids.is_empty() {
+                println!("grids after tick {}: identical", d.tick);
+            } else {
+                println!("grids after tick {}:", d.tick);
+                print!("{}", d.grids);
+            }
+            println!("events around tick {}:", d.tick);
+            print!("{}", d.events);
+            Ok(1)
+        }
+    }
+}
+
+fn cmd_export(args: &ExportArgs) -> Result<i32, String> {
+    let trace = Trace::load(&args.trace).map_err(|e| e.to_string())?;
+    let text = jsonl::export(&trace);
+    match &args.output {
+        Some(p) => write_atomic(p, text.as_bytes())
+            .map_err(|e| format!("{}: cannot write: {e}", p.display()))?,
+        None => print!("{text}"),
+    }
+    Ok(0)
 }
 
 /// The cells a picture marks: a violation's cells, or where the deadlocked bots stand.

@@ -14,6 +14,7 @@ pub mod oracle;
 pub mod render;
 pub mod scenario;
 pub mod schedule;
+pub mod trace;
 pub mod world;
 
 pub use controller::{Controller, Paper};

@@ -1,28 +1,52 @@
-//! Text pictures of a world, for people (the terminal) and for diffs (later: trace replay).
+//! Text pictures of a world, for people (the terminal) and for diffs (trace replay and diff
+//! compare pictures line by line, so one picture is one line per grid row).
 
 use crate::engine::{State, Status};
-use crate::world::{Pos, Terrain};
+use crate::world::{Arena, CellId, Pos, Terrain};
+use fixedbitset::FixedBitSet;
 
 /// The legend printed under every picture.
 pub const LEGEND: &str = "legend: # block  o empty target  F factory  X obstacle  . free  b bot  B bot carrying  c crashed bot  ! marked cell";
 
-/// One line per grid row. Bots are drawn over the cell they stand on; `marks` (e.g. the
-/// cells of a violation) are drawn as `!` over everything.
+/// What a picture shows of one bot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BotMark {
+    pub at: CellId,
+    pub carrying: bool,
+    pub status: Status,
+}
+
+/// A run state's picture. Bots are drawn over their cells; `marks` (e.g. the cells of a
+/// violation) are drawn as `!` over everything.
 pub fn ascii<M>(state: &State<M>, marks: &[Pos]) -> String {
-    let a = &state.world.arena;
+    let bots: Vec<BotMark> = state
+        .bots
+        .iter()
+        .map(|b| BotMark {
+            at: b.at,
+            carrying: b.carrying,
+            status: b.status,
+        })
+        .collect();
+    paint(&state.world.arena, state.world.blocks(), &bots, marks)
+}
+
+/// The picture of any world given as terrain, blocks and bots (also one rebuilt from a
+/// trace's events).
+pub fn paint(a: &Arena, blocks: &FixedBitSet, bots: &[BotMark], marks: &[Pos]) -> String {
     let (w, h) = (a.width() as usize, a.height() as usize);
     let mut grid: Vec<Vec<u8>> = vec![vec![b'.'; w]; h];
     for c in 0..a.len() {
         let p = a.pos(c);
         grid[p.y as usize][p.x as usize] = match a.terrain(c) {
             Terrain::Free => b'.',
-            Terrain::Target if state.world.has_block(c) => b'#',
+            Terrain::Target if blocks.contains(c as usize) => b'#',
             Terrain::Target => b'o',
             Terrain::Factory => b'F',
             Terrain::Obstacle => b'X',
         };
     }
-    for b in &state.bots {
+    for b in bots {
         let p = a.pos(b.at);
         let ch = match (b.status, b.carrying) {
             (Status::Removed, _) => continue,

@@ -19,8 +19,11 @@ fn write(dir: &tempfile::TempDir, name: &str, text: &[u8]) -> PathBuf {
     p
 }
 
+/// Runs the binary in a fresh empty folder, so that a failing run's default `corpus/`
+/// never lands in the repository.
 fn run(args: &[&str]) -> Output {
-    bin().args(args).output().unwrap()
+    let cwd = tempfile::tempdir().unwrap();
+    bin().args(args).current_dir(cwd.path()).output().unwrap()
 }
 
 /// Asserts exit 2 with exactly one line on stderr that names `file` and contains `want`.
@@ -279,7 +282,17 @@ fn a_stuck_swarm_is_a_failure_exit_1() {
 #[test]
 fn a_violation_exits_1_names_itself_and_marks_its_cells() {
     let ring = spec("ring.toml");
-    let fast = run(&["run", ring.to_str().unwrap(), "--seed", "0", "--json"]);
+    let d = tempfile::tempdir().unwrap();
+    let c = d.path().to_str().unwrap();
+    let fast = run(&[
+        "run",
+        ring.to_str().unwrap(),
+        "--seed",
+        "0",
+        "--json",
+        "--corpus",
+        c,
+    ]);
     assert_eq!(fast.status.code(), Some(1));
     let v: serde_json::Value = serde_json::from_slice(&fast.stdout).unwrap();
     assert_eq!(v["outcome"], "violation");
