@@ -257,7 +257,7 @@ fn run_with<C: Controller>(
     let sched_name = sched.name();
     let mut sim = Sim::new(ctrl, scenario, sched, faults, args.seed);
     sim.oracle = Oracle::new(args.world.check);
-    let mut rec = Recorder::new(&sim.state);
+    let mut rec = Recorder::new(ctrl, &sim.state);
     // Pictures go to stdout, unless stdout carries the JSON.
     let mut pictures: Box<dyn Write> = if args.json {
         Box::new(std::io::stderr())
@@ -269,7 +269,7 @@ fn run_with<C: Controller>(
     while sim.state.outcome.is_none() {
         events.clear();
         let order = sim.tick(&mut events).to_vec();
-        rec.tick(&order, &events, &sim.state);
+        rec.tick(ctrl, &order, &events, &sim.state);
         let st = &sim.state;
         if let (Some(_), Some(k)) = (args.render, every) {
             if st.tick % k == 0 && st.outcome.is_none() {
@@ -388,11 +388,17 @@ fn cmd_replay(args: &ReplayArgs) -> Result<i32, String> {
             if args.json {
                 println!(
                     "{}",
-                    json!({"identical": false, "ticks": report.ticks, "diverged_at": d.tick, "what": d.what, "grid_diff": d.grid_diff()})
+                    json!({"identical": false, "ticks": report.ticks, "diverged_at": d.tick, "what": d.what, "grid_diff": d.grid_diff(), "event_diff": d.event_diff()})
                 );
             } else {
                 println!("diverges at {at}: {}", d.what);
-                print!("{}", d.grid_diff());
+                let grid = d.grid_diff();
+                if grid.is_empty() {
+                    println!("grids agree after {at}");
+                } else {
+                    print!("{grid}");
+                }
+                print!("{}", d.event_diff());
             }
             Ok(1)
         }

@@ -100,4 +100,13 @@ pub trait Controller: Sync {
 
     /// One pass of the decision loop for one bot.
     fn decide(&self, view: &View<'_>, mem: &mut Self::Memory) -> Decision;
+
+    /// Appends a canonical encoding of a memory to `out`, for the state fingerprint that a
+    /// trace records after every tick. Two memories must encode alike exactly when they are
+    /// equal, on every machine. The default is bincode 2's standard encoding; a controller
+    /// whose memory is large may write a faster one by hand.
+    fn encode_memory(&self, mem: &Self::Memory, out: &mut Vec<u8>) {
+        bincode::serde::encode_into_std_write(mem, out, bincode::config::standard())
+            .expect("writing to a Vec cannot fail");
+    }
 }

@@ -137,6 +137,45 @@ impl Controller for Paper {
         }
     }
 
+    /// Every field, fixed-width little-endian, lists length-prefixed.
+    fn encode_memory(&self, m: &PaperMemory, out: &mut Vec<u8>) {
+        let cell = |out: &mut Vec<u8>, c: Option<CellId>| match c {
+            None => out.push(0),
+            Some(c) => {
+                out.push(1);
+                out.extend_from_slice(&c.to_le_bytes());
+            }
+        };
+        let cells = crate::trace::put_cells;
+        cell(out, m.drop_at);
+        cells(out, &m.path);
+        match m.path_goal {
+            Goal::None => out.push(0),
+            Goal::Loading => out.push(1),
+            Goal::Beside(d) => {
+                out.push(2);
+                out.extend_from_slice(&d.to_le_bytes());
+            }
+            Goal::Aside => out.push(3),
+        }
+        cells(out, &m.remembered);
+        cells(out, &m.excluded);
+        match m.last {
+            None => out.push(0),
+            Some(Action::Move(d)) => out.extend_from_slice(&[1, d as u8]),
+            Some(Action::Load) => out.push(2),
+            Some(Action::Drop(c)) => {
+                out.push(3);
+                out.extend_from_slice(&c.to_le_bytes());
+            }
+            Some(Action::Wait) => out.push(4),
+            Some(Action::Finish) => out.push(5),
+        }
+        out.extend_from_slice(&m.waits.to_le_bytes());
+        out.extend_from_slice(&m.hold.to_le_bytes());
+        out.extend_from_slice(&m.rng.0.to_le_bytes());
+    }
+
     fn decide(&self, view: &View<'_>, mem: &mut PaperMemory) -> Decision {
         let mut replans = 0;
         learn(view, mem);

@@ -40,8 +40,8 @@ pub fn export(trace: &Trace) -> String {
         "schedule": trace.schedule, "radius": s.radius,
     }));
     let mut placed = 0u64;
-    for rec in &trace.ticks {
-        for e in &rec.events {
+    for rec in trace.ticks.iter() {
+        for e in rec.events {
             let (t, b) = (e.tick, e.bot);
             match e.kind {
                 EventKind::Move { to } => {

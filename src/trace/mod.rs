@@ -14,11 +14,13 @@
 //! | 8 + n | payload length, then the payload: [`Trace`] in bincode 2 standard encoding |
 //! | 8 | xxh3-64 of every byte before it |
 //!
-//! **Fingerprints** are xxh3-64 (a fixed, documented algorithm; never std's hasher) of the
-//! bincode 2 standard encoding of the state's dynamic part — tick, blocks, bots (cell,
-//! block, status, blindness, map, feedback, declared wait, counters, controller memory),
-//! counters, wait-for cycle and outcome. The arena is static and lives in the scenario, and
-//! cell occupancy follows from the bots, so neither is hashed again every tick.
+//! **Fingerprints** are xxh3-64 (a fixed, documented algorithm; never std's hasher) of a
+//! canonical encoding of the state's dynamic part (see [`fingerprint_cached`]): tick,
+//! counters, a digest of the blocks, then per bot its cell, block, status, blindness, a
+//! digest of its map, feedback, declared wait, counters and controller memory, then the
+//! wait-for cycle and the outcome. The arena is
+//! static and lives in the scenario, and cell occupancy follows from the bots, so neither is
+//! hashed again every tick.
 
 pub mod jsonl;
 pub mod replay;
@@ -40,15 +42,87 @@ pub const FORMAT_VERSION: u32 = 1;
 /// Largest payload a reader accepts, so a hostile length cannot make it allocate gigabytes.
 pub const MAX_PAYLOAD: u64 = 1 << 32;
 
-/// One tick as it happened.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct TickRecord {
+/// One tick as it happened, borrowed from a [`Ticks`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TickRef<'a> {
     /// The schedule's decision: who acted, in order.
-    pub order: Vec<BotId>,
+    pub order: &'a [BotId],
     /// What took effect, in order (faults first).
-    pub events: Vec<Event>,
+    pub events: &'a [Event],
     /// [`fingerprint`] of the state after the tick.
     pub fingerprint: u64,
+}
+
+/// Every tick of a run, stored flat (all orders in one list, all events in another, with
+/// the end of each tick's slice), so recording a tick allocates nothing.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Ticks {
+    orders: Vec<BotId>,
+    order_ends: Vec<u32>,
+    events: Vec<Event>,
+    event_ends: Vec<u32>,
+    fingerprints: Vec<u64>,
+}
+
+impl Ticks {
+    pub fn len(&self) -> usize {
+        self.fingerprints.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.fingerprints.is_empty()
+    }
+    pub fn push(&mut self, order: &[BotId], events: &[Event], fingerprint: u64) {
+        self.orders.extend_from_slice(order);
+        self.order_ends.push(self.orders.len() as u32);
+        self.events.extend_from_slice(events);
+        self.event_ends.push(self.events.len() as u32);
+        self.fingerprints.push(fingerprint);
+    }
+    fn range(ends: &[u32], t: usize) -> std::ops::Range<usize> {
+        let start = if t == 0 { 0 } else { ends[t - 1] as usize };
+        start..ends[t] as usize
+    }
+    pub fn get(&self, t: usize) -> Option<TickRef<'_>> {
+        (t < self.len()).then(|| TickRef {
+            order: &self.orders[Self::range(&self.order_ends, t)],
+            events: &self.events[Self::range(&self.event_ends, t)],
+            fingerprint: self.fingerprints[t],
+        })
+    }
+    pub fn iter(&self) -> impl Iterator<Item = TickRef<'_>> + '_ {
+        (0..self.len()).map(|t| self.get(t).expect("in range"))
+    }
+    /// Keeps the first `n` ticks.
+    pub fn truncate(&mut self, n: usize) {
+        if n >= self.len() {
+            return;
+        }
+        self.orders.truncate(Self::range(&self.order_ends, n).start);
+        self.events.truncate(Self::range(&self.event_ends, n).start);
+        self.order_ends.truncate(n);
+        self.event_ends.truncate(n);
+        self.fingerprints.truncate(n);
+    }
+    /// Tick `t`'s order, to edit (tests of divergence, shrinking).
+    pub fn order_mut(&mut self, t: usize) -> &mut [BotId] {
+        let r = Self::range(&self.order_ends, t);
+        &mut self.orders[r]
+    }
+    pub fn fingerprint_mut(&mut self, t: usize) -> &mut u64 {
+        &mut self.fingerprints[t]
+    }
+    /// Whether the stored slices are consistent (a decoded file could say otherwise).
+    fn well_formed(&self) -> bool {
+        let n = self.fingerprints.len();
+        let monotone = |ends: &[u32], len: usize| {
+            ends.windows(2).all(|w| w[0] <= w[1])
+                && ends.last().map_or(len == 0, |&e| e as usize == len)
+        };
+        self.order_ends.len() == n
+            && self.event_ends.len() == n
+            && monotone(&self.order_ends, self.orders.len())
+            && monotone(&self.event_ends, self.events.len())
+    }
 }
 
 /// A recorded run.
@@ -63,69 +137,173 @@ pub struct Trace {
     pub faults: FaultPlan,
     /// Fingerprint of the state at tick 0, before anything happened.
     pub initial: u64,
-    pub ticks: Vec<TickRecord>,
+    pub ticks: Ticks,
     pub outcome: Outcome,
 }
 
-/// The dynamic part of a state, borrowed, in the order it is fingerprinted.
-#[derive(Serialize)]
-struct Dynamic<'a, M> {
-    tick: u64,
-    blocks: &'a fixedbitset::FixedBitSet,
-    bots: &'a [crate::engine::Bot<M>],
-    loaded: u64,
-    lost: u64,
-    last_progress: u64,
-    last_drop: u64,
-    cycle: &'a Option<(Vec<BotId>, u64)>,
-    outcome: &'a Option<Outcome>,
+/// Appends a bit set as its length and its words, each a little-endian u64.
+fn put_bits(out: &mut Vec<u8>, bits: &fixedbitset::FixedBitSet) {
+    out.extend_from_slice(&(bits.len() as u64).to_le_bytes());
+    let words = bits.as_slice();
+    // On 64-bit little-endian machines the words already are that encoding: copy them.
+    #[cfg(all(target_endian = "little", target_pointer_width = "64"))]
+    out.extend_from_slice(bytemuck::cast_slice::<usize, u8>(words));
+    #[cfg(not(all(target_endian = "little", target_pointer_width = "64")))]
+    for &w in words {
+        out.extend_from_slice(&(w as u64).to_le_bytes());
+    }
 }
 
-/// The fingerprint of a run state (see the module docs). `buf` is scratch space, reused
-/// across calls so that recording allocates nothing per tick.
-pub fn fingerprint<M: Serialize>(st: &State<M>, buf: &mut Vec<u8>) -> u64 {
+/// Appends cells as a u32 count and little-endian u32s.
+pub fn put_cells(out: &mut Vec<u8>, cells: &[crate::world::CellId]) {
+    out.extend_from_slice(&(cells.len() as u32).to_le_bytes());
+    #[cfg(target_endian = "little")]
+    out.extend_from_slice(bytemuck::cast_slice::<u32, u8>(cells));
+    #[cfg(not(target_endian = "little"))]
+    for c in cells {
+        out.extend_from_slice(&c.to_le_bytes());
+    }
+}
+
+fn put_opt_cell(out: &mut Vec<u8>, c: Option<crate::world::CellId>) {
+    match c {
+        None => out.push(0),
+        Some(c) => {
+            out.push(1);
+            out.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+}
+
+/// xxh3-64 of a bit set's encoding (its length and its words as little-endian u64s).
+fn bits_digest(bits: &fixedbitset::FixedBitSet, scratch: &mut Vec<u8>) -> u64 {
+    scratch.clear();
+    put_bits(scratch, bits);
+    xxh3_64(scratch)
+}
+
+/// Digests of bit sets that only grow during a run (the blocks, and each bot's map), keyed
+/// by their population count: within one run a count names one content, so a digest can
+/// be reused until the count changes. Only a recorder uses it; replay recomputes every
+/// digest, so it checks the recording without trusting this.
+#[derive(Default)]
+pub struct DigestCache {
+    blocks: Option<(u32, u64)>,
+    maps: Vec<Option<(u32, u64)>>,
+    scratch: Vec<u8>,
+}
+
+/// The fingerprint of a run state (see the module docs for what it covers), without a cache.
+pub fn fingerprint<C: Controller>(ctrl: &C, st: &State<C::Memory>, buf: &mut Vec<u8>) -> u64 {
+    fingerprint_cached(ctrl, st, buf, &mut DigestCache::default())
+}
+
+/// The fingerprint, reusing digests of unchanged bit sets from `cache`. The encoding is
+/// written by hand — fixed-width little-endian integers; the blocks and each map as the
+/// xxh3-64 digest of their words; the controller's memory by [`Controller::encode_memory`]
+/// — because it runs after every tick of every recorded run and must cost little next to
+/// the tick itself. `buf` is scratch space reused across calls.
+pub fn fingerprint_cached<C: Controller>(
+    ctrl: &C,
+    st: &State<C::Memory>,
+    buf: &mut Vec<u8>,
+    cache: &mut DigestCache,
+) -> u64 {
+    use crate::controller::Feedback;
+    use crate::engine::Status;
     buf.clear();
-    let d = Dynamic {
-        tick: st.tick,
-        blocks: st.world.blocks(),
-        bots: &st.bots,
-        loaded: st.loaded,
-        lost: st.lost,
-        last_progress: st.last_progress,
-        last_drop: st.last_drop,
-        cycle: &st.cycle,
-        outcome: &st.outcome,
+    for v in [st.tick, st.loaded, st.lost, st.last_progress, st.last_drop] {
+        buf.extend_from_slice(&v.to_le_bytes());
+    }
+    let placed = st.world.placed();
+    let blocks = match cache.blocks {
+        Some((n, d)) if n == placed => d,
+        _ => bits_digest(st.world.blocks(), &mut cache.scratch),
     };
-    bincode::serde::encode_into_std_write(&d, buf, bincode::config::standard())
+    cache.blocks = Some((placed, blocks));
+    buf.extend_from_slice(&blocks.to_le_bytes());
+    buf.extend_from_slice(&(st.bots.len() as u64).to_le_bytes());
+    cache.maps.resize(st.bots.len(), None);
+    for (i, b) in st.bots.iter().enumerate() {
+        buf.extend_from_slice(&b.at.to_le_bytes());
+        buf.push(u8::from(b.carrying));
+        let (tag, until) = match b.status {
+            Status::Active => (0u8, 0u64),
+            Status::Finished => (1, 0),
+            Status::Paused { until } => (2, until),
+            Status::Crashed => (3, 0),
+            Status::Removed => (4, 0),
+        };
+        buf.push(tag);
+        buf.extend_from_slice(&until.to_le_bytes());
+        buf.extend_from_slice(&b.blind_until.to_le_bytes());
+        buf.extend_from_slice(&b.known_count.to_le_bytes());
+        let map = match cache.maps[i] {
+            Some((n, d)) if n == b.known_count => d,
+            _ => bits_digest(&b.known, &mut cache.scratch),
+        };
+        cache.maps[i] = Some((b.known_count, map));
+        buf.extend_from_slice(&map.to_le_bytes());
+        match b.feedback {
+            Feedback::None => buf.push(0),
+            Feedback::Done => buf.push(1),
+            Feedback::Bumped(c) => {
+                buf.push(2);
+                buf.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        put_opt_cell(buf, b.waiting_for);
+        let s = &b.stats;
+        for v in [
+            s.activations,
+            s.moves,
+            s.bumps,
+            s.loads,
+            s.drops,
+            s.replans,
+            s.waits,
+        ] {
+            buf.extend_from_slice(&v.to_le_bytes());
+        }
+        ctrl.encode_memory(&b.mem, buf);
+    }
+    // Rare and small: the wait-for cycle and the outcome, through serde.
+    let cfg = bincode::config::standard();
+    bincode::serde::encode_into_std_write((&st.cycle, &st.outcome), buf, cfg)
         .expect("writing to a Vec cannot fail");
     xxh3_64(buf)
 }
 
 /// Records the ticks of a run as they happen.
 pub struct Recorder {
-    pub ticks: Vec<TickRecord>,
+    pub ticks: Ticks,
     initial: u64,
     buf: Vec<u8>,
+    cache: DigestCache,
 }
 
 impl Recorder {
-    pub fn new<M: Serialize>(start: &State<M>) -> Self {
+    pub fn new<C: Controller>(ctrl: &C, start: &State<C::Memory>) -> Self {
         let mut buf = Vec::new();
-        let initial = fingerprint(start, &mut buf);
+        let mut cache = DigestCache::default();
+        let initial = fingerprint_cached(ctrl, start, &mut buf, &mut cache);
         Recorder {
-            ticks: Vec::new(),
+            ticks: Ticks::default(),
             initial,
             buf,
+            cache,
         }
     }
 
-    pub fn tick<M: Serialize>(&mut self, order: &[BotId], events: &[Event], after: &State<M>) {
-        let fingerprint = fingerprint(after, &mut self.buf);
-        self.ticks.push(TickRecord {
-            order: order.to_vec(),
-            events: events.to_vec(),
-            fingerprint,
-        });
+    pub fn tick<C: Controller>(
+        &mut self,
+        ctrl: &C,
+        order: &[BotId],
+        events: &[Event],
+        after: &State<C::Memory>,
+    ) {
+        let fingerprint = fingerprint_cached(ctrl, after, &mut self.buf, &mut self.cache);
+        self.ticks.push(order, events, fingerprint);
     }
 
     /// The finished trace.
@@ -162,12 +340,12 @@ pub fn record<'a, C: Controller>(
     let name = schedule.name();
     let mut sim = Sim::new(ctrl, scenario, schedule, faults, seed);
     sim.oracle = crate::oracle::Oracle::new(check);
-    let mut rec = Recorder::new(&sim.state);
+    let mut rec = Recorder::new(ctrl, &sim.state);
     let mut events = Vec::new();
     while sim.state.outcome.is_none() {
         events.clear();
         let order = sim.tick(&mut events).to_vec();
-        rec.tick(&order, &events, &sim.state);
+        rec.tick(ctrl, &order, &events, &sim.state);
     }
     let trace = rec.finish(&sim, scenario, seed, name);
     (sim.state, trace)
@@ -269,6 +447,9 @@ impl Trace {
         if used != payload.len() {
             return Err(DecodeError::Corrupt("payload has trailing bytes".into()));
         }
+        if !trace.ticks.well_formed() {
+            return Err(DecodeError::Corrupt("inconsistent tick table".into()));
+        }
         Ok((trace, writer))
     }
 
@@ -363,8 +544,8 @@ pub fn picture_from_events(trace: &Trace, upto: Option<u64>) -> String {
         })
         .collect();
     let end = upto.map_or(0, |t| (t + 1) as usize).min(trace.ticks.len());
-    for rec in &trace.ticks[..end] {
-        for e in &rec.events {
+    for rec in trace.ticks.iter().take(end) {
+        for e in rec.events {
             let Some(b) = bots.get_mut(e.bot as usize) else {
                 continue;
             };
@@ -387,28 +568,32 @@ pub fn picture_from_events(trace: &Trace, upto: Option<u64>) -> String {
     paint(a, &blocks, &bots, &[])
 }
 
-/// One line per event, for diffs: `tick bot kind details`.
+/// The recorded ticks `from..=to` as text, one line per decision and event, for diffs.
 pub fn event_lines(trace: &Trace, from: u64, to: u64) -> String {
     let a = &trace.scenario.arena;
     let mut out = String::new();
     for (t, rec) in trace.ticks.iter().enumerate() {
-        let t = t as u64;
-        if t < from || t > to {
-            continue;
+        if (from..=to).contains(&(t as u64)) {
+            out.push_str(&tick_lines(a, t as u64, rec.order, rec.events));
         }
-        out.push_str(&format!("tick {t} order {:?}\n", rec.order));
-        for e in &rec.events {
-            use crate::engine::EventKind::*;
-            let what = match e.kind {
-                Move { to } => format!("move to {}", a.pos(to)),
-                Load { factory } => format!("load from {}", a.pos(factory)),
-                Drop { at } => format!("drop at {}", a.pos(at)),
-                Bump { at } => format!("bump at {}", a.pos(at)),
-                Finish => "finish".into(),
-                Fault(k) => format!("fault {}", k.name()),
-            };
-            out.push_str(&format!("  bot {} {what}\n", e.bot));
-        }
+    }
+    out
+}
+
+/// One tick as text: `tick T order [...]`, then `  bot B what` per event.
+pub fn tick_lines(a: &crate::world::Arena, t: u64, order: &[BotId], events: &[Event]) -> String {
+    use crate::engine::EventKind::*;
+    let mut out = format!("tick {t} order {order:?}\n");
+    for e in events {
+        let what = match e.kind {
+            Move { to } => format!("move to {}", a.pos(to)),
+            Load { factory } => format!("load from {}", a.pos(factory)),
+            Drop { at } => format!("drop at {}", a.pos(at)),
+            Bump { at } => format!("bump at {}", a.pos(at)),
+            Finish => "finish".into(),
+            Fault(k) => format!("fault {}", k.name()),
+        };
+        out.push_str(&format!("  bot {} {what}\n", e.bot));
     }
     out
 }

@@ -17,12 +17,25 @@ pub struct Divergence {
     /// The grid as recorded (rebuilt from the recorded events) and as re-run.
     pub expected: String,
     pub actual: String,
+    /// That tick's decision and events, as recorded and as re-run (empty when the
+    /// divergence is not about one tick's events).
+    pub expected_events: String,
+    pub actual_events: String,
 }
 
 impl Divergence {
-    /// A unified diff of the expected and the actual grid.
+    /// A unified diff of the expected and the actual grid (empty when they agree).
     pub fn grid_diff(&self) -> String {
         unified(&self.expected, &self.actual, "expected", "actual")
+    }
+    /// A unified diff of the tick's events (empty when they agree).
+    pub fn event_diff(&self) -> String {
+        unified(
+            &self.expected_events,
+            &self.actual_events,
+            "expected",
+            "actual",
+        )
     }
 }
 
@@ -60,8 +73,10 @@ pub fn replay<C: Controller>(
         what,
         expected: picture_from_events(trace, tick),
         actual: render::ascii(st, &[]),
+        expected_events: String::new(),
+        actual_events: String::new(),
     };
-    if fingerprint(&st, &mut buf) != trace.initial {
+    if fingerprint(ctrl, &st, &mut buf) != trace.initial {
         let d = diverge(None, "the initial state differs".into(), &st);
         return ReplayReport {
             ticks: 0,
@@ -88,20 +103,23 @@ pub fn replay<C: Controller>(
             ctrl,
             &mut st,
             trace.faults.at(t),
-            &rec.order,
+            rec.order,
             &mut events,
             &mut oracle,
         );
         observe(&st);
         let what = if events != rec.events {
             Some("the events differ".to_string())
-        } else if fingerprint(&st, &mut buf) != rec.fingerprint {
+        } else if fingerprint(ctrl, &st, &mut buf) != rec.fingerprint {
             Some("the state fingerprint differs".to_string())
         } else {
             None
         };
         if let Some(what) = what {
-            let d = diverge(Some(t), what, &st);
+            let mut d = diverge(Some(t), what, &st);
+            let a = &trace.scenario.arena;
+            d.expected_events = super::tick_lines(a, t, rec.order, rec.events);
+            d.actual_events = super::tick_lines(a, t, rec.order, &events);
             return ReplayReport {
                 ticks: t + 1,
                 outcome: st.outcome.clone(),

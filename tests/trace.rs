@@ -1,0 +1,385 @@
+//! Traces: record, replay, diff, export, the corpus, and bad trace files.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use swarmcheck::fault::FaultPlan;
+use swarmcheck::oracle::CheckMode;
+use swarmcheck::schedule::Shuffle;
+use swarmcheck::trace::{self, Trace, jsonl, replay};
+use swarmcheck::{Paper, Scenario};
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn specs() -> Vec<PathBuf> {
+    let mut v: Vec<_> = std::fs::read_dir(root().join("specs"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    v.sort();
+    v
+}
+
+fn record(s: &Scenario, seed: u64, faults: FaultPlan) -> Trace {
+    trace::record(
+        &Paper,
+        s,
+        Box::new(Shuffle::new(seed)),
+        faults,
+        seed,
+        CheckMode::Fast,
+    )
+    .1
+}
+
+fn cli(args: &[&str], cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_swarmcheck"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn record_then_replay_is_identical_for_every_spec_and_20_seeds() {
+    for p in specs() {
+        let s = Scenario::load(&p).unwrap();
+        for seed in 0..20 {
+            let t = record(&s, seed, FaultPlan::default());
+            // Through the file format, as a user would.
+            let (back, writer) = Trace::decode(&t.encode()).unwrap();
+            assert_eq!(back, t);
+            assert_eq!(writer, env!("CARGO_PKG_VERSION"));
+            let r = replay::replay(&Paper, &back, |_| {});
+            assert_eq!(r.divergence, None, "{} seed {seed}", s.name);
+            assert_eq!(r.ticks, t.ticks.len() as u64);
+            assert_eq!(r.outcome.as_ref(), Some(&t.outcome));
+        }
+    }
+}
+
+#[test]
+fn faults_are_recorded_and_replayed() {
+    let s = Scenario::load(&root().join("specs/square.toml")).unwrap();
+    let plan = FaultPlan::new(
+        ["crash@50:1", "remove@80:2", "pause=7@20:0", "blind=30@10:3"]
+            .iter()
+            .map(|f| f.parse().unwrap())
+            .collect(),
+    );
+    let t = record(&s, 4, plan);
+    let faults = t
+        .ticks
+        .iter()
+        .flat_map(|r| r.events)
+        .filter(|e| matches!(e.kind, swarmcheck::engine::EventKind::Fault(_)))
+        .count();
+    assert_eq!(faults, 4);
+    assert_eq!(replay::replay(&Paper, &t, |_| {}).divergence, None);
+}
+
+#[test]
+fn a_changed_recording_is_reported_where_it_diverges() {
+    let s = Scenario::load(&root().join("specs/square.toml")).unwrap();
+    let mut t = record(&s, 2, FaultPlan::default());
+    // As if an older engine had recorded a different state after tick 40.
+    *t.ticks.fingerprint_mut(40) ^= 1;
+    let r = replay::replay(&Paper, &t, |_| {});
+    let d = r.divergence.expect("must not pass silently");
+    assert_eq!(d.tick, Some(40));
+    assert!(d.what.contains("fingerprint"), "{}", d.what);
+    // A different decision at tick 10 changes what happens: the events differ there.
+    let mut t = record(&s, 2, FaultPlan::default());
+    t.ticks.order_mut(10).reverse();
+    let d = replay::replay(&Paper, &t, |_| {})
+        .divergence
+        .expect("must diverge");
+    assert_eq!(d.tick, Some(10));
+    assert!(!d.grid_diff().is_empty() || d.what.contains("events"));
+    // A recording cut short: the run goes on past its end.
+    let mut t = record(&s, 2, FaultPlan::default());
+    t.ticks.truncate(30);
+    let d = replay::replay(&Paper, &t, |_| {})
+        .divergence
+        .expect("must diverge");
+    assert!(d.what.contains("goes on"), "{}", d.what);
+}
+
+#[test]
+fn export_has_the_spec_fields_and_the_recorded_events() {
+    let s = Scenario::load(&root().join("specs/ring.toml")).unwrap();
+    let plan = FaultPlan::new(vec![
+        "pause=3@5:1".parse().unwrap(),
+        "blind=4@6:2".parse().unwrap(),
+    ]);
+    let t = record(&s, 0, plan);
+    assert_eq!(t.outcome.name(), "violation");
+    let text = jsonl::export(&t);
+    let lines: Vec<serde_json::Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let h = &lines[0];
+    assert_eq!(h["type"], "header");
+    assert_eq!(h["format"], "swarmcheck-trace");
+    assert_eq!(h["version"], 1);
+    assert_eq!(h["width"], s.arena.width());
+    assert_eq!(h["height"], s.arena.height());
+    let cells = h["cells"].as_array().unwrap();
+    assert_eq!(cells.len(), s.arena.height() as usize);
+    assert!(
+        cells
+            .iter()
+            .all(|r| r.as_str().unwrap().len() == s.arena.width() as usize)
+    );
+    assert_eq!(cells[0].as_str().unwrap().chars().next(), Some('F'));
+    assert_eq!(h["bots"].as_array().unwrap().len(), s.starts.len());
+    let kinds = |k: &str| lines.iter().filter(|l| l["type"] == k).count();
+    use swarmcheck::engine::EventKind::*;
+    let recorded = |f: fn(&swarmcheck::engine::EventKind) -> bool| {
+        t.ticks
+            .iter()
+            .flat_map(|r| r.events)
+            .filter(|e| f(&e.kind))
+            .count()
+    };
+    assert_eq!(kinds("move"), recorded(|k| matches!(k, Move { .. })));
+    assert_eq!(kinds("load"), recorded(|k| matches!(k, Load { .. })));
+    assert_eq!(kinds("drop"), recorded(|k| matches!(k, Drop { .. })));
+    assert_eq!(kinds("fault"), 2);
+    assert_eq!(kinds("violation"), 1);
+    assert_eq!(kinds("end"), 1);
+    let needs = |k: &str, fields: &[&str]| {
+        for l in lines.iter().filter(|l| l["type"] == k) {
+            for f in fields {
+                assert!(l.get(*f).is_some(), "{k} line lacks {f}: {l}");
+            }
+        }
+    };
+    needs("move", &["tick", "bot", "to"]);
+    needs("load", &["tick", "bot", "factory"]);
+    needs("drop", &["tick", "bot", "at"]);
+    needs("fault", &["tick", "bot", "kind"]);
+    needs("violation", &["tick", "invariant"]);
+    needs("end", &["tick", "outcome", "placed"]);
+    let end = lines.last().unwrap();
+    assert_eq!(end["type"], "end");
+    assert_eq!(end["outcome"], "violation");
+    assert_eq!(end["placed"], kinds("drop"));
+    // Ticks never go backwards.
+    let ticks: Vec<u64> = lines[1..]
+        .iter()
+        .map(|l| l["tick"].as_u64().unwrap())
+        .collect();
+    assert!(ticks.windows(2).all(|w| w[0] <= w[1]));
+}
+
+#[test]
+fn diff_of_a_trace_with_itself_and_of_two_seeds() {
+    let s = Scenario::load(&root().join("specs/corridor.toml")).unwrap();
+    let a = record(&s, 0, FaultPlan::default());
+    assert_eq!(replay::diff(&a, &a), None);
+    let b = record(&s, 1, FaultPlan::default());
+    let first = a
+        .ticks
+        .iter()
+        .zip(b.ticks.iter())
+        .position(|(x, y)| x.order != y.order)
+        .unwrap() as u64;
+    let d = replay::diff(&a, &b).unwrap();
+    assert_eq!((d.tick, d.kind), (first, "decisions"));
+    assert!(d.events.contains("order"), "{}", d.events);
+}
+
+#[test]
+fn every_corpus_trace_reproduces() {
+    let mut n = 0;
+    for e in std::fs::read_dir(root().join("corpus")).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_none_or(|x| x != "trace") {
+            continue;
+        }
+        let t = Trace::load(&p).unwrap_or_else(|e| panic!("{e}"));
+        assert!(
+            t.outcome.is_failure(),
+            "{}: the corpus holds failing runs",
+            p.display()
+        );
+        let mut fps = vec![];
+        let mut buf = vec![];
+        let r = replay::replay(&Paper, &t, |st| {
+            fps.push(trace::fingerprint(&Paper, st, &mut buf))
+        });
+        assert_eq!(r.divergence, None, "{}", p.display());
+        assert_eq!(r.outcome.as_ref(), Some(&t.outcome));
+        assert_eq!(
+            fps,
+            t.ticks.iter().map(|r| r.fingerprint).collect::<Vec<_>>()
+        );
+        // The name is the content address of the bytes.
+        let bytes = std::fs::read(&p).unwrap();
+        assert_eq!(
+            p.file_name().unwrap().to_str().unwrap(),
+            t.file_name(&bytes)
+        );
+        n += 1;
+    }
+    assert!(
+        n >= 2,
+        "corpus/ should hold at least a violation and a deadlock"
+    );
+}
+
+#[test]
+fn cli_run_trace_replay_round_trip_and_saving() {
+    let d = tempfile::tempdir().unwrap();
+    let corridor = root().join("specs/corridor.toml");
+    let out = cli(
+        &[
+            "run",
+            corridor.to_str().unwrap(),
+            "--trace",
+            "t.trace",
+            "--jsonl",
+            "t.jsonl",
+        ],
+        d.path(),
+    );
+    assert_eq!(out.status.code(), Some(0));
+    let out = cli(&["replay", "t.trace"], d.path());
+    assert_eq!(out.status.code(), Some(0));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.starts_with("identical over ") && text.contains("outcome complete"),
+        "{text}"
+    );
+    // export gives the same bytes as run --jsonl.
+    let out = cli(&["export", "t.trace", "--jsonl"], d.path());
+    assert_eq!(out.stdout, std::fs::read(d.path().join("t.jsonl")).unwrap());
+    // A failing run is saved under its content address, once, with no temporary left.
+    let ring = root().join("specs/ring.toml");
+    for _ in 0..2 {
+        let out = cli(&["run", ring.to_str().unwrap(), "--corpus", "c"], d.path());
+        assert_eq!(out.status.code(), Some(1));
+    }
+    let saved: Vec<_> = std::fs::read_dir(d.path().join("c"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert_eq!(saved.len(), 1, "{saved:?}");
+    let name = saved[0].file_name().unwrap().to_str().unwrap().to_string();
+    assert!(
+        name.starts_with("ring-violation-") && name.ends_with(".trace"),
+        "{name}"
+    );
+    let out = cli(&["replay", saved[0].to_str().unwrap(), "--json"], d.path());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["identical"], true);
+    assert_eq!(v["outcome"], "violation");
+    // diff of two seeds exits 1 and names the tick; of a file with itself, 0.
+    cli(
+        &[
+            "run",
+            corridor.to_str().unwrap(),
+            "--seed",
+            "1",
+            "--trace",
+            "u.trace",
+        ],
+        d.path(),
+    );
+    let out = cli(&["diff", "t.trace", "u.trace"], d.path());
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stdout).starts_with("first difference at tick "));
+    let out = cli(&["diff", "t.trace", "t.trace"], d.path());
+    assert_eq!(out.status.code(), Some(0));
+}
+
+#[test]
+fn cli_replay_of_a_diverging_trace_exits_1_with_a_grid_diff() {
+    let d = tempfile::tempdir().unwrap();
+    let s = Scenario::load(&root().join("specs/square.toml")).unwrap();
+    let mut t = record(&s, 2, FaultPlan::default());
+    t.ticks.order_mut(25).rotate_left(1);
+    std::fs::write(d.path().join("x.trace"), t.encode()).unwrap();
+    let out = cli(&["replay", "x.trace"], d.path());
+    assert_eq!(out.status.code(), Some(1));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.starts_with("diverges at tick 25: the events differ"),
+        "{text}"
+    );
+    assert!(
+        text.contains("tick 25 order"),
+        "the event diff shows the tick: {text}"
+    );
+    assert!(
+        text.contains("--- expected") && text.contains("+++ actual"),
+        "{text}"
+    );
+}
+
+/// Asserts exit 2 and one line naming the file and saying `want`.
+fn bad_trace(bytes: &[u8], want: &str) {
+    let d = tempfile::tempdir().unwrap();
+    std::fs::write(d.path().join("bad.trace"), bytes).unwrap();
+    for cmd in [
+        vec!["replay", "bad.trace"],
+        vec!["export", "bad.trace", "--jsonl"],
+        vec!["diff", "bad.trace", "bad.trace"],
+    ] {
+        let out = cli(&cmd, d.path());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{cmd:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+        assert!(
+            err.contains("bad.trace") && err.contains(want),
+            "{want:?} not in {err}"
+        );
+        assert!(!err.contains("panicked"));
+    }
+}
+
+fn good_bytes() -> Vec<u8> {
+    let s = Scenario::load(&root().join("specs/l-shape.toml")).unwrap();
+    record(&s, 0, FaultPlan::default()).encode()
+}
+
+#[test]
+fn truncated_trace() {
+    let b = good_bytes();
+    bad_trace(&b[..b.len() / 2], "truncated trace");
+    bad_trace(&b[..10], "truncated trace");
+}
+
+#[test]
+fn flipped_byte_fails_the_checksum() {
+    let mut b = good_bytes();
+    let mid = b.len() / 2;
+    b[mid] ^= 0x40;
+    bad_trace(&b, "checksum mismatch");
+}
+
+#[test]
+fn wrong_magic() {
+    let mut b = good_bytes();
+    b[0] = b'X';
+    bad_trace(&b, "wrong magic");
+    bad_trace(b"", "empty");
+}
+
+#[test]
+fn newer_format_version() {
+    let mut b = good_bytes();
+    b[8..12].copy_from_slice(&(swarmcheck::trace::FORMAT_VERSION + 1).to_le_bytes());
+    bad_trace(&b, "newer than this swarmcheck");
+}
+
+#[test]
+fn json_passed_as_a_trace() {
+    let s = Scenario::load(&root().join("specs/l-shape.toml")).unwrap();
+    let t = record(&s, 0, FaultPlan::default());
+    bad_trace(jsonl::export(&t).as_bytes(), "it is JSON");
+}
