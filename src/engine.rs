@@ -193,13 +193,31 @@ impl<M> State<M> {
                 }
             })
             .collect();
+        State::from_parts(
+            world,
+            bots,
+            scenario.radius,
+            scenario.max_ticks,
+            scenario.bounds,
+        )
+    }
+
+    /// A state at tick 0 from a world and bots built by hand (their cells must be marked
+    /// occupied in `world`): for tests and tools that set up situations directly.
+    pub fn from_parts(
+        world: World,
+        bots: Vec<Bot<M>>,
+        radius: u32,
+        max_ticks: u64,
+        bounds: Bounds,
+    ) -> Self {
         State {
             tick: 0,
             world,
             bots,
-            radius: scenario.radius,
-            max_ticks: scenario.max_ticks,
-            bounds: scenario.bounds,
+            radius,
+            max_ticks,
+            bounds,
             loaded: 0,
             lost: 0,
             last_progress: 0,

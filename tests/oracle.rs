@@ -63,6 +63,26 @@ const HOLE: &str = "FBXXX\n..##X\n..XXX\n";
 /// The same pocket, empty and not part of the target: closing it is legal.
 const RING: &str = "FBXXX\n..#.X\n..XXX\n";
 
+/// Asserts that a run ended with this violation.
+fn expect_violation(st: &State<usize>, mode: CheckMode, want: (&str, u64, Vec<BotId>, Vec<Pos>)) {
+    match &st.outcome {
+        Some(Outcome::Violation {
+            invariant,
+            tick,
+            bots,
+            cells,
+            ..
+        }) => {
+            assert_eq!(
+                (invariant.as_str(), *tick, bots.clone(), cells.clone()),
+                want,
+                "{mode:?}"
+            );
+        }
+        other => panic!("{mode:?}: expected a violation, got {other:?}"),
+    }
+}
+
 fn load_step_drop(s: &Scenario) -> Vec<Step> {
     vec![
         (Action::Load, None),
@@ -76,21 +96,8 @@ fn a_drop_that_walls_in_a_bot_is_reported_at_its_tick() {
     for mode in [CheckMode::Fast, CheckMode::Full] {
         let s = scenario(POCKET, "");
         let st = run_script(&s, vec![load_step_drop(&s), vec![]], mode);
-        match st.outcome {
-            Some(Outcome::Violation {
-                invariant,
-                tick,
-                bots,
-                cells,
-                ..
-            }) => {
-                assert_eq!(invariant, "no-enclosure");
-                assert_eq!(tick, 2);
-                assert_eq!(bots, vec![0, 1]);
-                assert_eq!(cells, vec![Pos::new(2, 1), Pos::new(3, 1)]);
-            }
-            other => panic!("{mode:?}: expected a violation, got {other:?}"),
-        }
+        let cells = vec![Pos::new(2, 1), Pos::new(3, 1)];
+        expect_violation(&st, mode, ("no-enclosure", 2, vec![0, 1], cells));
         assert_eq!(st.tick, 3, "the run stops in the tick of the violation");
     }
 }
@@ -100,21 +107,8 @@ fn a_drop_that_cuts_off_an_empty_target_cell_is_reported_at_its_tick() {
     for mode in [CheckMode::Fast, CheckMode::Full] {
         let s = scenario(HOLE, "bots = 1");
         let st = run_script(&s, vec![load_step_drop(&s)], mode);
-        match st.outcome {
-            Some(Outcome::Violation {
-                invariant,
-                tick,
-                bots,
-                cells,
-                ..
-            }) => {
-                assert_eq!(invariant, "no-unreachable-hole");
-                assert_eq!(tick, 2);
-                assert_eq!(bots, vec![0]);
-                assert_eq!(cells, vec![Pos::new(2, 1), Pos::new(3, 1)]);
-            }
-            other => panic!("{mode:?}: expected a violation, got {other:?}"),
-        }
+        let cells = vec![Pos::new(2, 1), Pos::new(3, 1)];
+        expect_violation(&st, mode, ("no-unreachable-hole", 2, vec![0], cells));
     }
 }
 

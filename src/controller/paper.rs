@@ -139,13 +139,7 @@ impl Controller for Paper {
 
     /// Every field, fixed-width little-endian, lists length-prefixed.
     fn encode_memory(&self, m: &PaperMemory, out: &mut Vec<u8>) {
-        let cell = |out: &mut Vec<u8>, c: Option<CellId>| match c {
-            None => out.push(0),
-            Some(c) => {
-                out.push(1);
-                out.extend_from_slice(&c.to_le_bytes());
-            }
-        };
+        let cell = crate::trace::put_opt_cell;
         let cells = crate::trace::put_cells;
         cell(out, m.drop_at);
         cells(out, &m.path);

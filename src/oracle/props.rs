@@ -58,20 +58,7 @@ fn state(w: u32, h: u32, cells: &[u8], factories: &[u16], bots: &[u16]) -> State
             });
         }
     }
-    State {
-        tick: 0,
-        world,
-        bots: placed,
-        radius: 2,
-        max_ticks: 1,
-        bounds: Bounds::derive(w, h),
-        loaded: 0,
-        lost: 0,
-        last_progress: 0,
-        last_drop: 0,
-        cycle: None,
-        outcome: None,
-    }
+    State::from_parts(world, placed, 2, 1, Bounds::derive(w, h))
 }
 
 proptest! {

@@ -165,7 +165,8 @@ pub fn put_cells(out: &mut Vec<u8>, cells: &[crate::world::CellId]) {
     }
 }
 
-fn put_opt_cell(out: &mut Vec<u8>, c: Option<crate::world::CellId>) {
+/// Appends an optional cell as a tag byte and, if present, a little-endian u32.
+pub fn put_opt_cell(out: &mut Vec<u8>, c: Option<crate::world::CellId>) {
     match c {
         None => out.push(0),
         Some(c) => {
