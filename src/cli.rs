@@ -36,6 +36,75 @@ pub enum Command {
     Diff(DiffArgs),
     /// Write a trace in the SPEC §8 JSON Lines form.
     Export(ExportArgs),
+    /// Run every (scenario, seed) of a campaign in parallel; save the failing runs.
+    Check(Box<CheckArgs>),
+    /// Merge the --json-report files of a campaign's shards.
+    Merge(MergeArgs),
+    /// Cut a failing trace down to a smaller run that fails the same way.
+    Shrink(ShrinkArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct CheckArgs {
+    /// Scenario files (.toml or .pbm).
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+    #[command(flatten)]
+    pub world: WorldArgs,
+    /// Seeds, half-open: A..B runs A, A+1, ..., B-1.
+    #[arg(long, default_value = "0..100")]
+    pub seeds: String,
+    /// round-robin, shuffle, pct:D or lag:P.
+    #[arg(long, default_value = "shuffle")]
+    pub schedule: String,
+    /// Random faults: random:RATE (per bot per tick), drawn from each run's seed.
+    #[arg(long)]
+    pub faults: Option<String>,
+    /// A fault event for every run, KIND@TICK:BOT; repeatable.
+    #[arg(long = "fault")]
+    pub fault: Vec<String>,
+    #[arg(long, default_value = "paper")]
+    pub controller: String,
+    /// Worker threads (default: one per core). Results do not depend on it.
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Run only shard I of N (seeds whose offset from A is I-1 modulo N).
+    #[arg(long, default_value = "1/1")]
+    pub shard: String,
+    /// Where failing runs are saved.
+    #[arg(long, default_value = "corpus")]
+    pub corpus: PathBuf,
+    /// Write the report (settings, every run, summary) as JSON.
+    #[arg(long)]
+    pub json_report: Option<PathBuf>,
+    /// Write the runs as JUnit XML (one test case per run).
+    #[arg(long)]
+    pub junit: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+pub struct MergeArgs {
+    #[arg(required = true)]
+    pub reports: Vec<PathBuf>,
+    /// Write the merged report here instead of stdout.
+    #[arg(short = 'o', long = "output")]
+    pub output: Option<PathBuf>,
+    /// Also write the merged runs as JUnit XML.
+    #[arg(long)]
+    pub junit: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+pub struct ShrinkArgs {
+    pub trace: PathBuf,
+    /// Where to write the shrunk trace (default: into --corpus under its content name).
+    #[arg(short = 'o', long = "output")]
+    pub output: Option<PathBuf>,
+    #[arg(long, default_value = "corpus")]
+    pub corpus: PathBuf,
+    /// At most this many candidate runs.
+    #[arg(long, default_value_t = 2000)]
+    pub budget: u64,
 }
 
 #[derive(Args, Debug)]
@@ -112,7 +181,8 @@ pub struct RunArgs {
     /// Seed of the schedule (and of any random choice a controller makes).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Activation order: round-robin (rotating) or shuffle (a fresh permutation each tick).
+    /// Activation order: round-robin (rotating), shuffle (a fresh permutation each tick),
+    /// pct:D (PCT with depth D), lag:P (shuffle, each bot lagging with probability P).
     #[arg(long, default_value = "shuffle")]
     pub schedule: String,
     /// Controller.
@@ -169,6 +239,9 @@ pub fn main() -> i32 {
         Command::Replay(args) => cmd_replay(&args),
         Command::Diff(args) => cmd_diff(&args),
         Command::Export(args) => cmd_export(&args),
+        Command::Check(args) => cmd_check(&args),
+        Command::Merge(args) => cmd_merge(&args),
+        Command::Shrink(args) => cmd_shrink(&args),
     };
     match result {
         Ok(code) => code,
@@ -252,8 +325,8 @@ fn run_with<C: Controller>(
     faults: FaultPlan,
     args: &RunArgs,
 ) -> Result<i32, String> {
-    let sched =
-        schedule::by_name(&args.schedule, args.seed).map_err(|e| format!("--schedule: {e}"))?;
+    let sched = schedule::by_name(&args.schedule, args.seed, scenario.bounds.livelock_ticks)
+        .map_err(|e| format!("--schedule: {e}"))?;
     let sched_name = sched.name();
     let mut sim = Sim::new(ctrl, scenario, sched, faults, args.seed);
     sim.oracle = Oracle::new(args.world.check);
@@ -564,4 +637,152 @@ pub fn summary_json<M>(
         _ => {}
     }
     v
+}
+
+fn cmd_check(args: &CheckArgs) -> Result<i32, String> {
+    use crate::explore::{Campaign, parse_seeds, parse_shard, run_campaign};
+    use std::io::IsTerminal;
+    let seeds = parse_seeds(&args.seeds)?;
+    let shard = parse_shard(&args.shard)?;
+    let mut scenarios = Vec::new();
+    for f in &args.files {
+        let s = load_scenario(f, &args.world).map_err(|e| e.to_string())?;
+        scenarios.push((f.display().to_string(), s));
+    }
+    let mut fixed = Vec::new();
+    for f in &args.fault {
+        let e = f
+            .parse::<FaultEvent>()
+            .map_err(|e| format!("--fault: {e}"))?;
+        if let Some((name, _)) = scenarios.iter().find(|(_, s)| e.bot >= s.bot_count()) {
+            return Err(format!("--fault {f}: {name} has no bot {}", e.bot));
+        }
+        fixed.push(e);
+    }
+    let random_faults_ppm = match &args.faults {
+        Some(spec) => crate::fault::parse_random(spec)?,
+        None => 0,
+    };
+    // Check the schedule's spelling once, before starting any run.
+    schedule::by_name(&args.schedule, 0, 1).map_err(|e| format!("--schedule: {e}"))?;
+    let campaign = Campaign {
+        scenarios,
+        seeds,
+        shard,
+        schedule: args.schedule.clone(),
+        faults: fixed,
+        random_faults_ppm,
+        check: args.world.check,
+        corpus: args.corpus.clone(),
+    };
+    let total = (campaign.scenarios.len() * campaign.shard_seeds().len()) as u64;
+    let bar = if std::io::stderr().is_terminal() {
+        let b = indicatif::ProgressBar::new(total);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:40}] {pos}/{len} runs ({per_sec}, eta {eta})",
+            )
+            .expect("a valid template")
+            .progress_chars("=> "),
+        );
+        b
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let jobs = args
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let started = std::time::Instant::now();
+    let report = with_controller!(args.controller.as_str(), |c| run_campaign(
+        c,
+        &campaign,
+        jobs,
+        &|| bar.inc(1)
+    ))
+    .map_err(|e| {
+        if e.starts_with("unknown controller") {
+            format!("--controller: {e}")
+        } else {
+            e
+        }
+    })?;
+    bar.finish_and_clear();
+    let secs = started.elapsed().as_secs_f64();
+    print!("{}", report.summary_table());
+    let fails = report.failures();
+    println!(
+        "{} runs, {} failed{}",
+        report.runs.len(),
+        fails,
+        if fails > 0 {
+            format!("; traces in {}", args.corpus.display())
+        } else {
+            String::new()
+        }
+    );
+    eprintln!(
+        "{} runs in {:.1} s ({:.0} runs/s) on {jobs} threads",
+        report.runs.len(),
+        secs,
+        report.runs.len() as f64 / secs.max(1e-9)
+    );
+    write_reports(&report, args.json_report.as_deref(), args.junit.as_deref())?;
+    Ok(if fails > 0 { 1 } else { 0 })
+}
+
+fn write_reports(
+    report: &crate::explore::Report,
+    json: Option<&std::path::Path>,
+    junit: Option<&std::path::Path>,
+) -> Result<(), String> {
+    if let Some(p) = json {
+        write_atomic(p, report.to_json().as_bytes())
+            .map_err(|e| format!("{}: cannot write: {e}", p.display()))?;
+    }
+    if let Some(p) = junit {
+        write_atomic(p, report.to_junit().as_bytes())
+            .map_err(|e| format!("{}: cannot write: {e}", p.display()))?;
+    }
+    Ok(())
+}
+
+fn cmd_merge(args: &MergeArgs) -> Result<i32, String> {
+    let mut reports = Vec::new();
+    for p in &args.reports {
+        let text =
+            std::fs::read_to_string(p).map_err(|e| format!("{}: cannot read: {e}", p.display()))?;
+        reports.push(
+            crate::explore::Report::from_json(&text)
+                .map_err(|e| format!("{}: {e}", p.display()))?,
+        );
+    }
+    let merged = crate::explore::merge(&reports)?;
+    match &args.output {
+        Some(p) => write_reports(&merged, Some(p), None)?,
+        None => print!("{}", merged.to_json()),
+    }
+    write_reports(&merged, None, args.junit.as_deref())?;
+    eprint!("{}", merged.summary_table());
+    Ok(if merged.failures() > 0 { 1 } else { 0 })
+}
+
+fn cmd_shrink(args: &ShrinkArgs) -> Result<i32, String> {
+    let trace = Trace::load(&args.trace).map_err(|e| e.to_string())?;
+    let shrunk = with_controller!(trace.controller.as_str(), |c| {
+        crate::explore::shrink::shrink(c, &trace, args.budget)
+    })
+    .map_err(|e| format!("{}: {e}", args.trace.display()))?;
+    let path = match &args.output {
+        Some(p) => {
+            write_atomic(p, &shrunk.trace.encode())
+                .map_err(|e| format!("{}: cannot write: {e}", p.display()))?;
+            p.clone()
+        }
+        None => save_to_corpus(&shrunk.trace, &args.corpus)
+            .map_err(|e| format!("{}: cannot save: {e}", args.corpus.display()))?,
+    };
+    println!("before: {}", shrunk.before);
+    println!("after:  {}", shrunk.after);
+    println!("{} candidate runs; wrote {}", shrunk.runs, path.display());
+    Ok(0)
 }

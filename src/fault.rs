@@ -130,3 +130,53 @@ mod tests {
         assert_eq!(p.at(3).len(), 0);
     }
 }
+
+/// A seeded random fault plan: in each tick `0..horizon`, each bot suffers a fault with
+/// probability `rate_ppm` per million, of a kind drawn uniformly from crash, remove,
+/// pause and blind (pause and blind last 1–50 ticks). Same inputs, same plan.
+pub fn random_plan(seed: u64, rate_ppm: u64, bots: u32, horizon: u64) -> FaultPlan {
+    use crate::schedule::rng::Rng;
+    let mut rng = Rng::new(Rng::derive(seed, 5));
+    let mut events = Vec::new();
+    if rate_ppm == 0 {
+        return FaultPlan::new(events);
+    }
+    for tick in 0..horizon {
+        for bot in 0..bots {
+            if rng.below(1_000_000) < rate_ppm {
+                let k = rng.below(50) as u32 + 1;
+                let kind = match rng.below(4) {
+                    0 => FaultKind::Crash,
+                    1 => FaultKind::Remove,
+                    2 => FaultKind::Pause(k),
+                    _ => FaultKind::Blind(k),
+                };
+                events.push(FaultEvent { tick, bot, kind });
+            }
+        }
+    }
+    FaultPlan::new(events)
+}
+
+/// `random:RATE` (RATE a probability per bot per tick, e.g. `random:0.001`).
+pub fn parse_random(spec: &str) -> Result<u64, String> {
+    match spec.strip_prefix("random:") {
+        Some(r) => crate::schedule::lag::parse_ppm(r),
+        None => Err(format!("bad --faults {spec:?}: expected random:RATE")),
+    }
+}
+
+#[cfg(test)]
+mod random_tests {
+    use super::*;
+
+    #[test]
+    fn random_plans_are_seeded() {
+        let a = random_plan(3, 2_000, 4, 1000);
+        assert_eq!(a, random_plan(3, 2_000, 4, 1000));
+        assert_ne!(a, random_plan(4, 2_000, 4, 1000));
+        // 4000 bot-ticks at 0.2 %: about 8 events.
+        assert!((2..20).contains(&a.events().len()), "{}", a.events().len());
+        assert!(random_plan(3, 0, 4, 1000).is_empty());
+    }
+}

@@ -9,6 +9,7 @@ pub mod cli;
 pub mod controller;
 pub mod engine;
 pub mod error;
+pub mod explore;
 pub mod fault;
 pub mod oracle;
 pub mod render;

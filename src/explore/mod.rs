@@ -1,0 +1,444 @@
+//! Exploration: campaigns over many (scenario, seed) runs, their reports, and shrinking.
+//!
+//! Runs are independent, so a campaign spreads them over threads (rayon) and collects the
+//! results in (scenario, seed) order: the report, and every saved trace, are the same bytes
+//! whatever the thread count. Reports hold no wall-clock figures.
+
+pub mod shrink;
+
+use crate::controller::Controller;
+use crate::engine::Outcome;
+use crate::fault::{FaultEvent, FaultPlan, random_plan};
+use crate::oracle::CheckMode;
+use crate::scenario::Scenario;
+use crate::schedule;
+use crate::trace::{self, Trace};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+/// Everything that decides a campaign's runs, except the controller.
+#[derive(Clone, Debug)]
+pub struct Campaign {
+    /// The scenarios, with the names they are reported under (their file paths).
+    pub scenarios: Vec<(String, Scenario)>,
+    /// Seeds, half-open.
+    pub seeds: std::ops::Range<u64>,
+    /// `(i, n)`: run only the seeds whose offset from the start is `i − 1` modulo `n`.
+    pub shard: (u64, u64),
+    pub schedule: String,
+    /// Fault events given one by one, for every run.
+    pub faults: Vec<FaultEvent>,
+    /// Random faults per bot per tick, in parts per million, drawn from each run's seed.
+    pub random_faults_ppm: u64,
+    pub check: CheckMode,
+    /// Where failing runs are saved.
+    pub corpus: PathBuf,
+}
+
+impl Campaign {
+    /// The seeds of this shard, ascending.
+    pub fn shard_seeds(&self) -> Vec<u64> {
+        let (i, n) = self.shard;
+        self.seeds
+            .clone()
+            .filter(|s| (s - self.seeds.start) % n == i - 1)
+            .collect()
+    }
+
+    /// The fault plan of one run.
+    pub fn plan(&self, scenario: &Scenario, seed: u64) -> FaultPlan {
+        let mut events = self.faults.clone();
+        if self.random_faults_ppm > 0 {
+            let horizon = scenario.bounds.livelock_ticks.min(scenario.max_ticks);
+            events.extend(
+                random_plan(seed, self.random_faults_ppm, scenario.bot_count(), horizon).events(),
+            );
+        }
+        FaultPlan::new(events)
+    }
+}
+
+/// One run's line in a report.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RunResult {
+    pub scenario: String,
+    pub seed: u64,
+    pub outcome: String,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub invariant: Option<String>,
+    pub ticks: u64,
+    pub placed: u64,
+    pub targets: u64,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub detail: Option<String>,
+    /// The saved trace's file name, for failing runs.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub trace: Option<String>,
+}
+
+impl RunResult {
+    pub fn failed(&self) -> bool {
+        matches!(self.outcome.as_str(), "violation" | "deadlock" | "livelock")
+    }
+    /// `violation: INVARIANT` for violations, else the outcome.
+    pub fn label(&self) -> String {
+        match &self.invariant {
+            Some(i) => format!("{}: {i}", self.outcome),
+            None => self.outcome.clone(),
+        }
+    }
+}
+
+/// A campaign's report: its settings and one line per run, in (scenario, seed) order.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Report {
+    pub format: String,
+    pub version: u32,
+    pub controller: String,
+    pub schedule: String,
+    pub faults: String,
+    pub check: CheckMode,
+    pub scenarios: Vec<String>,
+    pub seeds: [u64; 2],
+    /// `I/N`, or `all` for a whole or merged campaign.
+    pub shard: String,
+    pub runs: Vec<RunResult>,
+}
+
+pub const REPORT_FORMAT: &str = "swarmcheck-report";
+
+impl Report {
+    /// Outcome counts per scenario (labels as in [`RunResult::label`]).
+    pub fn summary(&self) -> BTreeMap<String, BTreeMap<String, u64>> {
+        let mut m: BTreeMap<String, BTreeMap<String, u64>> = BTreeMap::new();
+        for r in &self.runs {
+            *m.entry(r.scenario.clone())
+                .or_default()
+                .entry(r.label())
+                .or_default() += 1;
+        }
+        m
+    }
+
+    pub fn failures(&self) -> usize {
+        self.runs.iter().filter(|r| r.failed()).count()
+    }
+
+    /// The summary as a text table: one row per scenario, one column per outcome seen.
+    pub fn summary_table(&self) -> String {
+        let sum = self.summary();
+        let mut cols: Vec<String> = sum.values().flat_map(|m| m.keys().cloned()).collect();
+        cols.sort();
+        cols.dedup();
+        let name_w = self
+            .scenarios
+            .iter()
+            .map(|s| s.len())
+            .max()
+            .unwrap_or(8)
+            .max(8);
+        let mut out = format!("{:<name_w$}  {:>6}", "scenario", "runs");
+        for c in &cols {
+            out.push_str(&format!("  {c:>w$}", w = c.len().max(5)));
+        }
+        out.push('\n');
+        for s in &self.scenarios {
+            let Some(m) = sum.get(s) else { continue };
+            out.push_str(&format!("{s:<name_w$}  {:>6}", m.values().sum::<u64>()));
+            for c in &cols {
+                out.push_str(&format!(
+                    "  {:>w$}",
+                    m.get(c).copied().unwrap_or(0),
+                    w = c.len().max(5)
+                ));
+            }
+            out.push('\n');
+        }
+        out
+    }
+
+    /// The report as pretty JSON (the `--json-report` file).
+    pub fn to_json(&self) -> String {
+        let mut v = serde_json::to_value(self).expect("reports serialize");
+        let summary: BTreeMap<_, _> = self.summary();
+        v["summary"] = serde_json::to_value(summary).expect("summaries serialize");
+        let mut s = serde_json::to_string_pretty(&v).expect("JSON");
+        s.push('\n');
+        s
+    }
+
+    pub fn from_json(text: &str) -> Result<Report, String> {
+        let r: Report =
+            serde_json::from_str(text).map_err(|e| format!("not a swarmcheck report: {e}"))?;
+        if r.format != REPORT_FORMAT {
+            return Err(format!("not a swarmcheck report (format {:?})", r.format));
+        }
+        if r.version != 1 {
+            return Err(format!(
+                "report version {} is not supported (this swarmcheck reads 1)",
+                r.version
+            ));
+        }
+        Ok(r)
+    }
+
+    /// JUnit XML: one test suite per scenario, one test case per run; failing runs carry a
+    /// `<failure>` with the outcome and detail.
+    pub fn to_junit(&self) -> String {
+        let esc = |s: &str| {
+            s.replace('&', "&amp;")
+                .replace('<', "&lt;")
+                .replace('>', "&gt;")
+                .replace('"', "&quot;")
+                .replace('\'', "&apos;")
+        };
+        let mut out = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+        out.push_str(&format!(
+            "<testsuites name=\"swarmcheck\" tests=\"{}\" failures=\"{}\">\n",
+            self.runs.len(),
+            self.failures()
+        ));
+        for s in &self.scenarios {
+            let runs: Vec<&RunResult> = self.runs.iter().filter(|r| &r.scenario == s).collect();
+            let fails = runs.iter().filter(|r| r.failed()).count();
+            out.push_str(&format!(
+                "  <testsuite name=\"{}\" tests=\"{}\" failures=\"{fails}\">\n",
+                esc(s),
+                runs.len()
+            ));
+            for r in runs {
+                out.push_str(&format!(
+                    "    <testcase classname=\"{}\" name=\"seed {}\"",
+                    esc(s),
+                    r.seed
+                ));
+                if r.failed() {
+                    out.push_str(">\n");
+                    let body = format!(
+                        "{} at tick {}; trace {}",
+                        r.detail.as_deref().unwrap_or(""),
+                        r.ticks.saturating_sub(1),
+                        r.trace.as_deref().unwrap_or("-")
+                    );
+                    out.push_str(&format!(
+                        "      <failure type=\"{}\" message=\"{}\">{}</failure>\n",
+                        esc(&r.outcome),
+                        esc(&r.label()),
+                        esc(&body)
+                    ));
+                    out.push_str("    </testcase>\n");
+                } else {
+                    out.push_str("/>\n");
+                }
+            }
+            out.push_str("  </testsuite>\n");
+        }
+        out.push_str("</testsuites>\n");
+        out
+    }
+}
+
+/// Merges shard reports of one campaign: the settings must agree; runs are united, in
+/// (scenario, seed) order; a run in two reports must have the same result in both.
+pub fn merge(reports: &[Report]) -> Result<Report, String> {
+    let first = reports.first().ok_or("nothing to merge")?;
+    let same = |r: &Report| {
+        r.controller == first.controller
+            && r.schedule == first.schedule
+            && r.faults == first.faults
+            && r.check == first.check
+            && r.scenarios == first.scenarios
+            && r.seeds == first.seeds
+    };
+    if let Some(i) = reports.iter().position(|r| !same(r)) {
+        return Err(format!(
+            "report {} is from a different campaign than report 1",
+            i + 1
+        ));
+    }
+    let order: BTreeMap<&String, usize> = first
+        .scenarios
+        .iter()
+        .enumerate()
+        .map(|(i, s)| (s, i))
+        .collect();
+    let mut runs: BTreeMap<(usize, u64), RunResult> = BTreeMap::new();
+    for r in reports {
+        for run in &r.runs {
+            let key = (
+                *order
+                    .get(&run.scenario)
+                    .ok_or_else(|| format!("run of unknown scenario {}", run.scenario))?,
+                run.seed,
+            );
+            if let Some(prev) = runs.get(&key) {
+                if prev != run {
+                    return Err(format!(
+                        "{} seed {} has different results in two reports",
+                        run.scenario, run.seed
+                    ));
+                }
+            }
+            runs.insert(key, run.clone());
+        }
+    }
+    Ok(Report {
+        shard: "all".into(),
+        runs: runs.into_values().collect(),
+        ..first.clone()
+    })
+}
+
+/// One run of a campaign, recorded; a failing run is saved to the corpus.
+pub fn run_one<C: Controller>(
+    ctrl: &C,
+    c: &Campaign,
+    name: &str,
+    scenario: &Scenario,
+    seed: u64,
+) -> Result<(RunResult, Trace), String> {
+    let sched = schedule::by_name(&c.schedule, seed, scenario.bounds.livelock_ticks)?;
+    let faults = c.plan(scenario, seed);
+    let (st, t) = trace::record(ctrl, scenario, sched, faults, seed, c.check);
+    let saved = if t.outcome.is_failure() {
+        let p = trace::save_to_corpus(&t, &c.corpus)
+            .map_err(|e| format!("{}: cannot save a trace: {e}", c.corpus.display()))?;
+        p.file_name().map(|f| f.to_string_lossy().into_owned())
+    } else {
+        None
+    };
+    let (invariant, detail) = match &t.outcome {
+        Outcome::Violation {
+            invariant, detail, ..
+        } => (Some(invariant.clone()), Some(detail.clone())),
+        Outcome::Deadlock { detail, .. } => (None, Some(detail.clone())),
+        _ => (None, None),
+    };
+    let r = RunResult {
+        scenario: name.to_string(),
+        seed,
+        outcome: t.outcome.name().to_string(),
+        invariant,
+        ticks: st.tick,
+        placed: u64::from(st.world.placed()),
+        targets: scenario.arena.targets().len() as u64,
+        detail,
+        trace: saved,
+    };
+    Ok((r, t))
+}
+
+/// Runs a whole campaign on `jobs` threads. `progress` is told after each finished run.
+pub fn run_campaign<C: Controller>(
+    ctrl: &C,
+    c: &Campaign,
+    jobs: usize,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Report, String> {
+    use rayon::prelude::*;
+    let seeds = c.shard_seeds();
+    let work: Vec<(usize, u64)> = (0..c.scenarios.len())
+        .flat_map(|i| seeds.iter().map(move |&s| (i, s)))
+        .collect();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.max(1))
+        .build()
+        .map_err(|e| e.to_string())?;
+    let results: Result<Vec<RunResult>, String> = pool.install(|| {
+        work.par_iter()
+            .map(|&(i, seed)| {
+                let (name, s) = &c.scenarios[i];
+                let r = run_one(ctrl, c, name, s, seed).map(|(r, _)| r);
+                progress();
+                r
+            })
+            .collect()
+    });
+    let faults = {
+        let mut f: Vec<String> = c.faults.iter().map(|e| e.to_string()).collect();
+        if c.random_faults_ppm > 0 {
+            f.push(format!(
+                "random:{}",
+                crate::schedule::lag::ppm_to_string(c.random_faults_ppm)
+            ));
+        }
+        if f.is_empty() {
+            "none".to_string()
+        } else {
+            f.join(",")
+        }
+    };
+    Ok(Report {
+        format: REPORT_FORMAT.into(),
+        version: 1,
+        controller: ctrl.name().into(),
+        schedule: c.schedule.clone(),
+        faults,
+        check: c.check,
+        scenarios: c.scenarios.iter().map(|(n, _)| n.clone()).collect(),
+        seeds: [c.seeds.start, c.seeds.end],
+        shard: if c.shard.1 == 1 {
+            "all".into()
+        } else {
+            format!("{}/{}", c.shard.0, c.shard.1)
+        },
+        runs: results?,
+    })
+}
+
+/// `A..B` (half-open, as in Rust).
+pub fn parse_seeds(s: &str) -> Result<std::ops::Range<u64>, String> {
+    let bad = || format!("bad --seeds {s:?}: expected A..B with A < B, half-open as in Rust");
+    let (a, b) = s.split_once("..").ok_or_else(bad)?;
+    let (a, b): (u64, u64) = (a.parse().map_err(|_| bad())?, b.parse().map_err(|_| bad())?);
+    if a >= b { Err(bad()) } else { Ok(a..b) }
+}
+
+/// `I/N` with `1 ≤ I ≤ N`.
+pub fn parse_shard(s: &str) -> Result<(u64, u64), String> {
+    let bad = || format!("bad --shard {s:?}: expected I/N with 1 <= I <= N");
+    let (i, n) = s.split_once('/').ok_or_else(bad)?;
+    let (i, n): (u64, u64) = (i.parse().map_err(|_| bad())?, n.parse().map_err(|_| bad())?);
+    if i == 0 || n == 0 || i > n {
+        Err(bad())
+    } else {
+        Ok((i, n))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_partition_the_seeds() {
+        let mut c = Campaign {
+            scenarios: vec![],
+            seeds: 5..105,
+            shard: (1, 1),
+            schedule: "shuffle".into(),
+            faults: vec![],
+            random_faults_ppm: 0,
+            check: CheckMode::Fast,
+            corpus: PathBuf::from("unused"),
+        };
+        let all = c.shard_seeds();
+        let mut union = Vec::new();
+        for i in 1..=3 {
+            c.shard = (i, 3);
+            union.extend(c.shard_seeds());
+        }
+        union.sort_unstable();
+        assert_eq!(union, all);
+        assert_eq!(all, (5..105).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn parses_seeds_and_shards() {
+        assert_eq!(parse_seeds("0..10"), Ok(0..10));
+        assert!(parse_seeds("10..10").is_err() && parse_seeds("3").is_err());
+        assert_eq!(parse_shard("2/3"), Ok((2, 3)));
+        assert!(parse_shard("0/3").is_err() && parse_shard("4/3").is_err());
+    }
+}
