@@ -42,6 +42,19 @@ pub enum Command {
     Merge(MergeArgs),
     /// Cut a failing trace down to a smaller run that fails the same way.
     Shrink(ShrinkArgs),
+    /// Turn an input of the `schedule` fuzz target into an ordinary trace.
+    FromFuzz(FromFuzzArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct FromFuzzArgs {
+    /// A crash (or corpus) file of the `schedule` fuzz target.
+    pub file: PathBuf,
+    /// Where to write the trace (default: into --corpus under its content name).
+    #[arg(short = 'o', long = "output")]
+    pub output: Option<PathBuf>,
+    #[arg(long, default_value = "corpus")]
+    pub corpus: PathBuf,
 }
 
 #[derive(Args, Debug)]
@@ -242,6 +255,7 @@ pub fn main() -> i32 {
         Command::Check(args) => cmd_check(&args),
         Command::Merge(args) => cmd_merge(&args),
         Command::Shrink(args) => cmd_shrink(&args),
+        Command::FromFuzz(args) => cmd_from_fuzz(&args),
     };
     match result {
         Ok(code) => code,
@@ -785,4 +799,42 @@ fn cmd_shrink(args: &ShrinkArgs) -> Result<i32, String> {
     println!("after:  {}", shrunk.after);
     println!("{} candidate runs; wrote {}", shrunk.runs, path.display());
     Ok(0)
+}
+
+fn cmd_from_fuzz(args: &FromFuzzArgs) -> Result<i32, String> {
+    use crate::explore::fuzz::{Input, check_case, run_case};
+    let name = args.file.display().to_string();
+    let bytes = std::fs::read(&args.file).map_err(|e| format!("{name}: cannot read: {e}"))?;
+    let case = Input::from_bytes(&bytes)
+        .and_then(|i| i.case())
+        .ok_or_else(|| {
+            format!("{name}: this input makes no valid scenario (the fuzz target skips it)")
+        })?;
+    let (_, trace) = run_case(&Paper, &case, CheckMode::Fast);
+    let path = match &args.output {
+        Some(p) => {
+            write_atomic(p, &trace.encode())
+                .map_err(|e| format!("{}: cannot write: {e}", p.display()))?;
+            p.clone()
+        }
+        None => save_to_corpus(&trace, &args.corpus)
+            .map_err(|e| format!("{}: cannot save: {e}", args.corpus.display()))?,
+    };
+    println!(
+        "{}: {} after {} ticks; wrote {}",
+        name,
+        trace.outcome.name(),
+        trace.ticks.len(),
+        path.display()
+    );
+    match check_case(&Paper, &case) {
+        Ok(_) => {
+            println!("the fuzz target's checks pass on this input");
+            Ok(0)
+        }
+        Err(e) => {
+            println!("the fuzz target's checks fail: {e}");
+            Ok(1)
+        }
+    }
 }

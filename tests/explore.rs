@@ -303,3 +303,26 @@ fn a_failing_trace_shrinks_and_still_fails_the_same_way() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("did not fail"));
 }
+
+#[test]
+fn a_fuzz_input_becomes_an_ordinary_trace() {
+    let d = tempfile::tempdir().unwrap();
+    let seed = root().join("fuzz/seeds/schedule/seed-3");
+    let out = cli(
+        &["from-fuzz", seed.to_str().unwrap(), "-o", "f.trace"],
+        d.path(),
+    );
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let out = cli(&["replay", "f.trace"], d.path());
+    assert_eq!(out.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&out.stdout).starts_with("identical over "));
+    // Bytes that make no scenario are bad input.
+    std::fs::write(d.path().join("tiny"), [0u8]).unwrap();
+    let out = cli(&["from-fuzz", "tiny"], d.path());
+    assert_eq!(out.status.code(), Some(2));
+}

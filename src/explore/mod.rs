@@ -4,6 +4,7 @@
 //! results in (scenario, seed) order: the report, and every saved trace, are the same bytes
 //! whatever the thread count. Reports hold no wall-clock figures.
 
+pub mod fuzz;
 pub mod shrink;
 
 use crate::controller::Controller;
