@@ -204,6 +204,9 @@ pub struct RunArgs {
     /// Fault event KIND@TICK:BOT (crash, remove, pause=K, blind=K); repeatable.
     #[arg(long = "fault")]
     pub faults: Vec<String>,
+    /// Random faults: random:RATE (per bot per tick), drawn from --seed.
+    #[arg(long = "faults")]
+    pub random_faults: Option<String>,
     /// Draw the grid: at the end, or every K ticks with --every.
     #[arg(long, value_enum)]
     pub render: Option<RenderMode>,
@@ -319,6 +322,13 @@ fn cmd_run(args: &RunArgs) -> Result<i32, String> {
             ));
         }
         events.push(e);
+    }
+    if let Some(spec) = &args.random_faults {
+        let ppm = crate::fault::parse_random(spec)?;
+        let horizon = scenario.bounds.livelock_ticks.min(scenario.max_ticks);
+        events.extend(
+            crate::fault::random_plan(args.seed, ppm, scenario.bot_count(), horizon).events(),
+        );
     }
     let faults = FaultPlan::new(events);
     with_controller!(args.controller.as_str(), |c| run_with(
