@@ -5,6 +5,7 @@
 //! value from a [`schedule`]'s decisions and a [`fault`] plan, asking a [`controller`] what
 //! each bot does; [`render`] draws it and [`cli`] is a thin layer over all of it.
 
+pub mod analysis;
 pub mod cli;
 pub mod controller;
 pub mod engine;
