@@ -1,6 +1,7 @@
 //! The command line: a thin layer over the library. Parses flags, loads the scenario, runs,
 //! prints. Exit status per SPEC §9: 0 as expected, 1 a check found a failure, 2 bad input.
 
+use crate::controller::paper::Baseline;
 use crate::controller::{Controller, Paper};
 use crate::engine::{Outcome, Sim, State};
 use crate::error::InputError;
@@ -44,6 +45,37 @@ pub enum Command {
     Shrink(ShrinkArgs),
     /// Turn an input of the `schedule` fuzz target into an ordinary trace.
     FromFuzz(FromFuzzArgs),
+    /// Makespan, lower bound, speedup and serial fraction per controller and bot count, and
+    /// the engine's cost.
+    Bench(BenchArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+    /// Bot counts, comma-separated.
+    #[arg(long, default_value = "1,2,4,8,16,32", value_delimiter = ',')]
+    pub bots: Vec<u32>,
+    /// Seeds per (controller, bot count): 0..N.
+    #[arg(long, default_value_t = 10)]
+    pub seeds: u64,
+    /// Controllers, comma-separated.
+    #[arg(
+        long,
+        default_value = "paper,raster,random-order",
+        value_delimiter = ','
+    )]
+    pub controller: Vec<String>,
+    /// Grid sides for the per-drop check cost.
+    #[arg(long, default_value = "32,64,128,256,512,1024", value_delimiter = ',')]
+    pub sides: Vec<u32>,
+    /// Print everything as one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Write SVG charts into this folder.
+    #[arg(long)]
+    pub svg: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -235,7 +267,17 @@ macro_rules! with_controller {
                 let $c = &Paper;
                 $body
             }
-            other => Err(format!("unknown controller {other:?}: expected paper")),
+            "raster" => {
+                let $c = &Baseline::Raster;
+                $body
+            }
+            "random-order" => {
+                let $c = &Baseline::RandomOrder;
+                $body
+            }
+            other => Err(format!(
+                "unknown controller {other:?}: expected paper, raster or random-order"
+            )),
         }
     };
 }
@@ -259,6 +301,7 @@ pub fn main() -> i32 {
         Command::Merge(args) => cmd_merge(&args),
         Command::Shrink(args) => cmd_shrink(&args),
         Command::FromFuzz(args) => cmd_from_fuzz(&args),
+        Command::Bench(args) => cmd_bench(&args),
     };
     match result {
         Ok(code) => code,
@@ -847,4 +890,179 @@ fn cmd_from_fuzz(args: &FromFuzzArgs) -> Result<i32, String> {
             Ok(1)
         }
     }
+}
+
+fn cmd_bench(args: &BenchArgs) -> Result<i32, String> {
+    use crate::analysis::bench::{ScenarioBench, bench_controller, engine_cost, ratios};
+    use crate::analysis::svg::{Series, chart};
+    if args.bots.is_empty() || args.bots.contains(&0) || args.seeds == 0 {
+        return Err("--bots needs counts of at least 1 and --seeds at least 1".into());
+    }
+    if args.sides.iter().any(|&s| !(8..=4096).contains(&s)) {
+        return Err("--sides must lie in 8..=4096".into());
+    }
+    let mut scenarios = Vec::new();
+    for f in &args.files {
+        scenarios.push(Scenario::load(f).map_err(|e| e.to_string())?);
+    }
+    let mut out = Vec::new();
+    for s in &scenarios {
+        let mut cs = Vec::new();
+        for name in &args.controller {
+            let b = with_controller!(name.as_str(), |c| bench_controller(
+                c, s, &args.bots, args.seeds
+            ))
+            .map_err(|e| {
+                if e.starts_with("unknown controller") {
+                    format!("--controller: {e}")
+                } else {
+                    e
+                }
+            })?;
+            cs.push(b);
+        }
+        let r = ratios(&cs);
+        out.push(ScenarioBench {
+            scenario: s.name.clone(),
+            targets: s.arena.targets().len() as u64,
+            controllers: cs,
+            ratios: r,
+        });
+    }
+    let mut first = scenarios[0].clone();
+    first
+        .set_bots(4)
+        .map_err(|e| format!("{}: {e}", args.files[0].display()))?;
+    let engine = engine_cost(&first, &args.sides);
+    if let Some(dir) = &args.svg {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        for sb in &out {
+            let mut series: Vec<Series> = sb
+                .controllers
+                .iter()
+                .map(|c| Series {
+                    name: c.controller.clone(),
+                    points: c
+                        .rows
+                        .iter()
+                        .filter_map(|r| r.makespan.as_ref().map(|m| (f64::from(r.bots), m.median)))
+                        .collect(),
+                    dashed: false,
+                })
+                .collect();
+            if let Some(c) = sb.controllers.first() {
+                series.push(Series {
+                    name: "lower bound".into(),
+                    points: c
+                        .rows
+                        .iter()
+                        .map(|r| (f64::from(r.bots), r.lower_bound as f64))
+                        .collect(),
+                    dashed: true,
+                });
+            }
+            let svg = chart(
+                &format!("{}: makespan against bots", sb.scenario),
+                "bots",
+                "ticks (median)",
+                &series,
+            );
+            let p = dir.join(format!("makespan-{}.svg", sb.scenario));
+            write_atomic(&p, svg.as_bytes()).map_err(|e| format!("{}: {e}", p.display()))?;
+        }
+        let pts = |f: fn(&crate::analysis::bench::CheckCost) -> f64| {
+            engine
+                .check_cost
+                .iter()
+                .map(|c| (f64::from(c.side), f(c)))
+                .collect()
+        };
+        let series = vec![
+            Series {
+                name: format!("full (e = {:.2})", engine.full_exponent),
+                points: pts(|c| c.full_ns),
+                dashed: false,
+            },
+            Series {
+                name: format!("fast (e = {:.2})", engine.fast_exponent),
+                points: pts(|c| c.fast_ns),
+                dashed: false,
+            },
+        ];
+        let p = dir.join("check-cost.svg");
+        write_atomic(
+            &p,
+            chart(
+                "per-drop check cost",
+                "grid side (cells)",
+                "ns per check (median)",
+                &series,
+            )
+            .as_bytes(),
+        )
+        .map_err(|e| format!("{}: {e}", p.display()))?;
+    }
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&json!({"scenarios": out, "engine": engine}))
+                .expect("JSON")
+        );
+        return Ok(0);
+    }
+    let f = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.2}"));
+    for sb in &out {
+        println!("{} ({} target cells)", sb.scenario, sb.targets);
+        for c in &sb.controllers {
+            println!(
+                "  {}: serial fraction {}",
+                c.controller,
+                f(c.serial_fraction)
+            );
+            println!(
+                "    bots  done  makespan (median [min..max])  lower bound  /bound  speedup  efficiency  bumps/block  replans/block"
+            );
+            for r in &c.rows {
+                let m = r.makespan.as_ref().map_or("-".to_string(), |m| {
+                    format!("{:.0} [{}..{}]", m.median, m.min, m.max)
+                });
+                println!(
+                    "    {:>4}  {:>2}/{:<2} {:>27}  {:>11}  {:>6}  {:>7}  {:>10}  {:>11.2}  {:>13.2}",
+                    r.bots,
+                    r.completed,
+                    r.runs,
+                    m,
+                    r.lower_bound,
+                    f(r.makespan_over_lower_bound),
+                    f(r.speedup),
+                    f(r.efficiency),
+                    r.bumps_per_block,
+                    r.replans_per_block
+                );
+            }
+        }
+        for r in &sb.ratios {
+            println!(
+                "  {} bots: paper/raster {}, paper/random-order {}",
+                r.bots,
+                f(r.paper_over_raster),
+                f(r.paper_over_random_order)
+            );
+        }
+    }
+    println!(
+        "engine: {:.0} bot activations per second ({}, 4 bots)",
+        engine.activations_per_second, first.name
+    );
+    for c in &engine.check_cost {
+        println!(
+            "  check at side {:>5}: fast {:>10.1} ns, full {:>14.1} ns",
+            c.side, c.fast_ns, c.full_ns
+        );
+    }
+    println!(
+        "  fitted exponent in grid side: fast {:.2}, full {:.2}",
+        engine.fast_exponent, engine.full_exponent
+    );
+    Ok(0)
 }

@@ -25,6 +25,25 @@ pub const HOLD_MAX: u64 = 4;
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Paper;
 
+/// The baselines: everything as in [`Paper`] — navigation, rules 1–4, jam handling — except
+/// where the next block goes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Baseline {
+    /// `raster`: target cells in row order (y, then x).
+    Raster,
+    /// `random-order`: target cells in a random order drawn from the run's seed (the same
+    /// order for every bot).
+    RandomOrder,
+}
+
+/// Which placement a delivery uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Placement {
+    CentreOut,
+    Raster,
+    RandomOrder,
+}
+
 /// Where a stored path leads.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Goal {
@@ -58,6 +77,8 @@ pub struct PaperMemory {
     pub hold: u32,
     /// This bot's own random stream, for breaking symmetric stand-offs.
     pub rng: SplitMix64,
+    /// The seed of the `random-order` baseline's cell order (0 for the other controllers).
+    pub order_seed: u64,
 }
 
 /// The result of checking rules 3 and 4 for one drop on the bot's map.
@@ -171,51 +192,91 @@ impl Controller for Paper {
     }
 
     fn decide(&self, view: &View<'_>, mem: &mut PaperMemory) -> Decision {
-        let mut replans = 0;
-        learn(view, mem);
-        // Staying aside is a wait that does not try the bot's patience.
-        let holding = mem.hold > 0 && !view.known_complete();
-        let action = if view.known_complete() {
-            Action::Finish
-        } else if holding {
-            mem.hold -= 1;
-            Action::Wait
-        } else if let Some(step) = give_way(view, mem) {
-            step
-        } else if mem.path_goal == Goal::Aside {
-            if !out_of_the_way(view.arena, view.at) {
-                navigate(view, mem, Goal::Aside, &mut replans)
-            } else {
-                // Out of the way: stay a while, then take up the delivery again.
-                mem.path_goal = Goal::None;
-                mem.path.clear();
-                mem.hold = mem.rng.below(2 * u64::from(PATIENCE)) as u32 + 1;
-                Action::Wait
-            }
-        } else if !view.carrying {
-            if view.arena.is_loading(view.at) {
-                Action::Load
-            } else {
-                navigate(view, mem, Goal::Loading, &mut replans)
-            }
-        } else {
-            deliver(view, mem, &mut replans)
+        decide_with(view, mem, Placement::CentreOut)
+    }
+}
+
+impl Controller for Baseline {
+    type Memory = PaperMemory;
+
+    fn name(&self) -> &'static str {
+        match self {
+            Baseline::Raster => "raster",
+            Baseline::RandomOrder => "random-order",
+        }
+    }
+
+    fn init(&self, arena: &Arena, id: BotId, start: CellId, seed: u64) -> PaperMemory {
+        let order_seed = match self {
+            Baseline::Raster => 0,
+            Baseline::RandomOrder => Rng::derive(seed, 0x2000),
         };
-        if action != Action::Wait {
-            mem.waits = 0;
-        } else if !holding {
-            mem.waits += 1;
+        PaperMemory {
+            order_seed,
+            ..Paper.init(arena, id, start, seed)
         }
-        mem.last = Some(action);
-        // A bot that waits with a bot on the next step of its path waits for that cell.
-        let wants = mem.path.last().copied().filter(|&n| {
-            action == Action::Wait && view.arena.adjacent(view.at, n) && view.sees_bot_at(n)
-        });
-        Decision {
-            action,
-            replans,
-            wants,
+    }
+
+    fn encode_memory(&self, m: &PaperMemory, out: &mut Vec<u8>) {
+        Paper.encode_memory(m, out);
+        out.extend_from_slice(&m.order_seed.to_le_bytes());
+    }
+
+    fn decide(&self, view: &View<'_>, mem: &mut PaperMemory) -> Decision {
+        let p = match self {
+            Baseline::Raster => Placement::Raster,
+            Baseline::RandomOrder => Placement::RandomOrder,
+        };
+        decide_with(view, mem, p)
+    }
+}
+
+/// One pass of Algorithm 1 with the given placement.
+fn decide_with(view: &View<'_>, mem: &mut PaperMemory, placement: Placement) -> Decision {
+    let mut replans = 0;
+    learn(view, mem);
+    // Staying aside is a wait that does not try the bot's patience.
+    let holding = mem.hold > 0 && !view.known_complete();
+    let action = if view.known_complete() {
+        Action::Finish
+    } else if holding {
+        mem.hold -= 1;
+        Action::Wait
+    } else if let Some(step) = give_way(view, mem) {
+        step
+    } else if mem.path_goal == Goal::Aside {
+        if !out_of_the_way(view.arena, view.at) {
+            navigate(view, mem, Goal::Aside, &mut replans)
+        } else {
+            // Out of the way: stay a while, then take up the delivery again.
+            mem.path_goal = Goal::None;
+            mem.path.clear();
+            mem.hold = mem.rng.below(2 * u64::from(PATIENCE)) as u32 + 1;
+            Action::Wait
         }
+    } else if !view.carrying {
+        if view.arena.is_loading(view.at) {
+            Action::Load
+        } else {
+            navigate(view, mem, Goal::Loading, &mut replans)
+        }
+    } else {
+        deliver(view, mem, &mut replans, placement)
+    };
+    if action != Action::Wait {
+        mem.waits = 0;
+    } else if !holding {
+        mem.waits += 1;
+    }
+    mem.last = Some(action);
+    // A bot that waits with a bot on the next step of its path waits for that cell.
+    let wants = mem.path.last().copied().filter(|&n| {
+        action == Action::Wait && view.arena.adjacent(view.at, n) && view.sees_bot_at(n)
+    });
+    Decision {
+        action,
+        replans,
+        wants,
     }
 }
 
@@ -264,7 +325,12 @@ fn learn(view: &View<'_>, mem: &mut PaperMemory) {
     }
 }
 
-fn deliver(view: &View<'_>, mem: &mut PaperMemory, replans: &mut u32) -> Action {
+fn deliver(
+    view: &View<'_>,
+    mem: &mut PaperMemory,
+    replans: &mut u32,
+    placement: Placement,
+) -> Action {
     let arena = view.arena;
     if mem.waits >= 2 * PATIENCE {
         if let Some(d) = mem.drop_at {
@@ -289,13 +355,21 @@ fn deliver(view: &View<'_>, mem: &mut PaperMemory, replans: &mut u32) -> Action 
             None => {
                 let dist =
                     dist.get_or_insert_with(|| nav::distances(arena, view.known_blocks, view.at));
-                let next = placement::next_position(
-                    arena,
-                    view.known_blocks,
-                    dist,
-                    &mem.remembered,
-                    &mem.excluded,
-                );
+                let (known, ex) = (view.known_blocks, &mem.excluded);
+                let next = match placement {
+                    Placement::CentreOut => {
+                        placement::next_position(arena, known, dist, &mem.remembered, ex)
+                    }
+                    Placement::Raster => {
+                        placement::next_in_order(arena, known, dist, ex, u64::from)
+                    }
+                    Placement::RandomOrder => {
+                        let seed = mem.order_seed;
+                        placement::next_in_order(arena, known, dist, ex, |c| {
+                            SplitMix64(seed ^ u64::from(c)).next_u64()
+                        })
+                    }
+                };
                 match next {
                     Some(d) => {
                         mem.drop_at = Some(d);

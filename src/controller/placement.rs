@@ -128,6 +128,26 @@ pub fn next_position(
     new_piece(arena, known, dist, excluded)
 }
 
+/// The baselines' placement: the reachable empty target cell (on the map, not excluded)
+/// with the smallest `key` — row order for `raster`, a seeded random order for
+/// `random-order`. No centroid, no scores, no memory of the last drop.
+pub fn next_in_order(
+    arena: &Arena,
+    known: &FixedBitSet,
+    dist: &[u32],
+    excluded: &[CellId],
+    key: impl Fn(CellId) -> u64,
+) -> Option<CellId> {
+    arena
+        .targets()
+        .iter()
+        .copied()
+        .filter(|&c| {
+            !known.contains(c as usize) && !excluded.contains(&c) && dist[c as usize] != u32::MAX
+        })
+        .min_by_key(|&c| (key(c), c))
+}
+
 /// The extension's new-piece rule.
 pub fn new_piece(
     arena: &Arena,
