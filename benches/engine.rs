@@ -12,7 +12,7 @@ use swarmcheck::schedule::{Schedule, Shuffle};
 use swarmcheck::{Paper, Scenario};
 
 fn mid_build(bots: u32) -> Sim<'static, Paper> {
-    static PAPER: Paper = Paper;
+    static PAPER: Paper = Paper::DEFAULT;
     let mut s = Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("specs/pentagram.toml"))
         .unwrap();
     s.set_bots(bots).unwrap();
@@ -43,7 +43,7 @@ fn benches(c: &mut Criterion) {
             |mut st| {
                 let mut ev = Vec::new();
                 let mut oracle = Oracle::new(CheckMode::Fast);
-                engine::step(&Paper, &mut st, &[], &order, &mut ev, &mut oracle);
+                engine::step(&Paper::DEFAULT, &mut st, &[], &order, &mut ev, &mut oracle);
                 black_box(st.tick)
             },
             criterion::BatchSize::LargeInput,

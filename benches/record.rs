@@ -18,7 +18,7 @@ fn runs(c: &mut Criterion) {
     g.bench_function("plain", |b| {
         b.iter(|| {
             let mut sim = Sim::new(
-                &Paper,
+                &Paper::DEFAULT,
                 &s,
                 Box::new(Shuffle::new(0)),
                 FaultPlan::default(),
@@ -30,7 +30,7 @@ fn runs(c: &mut Criterion) {
     g.bench_function("recorded", |b| {
         b.iter(|| {
             let (_, t) = trace::record(
-                &Paper,
+                &Paper::DEFAULT,
                 &s,
                 Box::new(Shuffle::new(0)),
                 FaultPlan::default(),
@@ -43,7 +43,7 @@ fn runs(c: &mut Criterion) {
     g.bench_function("recorded_not_encoded", |b| {
         b.iter(|| {
             let (_, t) = trace::record(
-                &Paper,
+                &Paper::DEFAULT,
                 &s,
                 Box::new(Shuffle::new(0)),
                 FaultPlan::default(),

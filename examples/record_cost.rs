@@ -17,7 +17,7 @@ fn main() {
     match mode.as_str() {
         "plain" => {
             let mut sim = Sim::new(
-                &Paper,
+                &Paper::DEFAULT,
                 &s,
                 Box::new(Shuffle::new(0)),
                 FaultPlan::default(),
@@ -27,7 +27,7 @@ fn main() {
         }
         "recorded" => {
             let (_, t) = trace::record(
-                &Paper,
+                &Paper::DEFAULT,
                 &s,
                 Box::new(Shuffle::new(0)),
                 FaultPlan::default(),

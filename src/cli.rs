@@ -1,7 +1,6 @@
 //! The command line: a thin layer over the library. Parses flags, loads the scenario, runs,
 //! prints. Exit status per SPEC §9: 0 as expected, 1 a check found a failure, 2 bad input.
 
-use crate::controller::paper::Baseline;
 use crate::controller::{Controller, Paper};
 use crate::engine::{Outcome, Sim, State};
 use crate::error::InputError;
@@ -108,8 +107,11 @@ pub struct CheckArgs {
     /// A fault event for every run, KIND@TICK:BOT; repeatable.
     #[arg(long = "fault")]
     pub fault: Vec<String>,
-    #[arg(long, default_value = "paper")]
-    pub controller: String,
+    /// Controller: paper, paper-literal (either with options, e.g.
+    /// paper:give-way=off,step-aside=off; options: patience, give-way, step-aside, cautious),
+    /// raster or random-order. Default: the scenario's `controller`, else paper.
+    #[arg(long)]
+    pub controller: Option<String>,
     /// Worker threads (default: one per core). Results do not depend on it.
     #[arg(long)]
     pub jobs: Option<usize>,
@@ -231,8 +233,11 @@ pub struct RunArgs {
     #[arg(long, default_value = "shuffle")]
     pub schedule: String,
     /// Controller.
-    #[arg(long, default_value = "paper")]
-    pub controller: String,
+    /// Controller: paper, paper-literal (either with options, e.g.
+    /// paper:give-way=off,step-aside=off; options: patience, give-way, step-aside, cautious),
+    /// raster or random-order. Default: the scenario's `controller`, else paper.
+    #[arg(long)]
+    pub controller: Option<String>,
     /// Fault event KIND@TICK:BOT (crash, remove, pause=K, blind=K); repeatable.
     #[arg(long = "fault")]
     pub faults: Vec<String>,
@@ -259,27 +264,48 @@ pub struct RunArgs {
     pub corpus: PathBuf,
 }
 
-/// Runs `$body` with `$c` bound to the controller named `$name`.
+/// Runs `$body` with `$c` bound to the controller that the spec `$name` names.
 macro_rules! with_controller {
     ($name:expr, |$c:ident| $body:expr) => {
-        match $name {
-            "paper" => {
-                let $c = &Paper;
+        match crate::controller::builtin($name) {
+            Ok(crate::controller::Builtin::Paper(p)) => {
+                let $c = &p;
                 $body
             }
-            "raster" => {
-                let $c = &Baseline::Raster;
+            Ok(crate::controller::Builtin::Baseline(b)) => {
+                let $c = &b;
                 $body
             }
-            "random-order" => {
-                let $c = &Baseline::RandomOrder;
-                $body
-            }
-            other => Err(format!(
-                "unknown controller {other:?}: expected paper, raster or random-order"
-            )),
+            Err(e) => Err(e),
         }
     };
+}
+
+/// The controller a run uses: the command line's, else the scenario's, else `paper`;
+/// checked, so a misspelt spec is refused before any work starts.
+fn controller_spec(
+    flag: Option<&str>,
+    scenarios: &[(String, &Scenario)],
+) -> Result<String, String> {
+    if let Some(f) = flag {
+        crate::controller::builtin(f).map_err(|e| format!("--controller: {e}"))?;
+        return Ok(f.to_string());
+    }
+    let mut chosen: Option<(&str, &str)> = None;
+    for (file, s) in scenarios {
+        let spec = s.controller.as_deref().unwrap_or("paper");
+        crate::controller::builtin(spec).map_err(|e| format!("{file}: {e}"))?;
+        match chosen {
+            Some((f0, c0)) if c0 != spec => {
+                return Err(format!(
+                    "{file}: asks for controller {spec:?} but {f0} asks for {c0:?}; name one with --controller"
+                ));
+            }
+            None => chosen = Some((file, spec)),
+            _ => {}
+        }
+    }
+    Ok(chosen.map_or("paper", |(_, c)| c).to_string())
 }
 
 /// Parses `std::env::args` and runs; returns the exit status.
@@ -374,16 +400,9 @@ fn cmd_run(args: &RunArgs) -> Result<i32, String> {
         );
     }
     let faults = FaultPlan::new(events);
-    with_controller!(args.controller.as_str(), |c| run_with(
-        c, &scenario, faults, args
-    ))
-    .map_err(|e| {
-        if e.starts_with("unknown controller") {
-            format!("--controller: {e}")
-        } else {
-            e
-        }
-    })
+    let file = args.file.display().to_string();
+    let spec = controller_spec(args.controller.as_deref(), &[(file, &scenario)])?;
+    with_controller!(spec.as_str(), |c| run_with(c, &scenario, faults, args))
 }
 
 fn run_with<C: Controller>(
@@ -453,7 +472,15 @@ fn run_with<C: Controller>(
             render::LEGEND
         );
     }
-    let summary = summary_json(ctrl.name(), &sched_name, args.seed, scenario, st, &outcome);
+    let summary = summary_json(
+        &ctrl.spec(),
+        ctrl.tally_names(),
+        &sched_name,
+        args.seed,
+        scenario,
+        st,
+        &outcome,
+    );
     if args.json {
         println!("{summary}");
     }
@@ -630,8 +657,19 @@ fn outcome_detail(o: &Outcome) -> Option<String> {
 }
 
 /// The `--json` object: outcome and metrics, no wall-clock figures.
+/// The controller's named counters as a JSON object, in the controller's order.
+fn rule_counts(names: &[&str], tally: &[u64]) -> serde_json::Value {
+    let m: serde_json::Map<String, serde_json::Value> = names
+        .iter()
+        .zip(tally)
+        .map(|(n, &v)| (n.to_string(), json!(v)))
+        .collect();
+    serde_json::Value::Object(m)
+}
+
 pub fn summary_json<M>(
     controller: &str,
+    tally_names: &[&str],
     schedule: &str,
     seed: u64,
     scenario: &Scenario,
@@ -679,6 +717,7 @@ pub fn summary_json<M>(
         "activations": t.activations,
         "lost": st.lost,
         "carried": st.carried(),
+        "rules": rule_counts(tally_names, &t.tally),
         "bots": bots,
     });
     if let Some(d) = outcome_detail(outcome) {
@@ -760,22 +799,18 @@ fn cmd_check(args: &CheckArgs) -> Result<i32, String> {
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let started = std::time::Instant::now();
-    let report = with_controller!(args.controller.as_str(), |c| run_campaign(
-        c,
-        &campaign,
-        jobs,
-        &|| bar.inc(1)
-    ))
-    .map_err(|e| {
-        if e.starts_with("unknown controller") {
-            format!("--controller: {e}")
-        } else {
-            e
-        }
-    })?;
+    let named: Vec<(String, &Scenario)> = campaign
+        .scenarios
+        .iter()
+        .map(|(f, s)| (f.clone(), s))
+        .collect();
+    let spec = controller_spec(args.controller.as_deref(), &named)?;
+    let report = with_controller!(spec.as_str(), |c| run_campaign(c, &campaign, jobs, &|| bar
+        .inc(1)))?;
     bar.finish_and_clear();
     let secs = started.elapsed().as_secs_f64();
     print!("{}", report.summary_table());
+    print!("{}", report.rules_table());
     let fails = report.failures();
     println!(
         "{} runs, {} failed{}",
@@ -863,7 +898,7 @@ fn cmd_from_fuzz(args: &FromFuzzArgs) -> Result<i32, String> {
         .ok_or_else(|| {
             format!("{name}: this input makes no valid scenario (the fuzz target skips it)")
         })?;
-    let (_, trace) = run_case(&Paper, &case, CheckMode::Fast);
+    let (_, trace) = run_case(&Paper::DEFAULT, &case, CheckMode::Fast);
     let path = match &args.output {
         Some(p) => {
             write_atomic(p, &trace.encode())
@@ -880,7 +915,7 @@ fn cmd_from_fuzz(args: &FromFuzzArgs) -> Result<i32, String> {
         trace.ticks.len(),
         path.display()
     );
-    match check_case(&Paper, &case) {
+    match check_case(&Paper::DEFAULT, &case) {
         Ok(_) => {
             println!("the fuzz target's checks pass on this input");
             Ok(0)
@@ -909,16 +944,10 @@ fn cmd_bench(args: &BenchArgs) -> Result<i32, String> {
     for s in &scenarios {
         let mut cs = Vec::new();
         for name in &args.controller {
+            crate::controller::builtin(name).map_err(|e| format!("--controller: {e}"))?;
             let b = with_controller!(name.as_str(), |c| bench_controller(
                 c, s, &args.bots, args.seeds
-            ))
-            .map_err(|e| {
-                if e.starts_with("unknown controller") {
-                    format!("--controller: {e}")
-                } else {
-                    e
-                }
-            })?;
+            ))?;
             cs.push(b);
         }
         let r = ratios(&cs);

@@ -52,6 +52,8 @@ pub struct BotStats {
     pub drops: u64,
     pub replans: u64,
     pub waits: u64,
+    /// The controller's named counters ([`Controller::tally_names`]), summed.
+    pub tally: [u64; crate::controller::MAX_TALLIES],
 }
 
 /// One bot: body, senses and the controller's memory `M`.
@@ -253,6 +255,9 @@ impl<M> State<M> {
             t.drops += b.stats.drops;
             t.replans += b.stats.replans;
             t.waits += b.stats.waits;
+            for (s, v) in t.tally.iter_mut().zip(b.stats.tally) {
+                *s += v;
+            }
         }
         t
     }
@@ -402,6 +407,9 @@ pub fn act<C: Controller>(
         };
         let decision = ctrl.decide(&view, &mut bot.mem);
         bot.stats.replans += u64::from(decision.replans);
+        for (s, v) in bot.stats.tally.iter_mut().zip(decision.tally.0) {
+            *s += u64::from(v);
+        }
         bot.waiting_for = match decision.action {
             Action::Wait => decision.wants,
             _ => None,

@@ -24,7 +24,7 @@ fn the_lower_bound_never_exceeds_a_measured_makespan() {
             assert!(lb > 0);
             for seed in 0..20 {
                 let mut sim = Sim::new(
-                    &Paper,
+                    &Paper::DEFAULT,
                     &s,
                     Box::new(Shuffle::new(seed)),
                     FaultPlan::default(),
@@ -53,7 +53,7 @@ fn the_lower_bound_is_tight_for_one_bot_on_an_open_square() {
     one.set_bots(1).unwrap();
     let lb = lower_bound(&one, 1);
     let mut sim = Sim::new(
-        &Paper,
+        &Paper::DEFAULT,
         &one,
         Box::new(Shuffle::new(0)),
         FaultPlan::default(),

@@ -27,7 +27,7 @@ fn run(
     State<swarmcheck::controller::paper::PaperMemory>,
     Vec<Vec<u32>>,
 ) {
-    let mut sim = Sim::new(&Paper, s, schedule, FaultPlan::default(), seed);
+    let mut sim = Sim::new(&Paper::DEFAULT, s, schedule, FaultPlan::default(), seed);
     let mut orders = Vec::new();
     let mut events = Vec::new();
     while sim.state.outcome.is_none() {
@@ -180,7 +180,7 @@ fn faults_take_effect() {
         "crash@40:1".parse().unwrap(),
         "pause=20@10:2".parse().unwrap(),
     ]);
-    let mut sim = Sim::new(&Paper, &s, Box::new(Shuffle::new(3)), plan, 3);
+    let mut sim = Sim::new(&Paper::DEFAULT, &s, Box::new(Shuffle::new(3)), plan, 3);
     let mut events = Vec::new();
     let mut pos_at_40 = None;
     while sim.state.outcome.is_none() {

@@ -31,9 +31,8 @@ impl Controller for Script {
             .unwrap_or((Action::Wait, None));
         *next += 1;
         Decision {
-            action,
-            replans: 0,
             wants: wants.map(|p| view.arena.id(p)),
+            ..Decision::new(action)
         }
     }
 }
@@ -210,7 +209,7 @@ fn the_fast_path_skips_the_search_on_ordinary_centre_out_drops() {
         s
     };
     let mut sim = Sim::new(
-        &Paper,
+        &Paper::DEFAULT,
         &s,
         Box::new(Shuffle::new(0)),
         FaultPlan::default(),
@@ -248,7 +247,7 @@ fn fast_and_full_agree_on_every_spec_run() {
             let mut outcomes = Vec::new();
             for mode in [CheckMode::Fast, CheckMode::Full] {
                 let mut sim = Sim::new(
-                    &Paper,
+                    &Paper::DEFAULT,
                     &s,
                     Box::new(Shuffle::new(seed)),
                     FaultPlan::default(),

@@ -37,7 +37,7 @@ proptest! {
     #[test]
     fn every_generated_run_keeps_physics_and_replays(inp in input()) {
         if let Some(case) = inp.case() {
-            if let Err(e) = check_case(&Paper, &case) {
+            if let Err(e) = check_case(&Paper::DEFAULT, &case) {
                 prop_assert!(false, "{e}");
             }
         }

@@ -24,7 +24,7 @@ fn specs() -> Vec<PathBuf> {
 
 fn record(s: &Scenario, seed: u64, faults: FaultPlan) -> Trace {
     trace::record(
-        &Paper,
+        &Paper::DEFAULT,
         s,
         Box::new(Shuffle::new(seed)),
         faults,
@@ -52,7 +52,7 @@ fn record_then_replay_is_identical_for_every_spec_and_20_seeds() {
             let (back, writer) = Trace::decode(&t.encode()).unwrap();
             assert_eq!(back, t);
             assert_eq!(writer, env!("CARGO_PKG_VERSION"));
-            let r = replay::replay(&Paper, &back, |_| {});
+            let r = replay::replay(&Paper::DEFAULT, &back, |_| {});
             assert_eq!(r.divergence, None, "{} seed {seed}", s.name);
             assert_eq!(r.ticks, t.ticks.len() as u64);
             assert_eq!(r.outcome.as_ref(), Some(&t.outcome));
@@ -77,7 +77,7 @@ fn faults_are_recorded_and_replayed() {
         .filter(|e| matches!(e.kind, swarmcheck::engine::EventKind::Fault(_)))
         .count();
     assert_eq!(faults, 4);
-    assert_eq!(replay::replay(&Paper, &t, |_| {}).divergence, None);
+    assert_eq!(replay::replay(&Paper::DEFAULT, &t, |_| {}).divergence, None);
 }
 
 #[test]
@@ -86,14 +86,14 @@ fn a_changed_recording_is_reported_where_it_diverges() {
     let mut t = record(&s, 2, FaultPlan::default());
     // As if an older engine had recorded a different state after tick 40.
     *t.ticks.fingerprint_mut(40) ^= 1;
-    let r = replay::replay(&Paper, &t, |_| {});
+    let r = replay::replay(&Paper::DEFAULT, &t, |_| {});
     let d = r.divergence.expect("must not pass silently");
     assert_eq!(d.tick, Some(40));
     assert!(d.what.contains("fingerprint"), "{}", d.what);
     // A different decision at tick 10 changes what happens: the events differ there.
     let mut t = record(&s, 2, FaultPlan::default());
     t.ticks.order_mut(10).reverse();
-    let d = replay::replay(&Paper, &t, |_| {})
+    let d = replay::replay(&Paper::DEFAULT, &t, |_| {})
         .divergence
         .expect("must diverge");
     assert_eq!(d.tick, Some(10));
@@ -101,7 +101,7 @@ fn a_changed_recording_is_reported_where_it_diverges() {
     // A recording cut short: the run goes on past its end.
     let mut t = record(&s, 2, FaultPlan::default());
     t.ticks.truncate(30);
-    let d = replay::replay(&Paper, &t, |_| {})
+    let d = replay::replay(&Paper::DEFAULT, &t, |_| {})
         .divergence
         .expect("must diverge");
     assert!(d.what.contains("goes on"), "{}", d.what);
@@ -209,8 +209,8 @@ fn every_corpus_trace_reproduces() {
         );
         let mut fps = vec![];
         let mut buf = vec![];
-        let r = replay::replay(&Paper, &t, |st| {
-            fps.push(trace::fingerprint(&Paper, st, &mut buf))
+        let r = replay::replay(&Paper::DEFAULT, &t, |st| {
+            fps.push(trace::fingerprint(&Paper::DEFAULT, st, &mut buf))
         });
         assert_eq!(r.divergence, None, "{}", p.display());
         assert_eq!(r.outcome.as_ref(), Some(&t.outcome));

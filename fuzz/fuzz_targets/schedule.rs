@@ -9,7 +9,7 @@ use swarmcheck::explore::fuzz::{Input, check_case};
 
 fuzz_target!(|input: Input| {
     if let Some(case) = input.case() {
-        if let Err(e) = check_case(&Paper, &case) {
+        if let Err(e) = check_case(&Paper::DEFAULT, &case) {
             panic!("{e}");
         }
     }

@@ -259,7 +259,7 @@ pub fn check_world(side: u32) -> (State<crate::controller::paper::PaperMemory>, 
     );
     let s = Scenario::from_toml("bench.toml", &text, Path::new("."), "bench".into())
         .expect("a valid bench world");
-    let mut st = State::new(&crate::Paper, &s, 0);
+    let mut st = State::new(&crate::Paper::DEFAULT, &s, 0);
     let (c, r) = (side / 2, side / 8);
     for y in c - r..=c + r {
         for x in c - r..=c + r {
@@ -308,7 +308,7 @@ pub fn engine_cost(pentagram: &Scenario, sides: &[u32]) -> EngineCost {
         .map(|seed| {
             let t = Instant::now();
             let mut sim = Sim::new(
-                &crate::Paper,
+                &crate::Paper::DEFAULT,
                 pentagram,
                 Box::new(Shuffle::new(seed)),
                 FaultPlan::default(),

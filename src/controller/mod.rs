@@ -16,7 +16,34 @@ use serde::{Deserialize, Serialize};
 use std::fmt::Debug;
 use std::hash::Hash;
 
-pub use paper::Paper;
+pub use paper::{Baseline, Paper};
+
+/// The controllers this crate ships, as parsed from a spec (see [`builtin`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Builtin {
+    Paper(Paper),
+    Baseline(Baseline),
+}
+
+/// The specs [`builtin`] takes, for messages.
+pub const BUILTIN_SPECS: &str =
+    "paper, paper-literal (either with options, e.g. paper:give-way=off), raster or random-order";
+
+/// Parses a controller spec as recorded in traces and given on the command line.
+pub fn builtin(spec: &str) -> Result<Builtin, String> {
+    if let Some(p) = Paper::parse(spec) {
+        return p
+            .map(Builtin::Paper)
+            .map_err(|e| format!("controller {spec:?}: {e}"));
+    }
+    match spec {
+        "raster" => Ok(Builtin::Baseline(Baseline::Raster)),
+        "random-order" => Ok(Builtin::Baseline(Baseline::RandomOrder)),
+        other => Err(format!(
+            "unknown controller {other:?}: expected {BUILTIN_SPECS}"
+        )),
+    }
+}
 
 /// One action per activation (SPEC §3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -75,6 +102,24 @@ impl View<'_> {
     }
 }
 
+/// How many named counters a controller may keep (see [`Controller::tally_names`]).
+pub const MAX_TALLIES: usize = 12;
+
+/// Counts of the controller's named rules acting, per activation in a [`Decision`] and
+/// summed per bot by the engine. Slot `i` counts [`Controller::tally_names`]`()[i]`; which
+/// rule did the work is what a user needs to read an outcome table, so it is recorded
+/// beside the action rather than inferred afterwards.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct Tally(pub [u32; MAX_TALLIES]);
+
+impl Tally {
+    /// Counts one more firing of counter `i`.
+    #[inline]
+    pub fn bump(&mut self, i: usize) {
+        self.0[i] += 1;
+    }
+}
+
 /// What the controller decided, with what it cost, for the metrics.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Decision {
@@ -84,6 +129,20 @@ pub struct Decision {
     /// With [`Action::Wait`]: the N4-adjacent cell the bot waits to enter, because another
     /// bot stands there. The oracle's wait-for graph is built from these declarations.
     pub wants: Option<CellId>,
+    /// Which named rules acted in this activation.
+    pub tally: Tally,
+}
+
+impl Decision {
+    /// A decision with no replans, no declared wait and no rule counted.
+    pub fn new(action: Action) -> Self {
+        Decision {
+            action,
+            replans: 0,
+            wants: None,
+            tally: Tally::default(),
+        }
+    }
 }
 
 /// A bot's decision procedure. Implementations must be deterministic functions of the view
@@ -91,8 +150,21 @@ pub struct Decision {
 pub trait Controller: Sync {
     type Memory: Clone + Debug + PartialEq + Eq + Hash + Serialize + DeserializeOwned + Send + Sync;
 
-    /// A stable name, recorded in traces and reports.
+    /// A stable name of the controller's family.
     fn name(&self) -> &'static str;
+
+    /// The controller with its options, as recorded in traces and reports, in a form the
+    /// CLI parses back (`paper`, `paper-literal`, `paper:give-way=off`): replaying a trace
+    /// must rebuild the same variant, not merely one of the same name.
+    fn spec(&self) -> String {
+        self.name().to_string()
+    }
+
+    /// Names of the counters this controller reports in [`Decision::tally`] (at most
+    /// [`MAX_TALLIES`]), in slot order.
+    fn tally_names(&self) -> &'static [&'static str] {
+        &[]
+    }
 
     /// The memory of a bot at the start of a run. `seed` is the run's seed, for controllers
     /// that make random choices (drawn from it deterministically).

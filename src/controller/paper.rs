@@ -1,6 +1,14 @@
-//! The paper's controller (Algorithm 1 with SPEC §5 placement and §6 rules), decided on the
-//! bot's own map. Choices SPEC leaves open are listed in `docs/CHOICES.md`; the ones that
-//! shape behaviour are also named here where they are made.
+//! The paper's controller (Algorithm 1 with the placement of §III.B and the rules of
+//! §III.C), decided on the bot's own map, in two variants:
+//!
+//! - `paper-literal`: the algorithm as written, with only the readings the text forces
+//!   (listed in `docs/CHOICES.md`, each with the sentence it reads).
+//! - `paper`: the practical variant — the same algorithm plus this project's additions for
+//!   what the paper leaves unsaid (jams, stale maps). Each addition is a named [`Options`]
+//!   flag, on by default, switchable from the command line and the scenario
+//!   (`paper:give-way=off`), and recorded in traces through [`Controller::spec`], so a
+//!   replay rebuilds the variant that was run. Without them the paper's own algorithm
+//!   deadlocks on most runs of the pentagram (docs/FINDINGS.md), which is why they exist.
 //!
 //! One activation is cheap when nothing changes: follow the stored path one step. Path
 //! searches (O(cells)) happen only when a goal changes, the next step is blocked, or a move
@@ -14,16 +22,171 @@ use crate::world::{Arena, BotId, CellId};
 use serde::{Deserialize, Serialize};
 
 /// How many consecutive waits a carrying bot accepts before it gives up its drop cell and
-/// chooses another (an open choice: the paper does not say what a blocked bot does).
+/// chooses another (the `patience` option; the paper does not say what a blocked bot does).
 pub const PATIENCE: u32 = 6;
 
 /// How many ticks a bot that stepped aside stays aside, at most (drawn uniformly in
 /// `1..=HOLD_MAX`).
 pub const HOLD_MAX: u64 = 4;
 
-/// The `paper` controller. Stateless itself; each bot's state is its [`PaperMemory`].
-#[derive(Clone, Copy, Debug, Default)]
-pub struct Paper;
+/// Consecutive activations in which a bot could do nothing but wait before it counts as
+/// stuck (Algorithm 1, line 4: "if stuck … set bot finished"). A bot cannot tell a jam
+/// that will clear from one that will not; what it can know is how long it has been unable
+/// to act. 48 is four times the patience of the practical variant, so its jam handling gets
+/// its chances first, and below the wait-for cycle bound (64 ticks), so with every bot
+/// activated every tick a stuck swarm gives up before the oracle calls the deadlock.
+pub const STUCK_AFTER: u32 = 48;
+
+/// The practical variant's additions to the paper, each on by default in `paper` and off
+/// in `paper-literal`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Options {
+    /// A carrying bot that waited `2 · PATIENCE` times in a row rejects its drop cell.
+    pub patience: bool,
+    /// A bot that waited `3 · PATIENCE` times beside a bot steps, on a coin flip, to a random
+    /// free neighbour and holds there 1–`HOLD_MAX` ticks.
+    pub give_way: bool,
+    /// A carrying bot with no way round a bot in its way, or with every drop cell rejected,
+    /// walks off the shape (to a cell not on or beside it) and holds there.
+    pub step_aside: bool,
+    /// Rules 3 and 4 distrust the remembered map: a drop that splits its neighbourhood into
+    /// pieces that do not rejoin within view, two of which hold something of value, is
+    /// refused even when the map shows the pieces joined far away.
+    pub cautious: bool,
+}
+
+impl Options {
+    /// `paper`: every addition on.
+    pub const PRACTICAL: Options = Options {
+        patience: true,
+        give_way: true,
+        step_aside: true,
+        cautious: true,
+    };
+    /// `paper-literal`: none.
+    pub const LITERAL: Options = Options {
+        patience: false,
+        give_way: false,
+        step_aside: false,
+        cautious: false,
+    };
+    /// The options' names in specs and reports, in this order.
+    pub const NAMES: [&'static str; 4] = ["patience", "give-way", "step-aside", "cautious"];
+
+    fn flag(&mut self, i: usize) -> &mut bool {
+        match i {
+            0 => &mut self.patience,
+            1 => &mut self.give_way,
+            2 => &mut self.step_aside,
+            _ => &mut self.cautious,
+        }
+    }
+
+    /// The flags in [`Options::NAMES`] order.
+    pub fn flags(&self) -> [bool; 4] {
+        [self.patience, self.give_way, self.step_aside, self.cautious]
+    }
+
+    /// Applies a list `name=on|off,...` (also `true|false`, `1|0`).
+    pub fn apply(&mut self, list: &str) -> Result<(), String> {
+        for item in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+            let (name, value) = item
+                .split_once('=')
+                .ok_or_else(|| format!("option {item:?} needs a value: {item}=on or {item}=off"))?;
+            let i = Self::NAMES
+                .iter()
+                .position(|&n| n == name.trim())
+                .ok_or_else(|| {
+                    format!(
+                        "unknown option {:?} of the paper controller: expected {}",
+                        name.trim(),
+                        Self::NAMES.join(", ")
+                    )
+                })?;
+            *self.flag(i) = match value.trim() {
+                "on" | "true" | "1" => true,
+                "off" | "false" | "0" => false,
+                v => return Err(format!("option {name}: {v:?} is not on or off")),
+            };
+        }
+        Ok(())
+    }
+}
+
+/// The `paper` and `paper-literal` controllers. Each bot's state is its [`PaperMemory`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Paper {
+    pub options: Options,
+}
+
+impl Default for Paper {
+    fn default() -> Self {
+        Paper::DEFAULT
+    }
+}
+
+impl Paper {
+    /// `paper`: the practical variant.
+    pub const DEFAULT: Paper = Paper {
+        options: Options::PRACTICAL,
+    };
+    /// `paper-literal`: Algorithm 1 as written.
+    pub const LITERAL: Paper = Paper {
+        options: Options::LITERAL,
+    };
+
+    /// Parses a spec: `paper`, `paper-literal`, either followed by `:name=on|off,...`.
+    /// `None` when the name is not of this family.
+    pub fn parse(spec: &str) -> Option<Result<Paper, String>> {
+        let (name, list) = spec.split_once(':').unwrap_or((spec, ""));
+        let mut p = match name {
+            "paper" => Paper::DEFAULT,
+            "paper-literal" => Paper::LITERAL,
+            _ => return None,
+        };
+        Some(p.options.apply(list).map(|()| p))
+    }
+}
+
+/// Slots of the `paper` controllers' counters ([`Controller::tally_names`]).
+pub mod tally {
+    /// Rule 1: a seen bot stood on the next step and the bot planned round it.
+    pub const RULE1_REROUTES: usize = 0;
+    /// Rule 2: the planned drop cell was found filled and the next position recomputed.
+    pub const RULE2_RENEWS: usize = 1;
+    /// Rule 3: a drop refused because it would wall in the dropper or a bot it sees.
+    pub const RULE3_REFUSALS: usize = 2;
+    /// Rule 4: a drop that would cut cells off replaced by a drop into a cut-off cell.
+    pub const RULE4_SUBSTITUTIONS: usize = 3;
+    /// Rule 4: a drop refused because it would cut cells off that the bot cannot reach.
+    pub const RULE4_REFUSALS: usize = 4;
+    /// Algorithm 1 line 4: a stuck bot finished.
+    pub const STUCK_FINISHES: usize = 5;
+    /// Option `patience`: a drop cell given up after too many waits.
+    pub const PATIENCE_REJECTIONS: usize = 6;
+    /// Option `give-way`: a coin-flip step aside.
+    pub const GIVE_WAYS: usize = 7;
+    /// Option `step-aside`: a loaded bot walked off the shape.
+    pub const STEP_ASIDES: usize = 8;
+    /// Option `cautious`: a drop the map allowed, refused because it splits the view.
+    pub const CAUTIOUS_REFUSALS: usize = 9;
+    /// Fig. 2: a drop cell chosen with three or more block neighbours.
+    pub const THREE_NEIGHBOUR_PLACEMENTS: usize = 10;
+    /// The names, by slot.
+    pub const NAMES: [&str; 11] = [
+        "rule1_reroutes",
+        "rule2_renews",
+        "rule3_refusals",
+        "rule4_substitutions",
+        "rule4_refusals",
+        "stuck_finishes",
+        "patience_rejections",
+        "give_ways",
+        "step_asides",
+        "cautious_refusals",
+        "three_neighbour_placements",
+    ];
+}
 
 /// The baselines: everything as in [`Paper`] — navigation, rules 1–4, jam handling — except
 /// where the next block goes.
@@ -56,6 +219,9 @@ pub enum Goal {
     /// Any cell off the target and not beside it: where a loaded bot that blocks a passage
     /// steps out to.
     Aside,
+    /// Any cell off the target, not beside it and not a loading cell: where a stuck bot
+    /// goes to finish.
+    Leave,
 }
 
 /// One bot's memory beyond its map of blocks (which the engine keeps, as sensing does).
@@ -71,8 +237,13 @@ pub struct PaperMemory {
     /// Drop cells the rules rejected since the last drop.
     pub excluded: Vec<CellId>,
     pub last: Option<Action>,
-    /// Consecutive waits.
+    /// Consecutive waits (the `patience` and `give-way` options count them).
     pub waits: u32,
+    /// Consecutive activations that ended in an involuntary wait (see [`STUCK_AFTER`]);
+    /// while leaving, activations spent leaving.
+    pub stuck: u32,
+    /// Stuck: walking out of the work area to finish.
+    pub leaving: bool,
     /// Ticks left to stay aside after giving way.
     pub hold: u32,
     /// This bot's own random stream, for breaking symmetric stand-offs.
@@ -89,22 +260,25 @@ pub enum Verdict {
     WallsIn,
     /// Rule 4: the drop would leave these empty target cells unreachable.
     Orphans(Vec<CellId>),
+    /// The `cautious` option: the map allows the drop, but it splits the sensed window into
+    /// pieces of value that rejoin only through remembered, possibly stale, cells.
+    Unsure,
 }
 
 /// Rules 3 and 4 for filling `d`, judged on the bot's map with the bots it sees now.
 ///
-/// The map far from the bot can be stale: a path it remembers may have been closed since.
-/// So a drop that splits `d`'s neighbourhood is accepted as harmless only when the pieces
-/// stay connected through the window the bot has just sensed, or when every piece but one
-/// holds no seen bot and no empty target cell within view; the remembered map then serves
-/// to look for bots and empty cells cut off out of view. (An open choice: SPEC leaves how
-/// a bot weighs its stale memory to the project; see docs/CHOICES.md.)
-pub fn check_drop(view: &View<'_>, d: CellId) -> Verdict {
+/// The rules' own reading (both variants) floods the map from the loading cells with `d`
+/// filled. Two exact shortcuts skip the flood: a drop whose 3×3 neighbourhood stays in one
+/// piece, or whose open neighbours stay joined inside the window just sensed, disconnects
+/// nothing on the map (and a map never shows a way that reality lacks in a sound world).
+///
+/// With `cautious` the map far from the bot is distrusted: a drop whose neighbourhood
+/// splits into pieces that do not rejoin within view, more than one holding a seen bot, the
+/// dropper or an empty target cell in view, is [`Verdict::Unsure`] even when the remembered
+/// map shows them joined.
+pub fn check_drop(view: &View<'_>, d: CellId, cautious: bool) -> Verdict {
     let (arena, known) = (view.arena, view.known_blocks);
     if !arena.is_loading(d) {
-        // A drop whose neighbourhood stays in one piece cannot disconnect anything. At
-        // radius 2 or more the 3x3 around `d` is within view, so this holds in the real
-        // world too; at radius 1 its corners may be remembered, and so stale.
         if nav::locally_simple(arena, known, d) {
             return Verdict::Ok;
         }
@@ -119,10 +293,19 @@ pub fn check_drop(view: &View<'_>, d: CellId) -> Verdict {
                     || (arena.is_target(c) && !known.contains(c as usize))
             })
         };
-        if groups.iter().filter(|g| valuable(g)).count() > 1 {
-            return Verdict::WallsIn;
+        if cautious && groups.iter().filter(|g| valuable(g)).count() > 1 {
+            return match check_on_map(view, d) {
+                Verdict::Ok => Verdict::Unsure,
+                v => v,
+            };
         }
     }
+    check_on_map(view, d)
+}
+
+/// Rules 3 and 4 by a flood of the bot's map from the loading cells, `d` filled.
+fn check_on_map(view: &View<'_>, d: CellId) -> Verdict {
+    let (arena, known) = (view.arena, view.known_blocks);
     let reach = nav::reachable_from_loading(arena, known, d);
     let me = std::iter::once(&view.at);
     if me
@@ -148,7 +331,29 @@ impl Controller for Paper {
     type Memory = PaperMemory;
 
     fn name(&self) -> &'static str {
-        "paper"
+        if self.options == Options::LITERAL {
+            "paper-literal"
+        } else {
+            "paper"
+        }
+    }
+
+    /// `paper` or `paper-literal`, followed by the options that differ from `paper`'s.
+    fn spec(&self) -> String {
+        if self.options == Options::PRACTICAL || self.options == Options::LITERAL {
+            return self.name().to_string();
+        }
+        let diff: Vec<String> = Options::NAMES
+            .iter()
+            .zip(self.options.flags().iter().zip(Options::PRACTICAL.flags()))
+            .filter(|(_, (a, b))| *a != b)
+            .map(|(n, (a, _))| format!("{n}={}", if *a { "on" } else { "off" }))
+            .collect();
+        format!("paper:{}", diff.join(","))
+    }
+
+    fn tally_names(&self) -> &'static [&'static str] {
+        &tally::NAMES
     }
 
     fn init(&self, _arena: &Arena, id: BotId, _start: CellId, seed: u64) -> PaperMemory {
@@ -172,6 +377,7 @@ impl Controller for Paper {
                 out.extend_from_slice(&d.to_le_bytes());
             }
             Goal::Aside => out.push(3),
+            Goal::Leave => out.push(4),
         }
         cells(out, &m.remembered);
         cells(out, &m.excluded);
@@ -187,12 +393,14 @@ impl Controller for Paper {
             Some(Action::Finish) => out.push(5),
         }
         out.extend_from_slice(&m.waits.to_le_bytes());
+        out.extend_from_slice(&m.stuck.to_le_bytes());
+        out.push(u8::from(m.leaving));
         out.extend_from_slice(&m.hold.to_le_bytes());
         out.extend_from_slice(&m.rng.0.to_le_bytes());
     }
 
     fn decide(&self, view: &View<'_>, mem: &mut PaperMemory) -> Decision {
-        decide_with(view, mem, Placement::CentreOut)
+        decide_with(view, mem, Placement::CentreOut, self.options)
     }
 }
 
@@ -213,12 +421,16 @@ impl Controller for Baseline {
         };
         PaperMemory {
             order_seed,
-            ..Paper.init(arena, id, start, seed)
+            ..Paper::DEFAULT.init(arena, id, start, seed)
         }
     }
 
+    fn tally_names(&self) -> &'static [&'static str] {
+        &tally::NAMES
+    }
+
     fn encode_memory(&self, m: &PaperMemory, out: &mut Vec<u8>) {
-        Paper.encode_memory(m, out);
+        Paper::DEFAULT.encode_memory(m, out);
         out.extend_from_slice(&m.order_seed.to_le_bytes());
     }
 
@@ -227,26 +439,34 @@ impl Controller for Baseline {
             Baseline::Raster => Placement::Raster,
             Baseline::RandomOrder => Placement::RandomOrder,
         };
-        decide_with(view, mem, p)
+        decide_with(view, mem, p, Options::PRACTICAL)
     }
 }
 
-/// One pass of Algorithm 1 with the given placement.
-fn decide_with(view: &View<'_>, mem: &mut PaperMemory, placement: Placement) -> Decision {
-    let mut replans = 0;
+/// One pass of Algorithm 1 with the given placement and options. `dec` collects the
+/// replans and the rules that acted on the way.
+fn decide_with(
+    view: &View<'_>,
+    mem: &mut PaperMemory,
+    placement: Placement,
+    opts: Options,
+) -> Decision {
+    let mut dec = Decision::new(Action::Wait);
     learn(view, mem);
     // Staying aside is a wait that does not try the bot's patience.
     let holding = mem.hold > 0 && !view.known_complete();
-    let action = if view.known_complete() {
+    let mut action = if view.known_complete() {
         Action::Finish
+    } else if mem.leaving {
+        leave(view, mem, &mut dec)
     } else if holding {
         mem.hold -= 1;
         Action::Wait
-    } else if let Some(step) = give_way(view, mem) {
+    } else if let Some(step) = give_way(view, mem, opts, &mut dec) {
         step
     } else if mem.path_goal == Goal::Aside {
         if !out_of_the_way(view.arena, view.at) {
-            navigate(view, mem, Goal::Aside, &mut replans)
+            navigate(view, mem, Goal::Aside, opts, &mut dec)
         } else {
             // Out of the way: stay a while, then take up the delivery again.
             mem.path_goal = Goal::None;
@@ -258,11 +478,27 @@ fn decide_with(view: &View<'_>, mem: &mut PaperMemory, placement: Placement) -> 
         if view.arena.is_loading(view.at) {
             Action::Load
         } else {
-            navigate(view, mem, Goal::Loading, &mut replans)
+            navigate(view, mem, Goal::Loading, opts, &mut dec)
         }
     } else {
-        deliver(view, mem, &mut replans, placement)
+        deliver(view, mem, placement, opts, &mut dec)
     };
+    // Algorithm 1, line 4: a bot that could only wait for too long is stuck, and finishes
+    // (after walking out of the work area, if it can).
+    if !mem.leaving {
+        if action != Action::Wait {
+            mem.stuck = 0;
+        } else if !holding {
+            mem.stuck += 1;
+            if mem.stuck >= STUCK_AFTER {
+                mem.leaving = true;
+                mem.stuck = 0;
+                mem.path.clear();
+                mem.path_goal = Goal::None;
+                action = leave(view, mem, &mut dec);
+            }
+        }
+    }
     if action != Action::Wait {
         mem.waits = 0;
     } else if !holding {
@@ -270,25 +506,66 @@ fn decide_with(view: &View<'_>, mem: &mut PaperMemory, placement: Placement) -> 
     }
     mem.last = Some(action);
     // A bot that waits with a bot on the next step of its path waits for that cell.
-    let wants = mem.path.last().copied().filter(|&n| {
+    dec.wants = mem.path.last().copied().filter(|&n| {
         action == Action::Wait && view.arena.adjacent(view.at, n) && view.sees_bot_at(n)
     });
-    Decision {
-        action,
-        replans,
-        wants,
+    dec.action = action;
+    dec
+}
+
+/// A stuck bot's way out: to a cell off the target, not beside it, not a loading cell and
+/// not a passage (standing there splits no neighbourhood on its map, so nobody needs to
+/// pass through it), round the bots it sees, then [`Action::Finish`]. While no such way is
+/// open it waits, since a bot that finished where it stands would cork the jam for good;
+/// after another [`STUCK_AFTER`] activations of leaving it finishes wherever it is.
+fn leave(view: &View<'_>, mem: &mut PaperMemory, dec: &mut Decision) -> Action {
+    let (arena, at) = (view.arena, view.at);
+    let clear = |c: CellId| {
+        out_of_the_way(arena, c)
+            && !arena.is_loading(c)
+            && nav::locally_simple(arena, view.known_blocks, c)
+    };
+    mem.stuck += 1;
+    let finish = |mem: &mut PaperMemory, dec: &mut Decision| {
+        dec.tally.bump(tally::STUCK_FINISHES);
+        mem.path.clear();
+        mem.path_goal = Goal::None;
+        Action::Finish
+    };
+    if clear(at) || mem.stuck > STUCK_AFTER {
+        return finish(mem, dec);
+    }
+    let usable = mem.path_goal == Goal::Leave
+        && mem
+            .path
+            .last()
+            .is_some_and(|&n| arena.adjacent(at, n) && view.passable(n) && !view.sees_bot_at(n));
+    if !usable {
+        mem.path_goal = Goal::Leave;
+        mem.path = nav::path_to(arena, view.known_blocks, at, clear, |c| view.sees_bot_at(c))
+            .unwrap_or_default();
+    }
+    match mem.path.last().and_then(|&n| arena.dir_to(at, n)) {
+        Some(d) => Action::Move(d),
+        None => Action::Wait,
     }
 }
 
-/// The paper does not say what a bot does when another stands in its way for good (two
-/// bots meeting in a one-cell passage, both planning through each other). Our choice: a
-/// bot that has waited `3 * PATIENCE` times with a bot next to it steps aside, with probability
-/// 1/2 (its own seeded stream), to a random free neighbour, then stays there 1 to
-/// `HOLD_MAX` ticks before planning again. The coin flip breaks the symmetry that would
+/// The `give-way` option. The paper does not say what a bot does when another stands in
+/// its way for good (two bots meeting in a one-cell passage, both planning through each
+/// other). A bot that has waited `3 * PATIENCE` times with a bot next to it steps aside, with
+/// probability 1/2 (its own seeded stream), to a random free neighbour, then stays there 1
+/// to `HOLD_MAX` ticks before planning again. The coin flip breaks the symmetry that would
 /// otherwise make both give way, or neither, forever.
-fn give_way(view: &View<'_>, mem: &mut PaperMemory) -> Option<Action> {
+fn give_way(
+    view: &View<'_>,
+    mem: &mut PaperMemory,
+    opts: Options,
+    dec: &mut Decision,
+) -> Option<Action> {
     let arena = view.arena;
-    if mem.waits < 3 * PATIENCE || !arena.n4(view.at).any(|n| view.sees_bot_at(n)) {
+    if !opts.give_way || mem.waits < 3 * PATIENCE || !arena.n4(view.at).any(|n| view.sees_bot_at(n))
+    {
         return None;
     }
     if mem.rng.below(2) == 0 {
@@ -304,6 +581,7 @@ fn give_way(view: &View<'_>, mem: &mut PaperMemory) -> Option<Action> {
     let to = free[mem.rng.below(free.len() as u64) as usize];
     mem.hold = mem.rng.below(HOLD_MAX) as u32 + 1;
     mem.path.clear();
+    dec.tally.bump(tally::GIVE_WAYS);
     arena.dir_to(view.at, to).map(Action::Move)
 }
 
@@ -328,13 +606,15 @@ fn learn(view: &View<'_>, mem: &mut PaperMemory) {
 fn deliver(
     view: &View<'_>,
     mem: &mut PaperMemory,
-    replans: &mut u32,
     placement: Placement,
+    opts: Options,
+    dec: &mut Decision,
 ) -> Action {
     let arena = view.arena;
-    if mem.waits >= 2 * PATIENCE {
+    if opts.patience && mem.waits >= 2 * PATIENCE {
         if let Some(d) = mem.drop_at {
             reject(mem, d);
+            dec.tally.bump(tally::PATIENCE_REJECTIONS);
         }
         mem.waits = 0;
     }
@@ -349,6 +629,7 @@ fn deliver(
             .is_some_and(|d| view.known_blocks.contains(d as usize))
         {
             mem.drop_at = None;
+            dec.tally.bump(tally::RULE2_RENEWS);
         }
         let d = match mem.drop_at {
             Some(d) => d,
@@ -372,6 +653,9 @@ fn deliver(
                 };
                 match next {
                     Some(d) => {
+                        if placement::block_neighbours(arena, known, d) >= 3 {
+                            dec.tally.bump(tally::THREE_NEIGHBOUR_PLACEMENTS);
+                        }
                         mem.drop_at = Some(d);
                         d
                     }
@@ -379,31 +663,57 @@ fn deliver(
                         // Everything left was rejected: forget the rejections and try again
                         // next time, when the bots around will have moved.
                         mem.excluded.clear();
-                        return step_aside(view, mem).unwrap_or(Action::Wait);
+                        if opts.step_aside {
+                            if let Some(step) = step_aside(view, mem) {
+                                dec.tally.bump(tally::STEP_ASIDES);
+                                return step;
+                            }
+                        }
+                        return Action::Wait;
                     }
                 }
             }
         };
         if !arena.adjacent(view.at, d) {
-            return navigate(view, mem, Goal::Beside(d), replans);
+            return navigate(view, mem, Goal::Beside(d), opts, dec);
         }
         if view.sees_bot_at(d) {
             reject(mem, d);
             continue;
         }
-        match check_drop(view, d) {
+        match check_drop(view, d, opts.cautious) {
             Verdict::Ok => return Action::Drop(d),
-            Verdict::WallsIn => reject(mem, d),
+            Verdict::WallsIn => {
+                reject(mem, d);
+                dec.tally.bump(tally::RULE3_REFUSALS);
+            }
+            Verdict::Unsure => {
+                reject(mem, d);
+                dec.tally.bump(tally::CAUTIOUS_REFUSALS);
+            }
             Verdict::Orphans(cells) => {
-                // Rule 4: drop into the cell that would be cut off, if the bot can.
-                let fill = cells.iter().copied().find(|&u| {
-                    arena.adjacent(view.at, u)
-                        && !view.sees_bot_at(u)
-                        && check_drop(view, u) == Verdict::Ok
-                });
-                match fill {
-                    Some(u) => return Action::Drop(u),
-                    None => reject(mem, d),
+                // Rule 4: "place the block in that empty space instead". The cut-off cells
+                // are still reachable (`d` is not filled yet): go to the nearest one and drop
+                // there. Its own drop is judged by the same rules when the bot gets there,
+                // so a pocket deeper than one cell is filled from the inside out.
+                reject(mem, d);
+                let dist =
+                    dist.get_or_insert_with(|| nav::distances(arena, view.known_blocks, view.at));
+                let sub = cells
+                    .iter()
+                    .copied()
+                    .filter(|&u| {
+                        dist[u as usize] != u32::MAX
+                            && !mem.excluded.contains(&u)
+                            && !view.sees_bot_at(u)
+                    })
+                    .min_by_key(|&u| (dist[u as usize], u));
+                match sub {
+                    Some(u) => {
+                        mem.drop_at = Some(u);
+                        dec.tally.bump(tally::RULE4_SUBSTITUTIONS);
+                    }
+                    None => dec.tally.bump(tally::RULE4_REFUSALS),
                 }
             }
         }
@@ -442,14 +752,20 @@ fn step_aside(view: &View<'_>, mem: &mut PaperMemory) -> Option<Action> {
 }
 
 /// One step towards `goal`, planning when needed (rule 1 for bots in the way).
-fn navigate(view: &View<'_>, mem: &mut PaperMemory, goal: Goal, replans: &mut u32) -> Action {
+fn navigate(
+    view: &View<'_>,
+    mem: &mut PaperMemory,
+    goal: Goal,
+    opts: Options,
+    dec: &mut Decision,
+) -> Action {
     let arena = view.arena;
     let at = view.at;
     let reached = |c: CellId| match goal {
         Goal::Loading => arena.is_loading(c),
         Goal::Beside(d) => arena.adjacent(c, d),
         Goal::Aside => out_of_the_way(arena, c),
-        Goal::None => false,
+        Goal::Leave | Goal::None => false,
     };
     let usable = mem.path_goal == goal
         && mem
@@ -458,7 +774,7 @@ fn navigate(view: &View<'_>, mem: &mut PaperMemory, goal: Goal, replans: &mut u3
             .is_some_and(|&n| arena.adjacent(at, n) && view.passable(n));
     if !usable {
         if mem.path_goal == goal {
-            *replans += 1;
+            dec.replans += 1;
         }
         mem.path_goal = goal;
         match nav::path_to(arena, view.known_blocks, at, reached, |_| false) {
@@ -471,7 +787,9 @@ fn navigate(view: &View<'_>, mem: &mut PaperMemory, goal: Goal, replans: &mut u3
     }
     let mut next = *mem.path.last().expect("non-empty path");
     if view.sees_bot_at(next) {
-        *replans += 1;
+        // Rule 1: plan again, treating the bots in view as obstacles.
+        dec.replans += 1;
+        dec.tally.bump(tally::RULE1_REROUTES);
         match nav::path_to(arena, view.known_blocks, at, reached, |c| {
             view.sees_bot_at(c)
         }) {
@@ -480,15 +798,19 @@ fn navigate(view: &View<'_>, mem: &mut PaperMemory, goal: Goal, replans: &mut u3
                 next = *mem.path.last().expect("non-empty path");
             }
             _ => {
-                // No way round. A loaded bot standing in the shape steps out of it, so that
-                // it never corks a passage that an empty bot needs to leave by.
-                if view.carrying && goal != Goal::Aside {
+                // No way round. With `step-aside`, a loaded bot standing in the shape steps
+                // out of it, so that it never corks a passage that an empty bot needs to
+                // leave by; the paper's bot waits.
+                if opts.step_aside && view.carrying && goal != Goal::Aside {
                     // The drop cell lies beyond a jam: choose another one (rule 2's "compute
                     // the next position") once out of the way.
                     if let Goal::Beside(d) = goal {
                         reject(mem, d);
                     }
-                    return step_aside(view, mem).unwrap_or(Action::Wait);
+                    if let Some(step) = step_aside(view, mem) {
+                        dec.tally.bump(tally::STEP_ASIDES);
+                        return step;
+                    }
                 }
                 return Action::Wait;
             }

@@ -86,7 +86,8 @@ pub fn best_scored(arena: &Arena, known: &FixedBitSet, cands: Vec<CellId>) -> Ve
 }
 
 /// Step 6: the closest by path length on the map, ties by y then x. Unreachable candidates
-/// are never chosen: a bot can only drop where it can get to.
+/// are never chosen: a bot can only drop where it can get to. (`next_position` has already
+/// left them out before steps 4–6; the filter here keeps the step correct on its own.)
 pub fn closest(dist: &[u32], cands: &[CellId]) -> Option<CellId> {
     cands
         .iter()
@@ -117,11 +118,15 @@ pub fn next_position(
             }
         }
     } else {
-        let all = candidates(arena, known, excluded);
-        let cands = prefer_remembered(all.clone(), remembered);
+        // Unreachable candidates go before steps 4–6: a bot can see all four neighbours of
+        // a cell without seeing the cell itself, so its map can hold cells it has never
+        // seen, walled in by blocks. Left in, such a cell wins the score and then cannot be
+        // reached, and the choice would fall back past steps 4–6.
+        let mut all = candidates(arena, known, excluded);
+        all.retain(|&c| dist[c as usize] != u32::MAX);
+        let cands = prefer_remembered(all, remembered);
         let cands = best_scored(arena, known, cands);
-        // Remembered or top-scored cells may all be unreachable; fall back to any candidate.
-        if let Some(c) = closest(dist, &cands).or_else(|| closest(dist, &all)) {
+        if let Some(c) = closest(dist, &cands) {
             return Some(c);
         }
     }

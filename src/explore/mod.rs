@@ -76,6 +76,10 @@ pub struct RunResult {
     /// The saved trace's file name, for failing runs.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub trace: Option<String>,
+    /// How often each of the controller's named rules acted in the run
+    /// ([`Controller::tally_names`]).
+    #[serde(skip_serializing_if = "BTreeMap::is_empty", default)]
+    pub rules: BTreeMap<String, u64>,
 }
 
 impl RunResult {
@@ -153,6 +157,51 @@ impl Report {
                     m.get(c).copied().unwrap_or(0),
                     w = c.len().max(5)
                 ));
+            }
+            out.push('\n');
+        }
+        out
+    }
+
+    /// Each named rule's count summed over the runs, per scenario, as a text table (empty
+    /// when the controller names no rules).
+    pub fn rules_table(&self) -> String {
+        let mut sums: BTreeMap<&str, BTreeMap<&str, u64>> = BTreeMap::new();
+        for r in &self.runs {
+            let row = sums.entry(r.scenario.as_str()).or_default();
+            for (k, v) in &r.rules {
+                *row.entry(k.as_str()).or_default() += v;
+            }
+        }
+        let cols: Vec<&str> = {
+            let mut c: Vec<&str> = sums.values().flat_map(|m| m.keys().copied()).collect();
+            c.sort_unstable();
+            c.dedup();
+            c
+        };
+        if cols.is_empty() {
+            return String::new();
+        }
+        let name_w = self
+            .scenarios
+            .iter()
+            .map(|s| s.len())
+            .max()
+            .unwrap_or(8)
+            .max(8);
+        let mut out = format!("{:<name_w$}", "rules");
+        for c in &cols {
+            out.push_str(&format!("  {c:>w$}", w = c.len()));
+        }
+        out.push('\n');
+        for s in &self.scenarios {
+            let Some(m) = sums.get(s.as_str()) else {
+                continue;
+            };
+            out.push_str(&format!("{s:<name_w$}"));
+            for c in &cols {
+                let v = m.get(c).copied().unwrap_or(0);
+                out.push_str(&format!("  {v:>w$}", w = c.len()));
             }
             out.push('\n');
         }
@@ -326,6 +375,12 @@ pub fn run_one<C: Controller>(
         targets: scenario.arena.targets().len() as u64,
         detail,
         trace: saved,
+        rules: ctrl
+            .tally_names()
+            .iter()
+            .zip(st.totals().tally)
+            .map(|(n, v)| (n.to_string(), v))
+            .collect(),
     };
     Ok((r, t))
 }
@@ -373,7 +428,7 @@ pub fn run_campaign<C: Controller>(
     Ok(Report {
         format: REPORT_FORMAT.into(),
         version: 1,
-        controller: ctrl.name().into(),
+        controller: ctrl.spec(),
         schedule: c.schedule.clone(),
         faults,
         check: c.check,

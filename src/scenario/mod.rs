@@ -18,6 +18,7 @@
 //! deadlock_ticks = 200     # default: derived, see `Bounds`
 //! livelock_ticks = 5000
 //! cycle_ticks = 64         # a wait-for cycle this long is a deadlock (see `Bounds`)
+//! controller = "paper:give-way=off"   # used when the command line names none
 //! [shape]                  # exactly one of:
 //! map = """                # '#' target, 'F' factory, 'X' obstacle, 'B' bot start, '.' free
 //! ...
@@ -97,6 +98,9 @@ pub struct Scenario {
     pub radius: u32,
     pub max_ticks: u64,
     pub bounds: Bounds,
+    /// The controller the scenario asks for (a spec such as `paper:give-way=off`), used when
+    /// the command line names none. Not checked here: the controllers are the CLI's to know.
+    pub controller: Option<String>,
 }
 
 impl Scenario {
@@ -295,6 +299,7 @@ struct RawScenario {
     deadlock_ticks: Option<Spanned<i64>>,
     livelock_ticks: Option<Spanned<i64>>,
     cycle_ticks: Option<Spanned<i64>>,
+    controller: Option<Spanned<String>>,
     shape: Option<Spanned<RawShape>>,
 }
 
@@ -627,6 +632,13 @@ fn build(name: String, raw: RawScenario, layer: Layer) -> Result<Scenario, (Span
         bounds.cycle_ticks = c as u64;
     }
     let starts = starts.into_iter().map(|c| arena.pos(c)).collect();
+    let controller = match &raw.controller {
+        Some(c) if c.get_ref().trim().is_empty() => {
+            return Err((Some(c.span()), "controller must not be empty".into()));
+        }
+        Some(c) => Some(c.get_ref().trim().to_string()),
+        None => None,
+    };
     Ok(Scenario {
         name,
         arena,
@@ -634,6 +646,7 @@ fn build(name: String, raw: RawScenario, layer: Layer) -> Result<Scenario, (Span
         radius,
         max_ticks,
         bounds,
+        controller,
     })
 }
 

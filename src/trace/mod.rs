@@ -1,7 +1,7 @@
 //! Traces: a run recorded so that anyone can get it back exactly.
 //!
-//! A trace is self-contained: the whole scenario (not a path), the controller's name (its
-//! parameters are the scenario's), the seed, every tick's activation order and events, the
+//! A trace is self-contained: the whole scenario (not a path), the controller's spec (its
+//! name and options, [`Controller::spec`]), the seed, every tick's activation order and events, the
 //! fault plan, the outcome, and a fingerprint of the run state after every tick.
 //!
 //! File layout (all integers little-endian):
@@ -37,8 +37,10 @@ use std::path::{Path, PathBuf};
 use xxhash_rust::xxh3::xxh3_64;
 
 pub const MAGIC: [u8; 8] = *b"SWMCHK\x00\x01";
-/// Bumped whenever the payload's layout changes; older readers refuse newer files.
-pub const FORMAT_VERSION: u32 = 1;
+/// Bumped whenever the payload's layout changes; readers refuse both newer and older files
+/// (version 2: controller specs with options, the scenario's controller, rule counters in the
+/// fingerprint).
+pub const FORMAT_VERSION: u32 = 2;
 /// Largest payload a reader accepts, so a hostile length cannot make it allocate gigabytes.
 pub const MAX_PAYLOAD: u64 = 1 << 32;
 
@@ -266,6 +268,9 @@ pub fn fingerprint_cached<C: Controller>(
         ] {
             buf.extend_from_slice(&v.to_le_bytes());
         }
+        for v in s.tally {
+            buf.extend_from_slice(&v.to_le_bytes());
+        }
         ctrl.encode_memory(&b.mem, buf);
     }
     // Rare and small: the wait-for cycle and the outcome, through serde.
@@ -317,7 +322,7 @@ impl Recorder {
     ) -> Trace {
         Trace {
             scenario: scenario.clone(),
-            controller: sim.ctrl.name().to_string(),
+            controller: sim.ctrl.spec(),
             seed,
             schedule,
             check: sim.oracle.mode,
@@ -357,6 +362,7 @@ pub fn record<'a, C: Controller>(
 pub enum DecodeError {
     NotATrace(String),
     NewerFormat(u32),
+    OlderFormat(u32),
     Truncated { need: u64, have: u64 },
     Checksum,
     Corrupt(String),
@@ -369,6 +375,10 @@ impl std::fmt::Display for DecodeError {
             DecodeError::NewerFormat(v) => write!(
                 f,
                 "trace format version {v} is newer than this swarmcheck reads (up to {FORMAT_VERSION}); use a newer swarmcheck"
+            ),
+            DecodeError::OlderFormat(v) => write!(
+                f,
+                "trace format version {v} was written by an older swarmcheck (this one reads version {FORMAT_VERSION}); re-record the run"
             ),
             DecodeError::Truncated { need, have } => {
                 write!(f, "truncated trace: needs {need} bytes, has {have}")
@@ -416,6 +426,9 @@ impl Trace {
         }
         if version == 0 {
             return Err(DecodeError::Corrupt("format version 0".into()));
+        }
+        if version < FORMAT_VERSION {
+            return Err(DecodeError::OlderFormat(version));
         }
         let vlen = u16::from_le_bytes(get(12, 2)?.try_into().expect("2 bytes")) as usize;
         let writer = String::from_utf8_lossy(get(14, vlen)?).into_owned();
