@@ -259,8 +259,8 @@ fn bare_pbm_gets_the_default_world() {
 
 #[test]
 fn a_stuck_swarm_is_a_failure_exit_1() {
-    // The target is walled off by obstacles: nobody can ever drop. The bots still shuffle
-    // about (giving way to each other), so the run ends as a livelock.
+    // The target is walled off by obstacles: nobody can ever drop. Every bot loads once and
+    // then finds no drop cell it can reach, so nobody moves again: a deadlock.
     let d = tempfile::tempdir().unwrap();
     let f = write(
         &d,
@@ -275,7 +275,7 @@ fn a_stuck_swarm_is_a_failure_exit_1() {
         String::from_utf8_lossy(&out.stderr)
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(v["outcome"], "livelock");
+    assert_eq!(v["outcome"], "deadlock");
     assert_eq!(v["placed"], 0);
 }
 

@@ -243,8 +243,8 @@ fn other_schedules_and_random_faults_run_and_are_reproducible() {
 fn a_failing_trace_shrinks_and_still_fails_the_same_way() {
     let d = tempfile::tempdir().unwrap();
     for name in [
-        "corridor-deadlock-a964ba964ecfd17e.trace",
-        "ring-violation-bca38f3dccb5442e.trace",
+        "corridor-deadlock-0129cbe96f23df3b.trace",
+        "ring-violation-4a945946fd1969fe.trace",
     ] {
         let src = root().join("corpus").join(name);
         let orig = Trace::load(&src).unwrap();

@@ -29,13 +29,18 @@ pub const PATIENCE: u32 = 6;
 /// `1..=HOLD_MAX`).
 pub const HOLD_MAX: u64 = 4;
 
-/// Consecutive activations in which a bot could do nothing but wait before it counts as
-/// stuck (Algorithm 1, line 4: "if stuck … set bot finished"). A bot cannot tell a jam
-/// that will clear from one that will not; what it can know is how long it has been unable
-/// to act. 48 is four times the patience of the practical variant, so its jam handling gets
-/// its chances first, and below the wait-for cycle bound (64 ticks), so with every bot
-/// activated every tick a stuck swarm gives up before the oracle calls the deadlock.
+/// `paper-literal`'s `stuck` (Algorithm 1, line 4: "if stuck … set bot finished"): the
+/// consecutive activations in which a bot could do nothing but wait before it counts as
+/// stuck. A bot cannot tell a jam that will clear from one that will not; what it can know
+/// is how long it has been unable to act. 48 lies below the wait-for cycle bound (64
+/// ticks), so with every bot activated every tick a jammed swarm gives up before the
+/// oracle calls the deadlock.
 pub const STUCK_AFTER: u32 = 48;
+
+/// `paper`'s `stuck`: four times longer, so that its jam handling (patience, give-way)
+/// has its chances first, and a crowd queueing at a one-cell passage does not give up its
+/// workers (at 48, 16 bots in specs/corridor.toml finished 3 of 20 runs; docs/FINDINGS.md).
+pub const STUCK_AFTER_PRACTICAL: u32 = 192;
 
 /// The practical variant's additions to the paper, each on by default in `paper` and off
 /// in `paper-literal`.
@@ -53,6 +58,9 @@ pub struct Options {
     /// pieces that do not rejoin within view, two of which hold something of value, is
     /// refused even when the map shows the pieces joined far away.
     pub cautious: bool,
+    /// Waits in a row after which a bot is stuck and leaves the work to finish (the
+    /// paper's line 4; the number is this project's reading of "stuck").
+    pub stuck: u32,
 }
 
 impl Options {
@@ -62,6 +70,7 @@ impl Options {
         give_way: true,
         step_aside: true,
         cautious: true,
+        stuck: STUCK_AFTER_PRACTICAL,
     };
     /// `paper-literal`: none.
     pub const LITERAL: Options = Options {
@@ -69,8 +78,9 @@ impl Options {
         give_way: false,
         step_aside: false,
         cautious: false,
+        stuck: STUCK_AFTER,
     };
-    /// The options' names in specs and reports, in this order.
+    /// The on/off options' names in specs and reports, in this order; then `stuck=N`.
     pub const NAMES: [&'static str; 4] = ["patience", "give-way", "step-aside", "cautious"];
 
     fn flag(&mut self, i: usize) -> &mut bool {
@@ -87,18 +97,29 @@ impl Options {
         [self.patience, self.give_way, self.step_aside, self.cautious]
     }
 
-    /// Applies a list `name=on|off,...` (also `true|false`, `1|0`).
+    /// Applies a list `name=on|off,...` (also `true|false`, `1|0`) and `stuck=N`.
     pub fn apply(&mut self, list: &str) -> Result<(), String> {
         for item in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
             let (name, value) = item
                 .split_once('=')
                 .ok_or_else(|| format!("option {item:?} needs a value: {item}=on or {item}=off"))?;
+            if name.trim() == "stuck" {
+                self.stuck = match value.trim().parse::<u32>() {
+                    Ok(n) if (1..=1_000_000).contains(&n) => n,
+                    _ => {
+                        return Err(format!(
+                            "option stuck: {value:?} is not a count in 1..=1000000"
+                        ));
+                    }
+                };
+                continue;
+            }
             let i = Self::NAMES
                 .iter()
                 .position(|&n| n == name.trim())
                 .ok_or_else(|| {
                     format!(
-                        "unknown option {:?} of the paper controller: expected {}",
+                        "unknown option {:?} of the paper controller: expected {} or stuck",
                         name.trim(),
                         Self::NAMES.join(", ")
                     )
@@ -239,8 +260,7 @@ pub struct PaperMemory {
     pub last: Option<Action>,
     /// Consecutive waits (the `patience` and `give-way` options count them).
     pub waits: u32,
-    /// Consecutive activations that ended in an involuntary wait (see [`STUCK_AFTER`]);
-    /// while leaving, activations spent leaving.
+    /// Consecutive activations that ended in an involuntary wait (see [`Options::stuck`]).
     pub stuck: u32,
     /// Stuck: walking out of the work area to finish.
     pub leaving: bool,
@@ -331,25 +351,39 @@ impl Controller for Paper {
     type Memory = PaperMemory;
 
     fn name(&self) -> &'static str {
-        if self.options == Options::LITERAL {
+        if self.spec().starts_with("paper-literal") {
             "paper-literal"
         } else {
             "paper"
         }
     }
 
-    /// `paper` or `paper-literal`, followed by the options that differ from `paper`'s.
+    /// `paper` or `paper-literal`, followed by the options that differ from that base
+    /// (the base with fewer differences; `paper` on a tie).
     fn spec(&self) -> String {
-        if self.options == Options::PRACTICAL || self.options == Options::LITERAL {
-            return self.name().to_string();
+        let diff = |base: Options| -> Vec<String> {
+            let mut d: Vec<String> = Options::NAMES
+                .iter()
+                .zip(self.options.flags().iter().zip(base.flags()))
+                .filter(|(_, (a, b))| *a != b)
+                .map(|(n, (a, _))| format!("{n}={}", if *a { "on" } else { "off" }))
+                .collect();
+            if self.options.stuck != base.stuck {
+                d.push(format!("stuck={}", self.options.stuck));
+            }
+            d
+        };
+        let (p, l) = (diff(Options::PRACTICAL), diff(Options::LITERAL));
+        let (base, d) = if l.len() < p.len() {
+            ("paper-literal", l)
+        } else {
+            ("paper", p)
+        };
+        if d.is_empty() {
+            base.to_string()
+        } else {
+            format!("{base}:{}", d.join(","))
         }
-        let diff: Vec<String> = Options::NAMES
-            .iter()
-            .zip(self.options.flags().iter().zip(Options::PRACTICAL.flags()))
-            .filter(|(_, (a, b))| *a != b)
-            .map(|(n, (a, _))| format!("{n}={}", if *a { "on" } else { "off" }))
-            .collect();
-        format!("paper:{}", diff.join(","))
     }
 
     fn tally_names(&self) -> &'static [&'static str] {
@@ -455,10 +489,15 @@ fn decide_with(
     learn(view, mem);
     // Staying aside is a wait that does not try the bot's patience.
     let holding = mem.hold > 0 && !view.known_complete();
+    let leaving = if mem.leaving && !view.known_complete() {
+        leave(view, mem, &mut dec)
+    } else {
+        None
+    };
     let mut action = if view.known_complete() {
         Action::Finish
-    } else if mem.leaving {
-        leave(view, mem, &mut dec)
+    } else if let Some(a) = leaving {
+        a
     } else if holding {
         mem.hold -= 1;
         Action::Wait
@@ -484,18 +523,21 @@ fn decide_with(
         deliver(view, mem, placement, opts, &mut dec)
     };
     // Algorithm 1, line 4: a bot that could only wait for too long is stuck, and finishes
-    // (after walking out of the work area, if it can).
-    if !mem.leaving {
+    // after walking out of the work area. While no way out is open it goes on with its work;
+    // if the work moves again, it was not stuck after all.
+    if leaving.is_none() {
         if action != Action::Wait {
             mem.stuck = 0;
+            mem.leaving = false;
         } else if !holding {
             mem.stuck += 1;
-            if mem.stuck >= STUCK_AFTER {
+            if mem.stuck >= opts.stuck && !mem.leaving {
                 mem.leaving = true;
-                mem.stuck = 0;
                 mem.path.clear();
                 mem.path_goal = Goal::None;
-                action = leave(view, mem, &mut dec);
+                if let Some(a) = leave(view, mem, &mut dec) {
+                    action = a;
+                }
             }
         }
     }
@@ -515,25 +557,21 @@ fn decide_with(
 
 /// A stuck bot's way out: to a cell off the target, not beside it, not a loading cell and
 /// not a passage (standing there splits no neighbourhood on its map, so nobody needs to
-/// pass through it), round the bots it sees, then [`Action::Finish`]. While no such way is
-/// open it waits, since a bot that finished where it stands would cork the jam for good;
-/// after another [`STUCK_AFTER`] activations of leaving it finishes wherever it is.
-fn leave(view: &View<'_>, mem: &mut PaperMemory, dec: &mut Decision) -> Action {
+/// pass through it), round the bots it sees, then [`Action::Finish`]. `None` while no such
+/// way is open: a bot that finished where it stands could cork a passage for good, so it
+/// finishes nowhere but on such a cell.
+fn leave(view: &View<'_>, mem: &mut PaperMemory, dec: &mut Decision) -> Option<Action> {
     let (arena, at) = (view.arena, view.at);
     let clear = |c: CellId| {
         out_of_the_way(arena, c)
             && !arena.is_loading(c)
             && nav::locally_simple(arena, view.known_blocks, c)
     };
-    mem.stuck += 1;
-    let finish = |mem: &mut PaperMemory, dec: &mut Decision| {
+    if clear(at) {
         dec.tally.bump(tally::STUCK_FINISHES);
         mem.path.clear();
         mem.path_goal = Goal::None;
-        Action::Finish
-    };
-    if clear(at) || mem.stuck > STUCK_AFTER {
-        return finish(mem, dec);
+        return Some(Action::Finish);
     }
     let usable = mem.path_goal == Goal::Leave
         && mem
@@ -541,14 +579,24 @@ fn leave(view: &View<'_>, mem: &mut PaperMemory, dec: &mut Decision) -> Action {
             .last()
             .is_some_and(|&n| arena.adjacent(at, n) && view.passable(n) && !view.sees_bot_at(n));
     if !usable {
-        mem.path_goal = Goal::Leave;
-        mem.path = nav::path_to(arena, view.known_blocks, at, clear, |c| view.sees_bot_at(c))
-            .unwrap_or_default();
+        match nav::path_to(arena, view.known_blocks, at, clear, |c| view.sees_bot_at(c)) {
+            Some(p) if !p.is_empty() => {
+                mem.path = p;
+                mem.path_goal = Goal::Leave;
+            }
+            _ => {
+                if mem.path_goal == Goal::Leave {
+                    mem.path.clear();
+                    mem.path_goal = Goal::None;
+                }
+                return None;
+            }
+        }
     }
-    match mem.path.last().and_then(|&n| arena.dir_to(at, n)) {
-        Some(d) => Action::Move(d),
-        None => Action::Wait,
-    }
+    mem.path
+        .last()
+        .and_then(|&n| arena.dir_to(at, n))
+        .map(Action::Move)
 }
 
 /// The `give-way` option. The paper does not say what a bot does when another stands in
