@@ -10,6 +10,164 @@ use std::collections::VecDeque;
 
 const UNSEEN: u32 = u32::MAX;
 
+/// Search buffers kept between activations, so that a search allocates nothing and costs
+/// what it visits, not the size of the grid: cells are marked with a stamp that changes
+/// per search instead of clearing an array.
+///
+/// A scratch never decides anything: every search reads only cells it has stamped in this
+/// search. So a copy of a bot's memory may start with an empty scratch, and two memories
+/// that differ only in their scratch are equal ([`PartialEq`], [`Hash`] and serde ignore it).
+#[derive(Default)]
+pub struct Scratch {
+    stamp: u32,
+    seen: Vec<u32>,
+    g: Vec<u32>,
+    parent: Vec<CellId>,
+    target: Vec<u32>,
+    queue: VecDeque<CellId>,
+    /// A second path buffer, for searches whose result is kept only if they succeed.
+    pub tmp: Vec<CellId>,
+    /// A rule-1 search that found no way round: (cell, map size, goal key, seen bots), so
+    /// that the same failed search is not repeated while nothing it read has changed.
+    pub failed: Option<(CellId, u32, u64, Vec<CellId>)>,
+}
+
+impl Clone for Scratch {
+    fn clone(&self) -> Self {
+        Scratch::default()
+    }
+}
+impl PartialEq for Scratch {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+impl Eq for Scratch {}
+impl std::hash::Hash for Scratch {
+    fn hash<H: std::hash::Hasher>(&self, _: &mut H) {}
+}
+impl std::fmt::Debug for Scratch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Scratch")
+    }
+}
+
+impl Scratch {
+    /// Starts a search over `n` cells.
+    fn begin(&mut self, n: usize) {
+        if self.seen.len() != n {
+            self.seen = vec![0; n];
+            self.g = vec![0; n];
+            self.parent = vec![0; n];
+            self.target = vec![0; n];
+            self.stamp = 0;
+        }
+        self.stamp = self.stamp.wrapping_add(1);
+        if self.stamp == 0 {
+            self.seen.fill(0);
+            self.target.fill(0);
+            self.stamp = 1;
+        }
+        self.queue.clear();
+    }
+}
+
+/// [`path_to`] on reused buffers: the same path (breadth-first, neighbours in
+/// [`Dir::ALL`](crate::world::Dir::ALL) order), written into `out` **last step first**,
+/// with no allocation once the buffers have grown. Returns whether a goal was reached
+/// (`from` itself counts, with an empty path).
+pub fn path_into(
+    arena: &Arena,
+    known: &FixedBitSet,
+    from: CellId,
+    goal: impl Fn(CellId) -> bool,
+    blocked: impl Fn(CellId) -> bool,
+    s: &mut Scratch,
+    out: &mut Vec<CellId>,
+) -> bool {
+    out.clear();
+    if goal(from) {
+        return true;
+    }
+    s.begin(arena.len() as usize);
+    let stamp = s.stamp;
+    s.seen[from as usize] = stamp;
+    s.queue.push_back(from);
+    while let Some(c) = s.queue.pop_front() {
+        for n in arena.n4(c) {
+            let ni = n as usize;
+            if s.seen[ni] == stamp || !open(arena, known, n) || blocked(n) {
+                continue;
+            }
+            s.seen[ni] = stamp;
+            s.parent[ni] = c;
+            if goal(n) {
+                out.push(n);
+                let mut p = c;
+                while p != from {
+                    out.push(p);
+                    p = s.parent[p as usize];
+                }
+                s.queue.clear();
+                return true;
+            }
+            s.queue.push_back(n);
+        }
+    }
+    false
+}
+
+/// The cell of `targets` nearest `from` by path length on the map, ties by cell index:
+/// exactly `min_by_key(|c| (distances(..)[c], c))` over the reachable targets, but the
+/// search stops at the distance of the nearest target instead of covering the whole map.
+/// `None` when none is reachable.
+pub fn closest_of(
+    arena: &Arena,
+    known: &FixedBitSet,
+    from: CellId,
+    targets: &[CellId],
+    s: &mut Scratch,
+) -> Option<CellId> {
+    if targets.is_empty() {
+        return None;
+    }
+    if targets.contains(&from) {
+        return Some(from);
+    }
+    s.begin(arena.len() as usize);
+    let stamp = s.stamp;
+    for &t in targets {
+        s.target[t as usize] = stamp;
+    }
+    s.seen[from as usize] = stamp;
+    s.g[from as usize] = 0;
+    s.queue.push_back(from);
+    let mut best: Option<(u32, CellId)> = None;
+    while let Some(c) = s.queue.pop_front() {
+        let d = s.g[c as usize] + 1;
+        if best.is_some_and(|(bd, _)| d > bd) {
+            break;
+        }
+        for n in arena.n4(c) {
+            let ni = n as usize;
+            if s.seen[ni] == stamp || !open(arena, known, n) {
+                continue;
+            }
+            s.seen[ni] = stamp;
+            s.g[ni] = d;
+            if s.target[ni] == stamp {
+                best = match best {
+                    Some((bd, b)) if b < n => Some((bd, b)),
+                    _ => Some((d, n)),
+                };
+            }
+            s.queue.push_back(n);
+        }
+    }
+    s.queue.clear();
+    best.map(|(_, c)| c)
+}
+
 /// Passable on a bot's map: open terrain with no known block.
 #[inline]
 pub fn open(arena: &Arena, known: &FixedBitSet, c: CellId) -> bool {

@@ -270,6 +270,9 @@ pub struct PaperMemory {
     pub rng: SplitMix64,
     /// The seed of the `random-order` baseline's cell order (0 for the other controllers).
     pub order_seed: u64,
+    /// Search buffers: no part of the state (ignored by equality, hashing and serde).
+    #[serde(skip)]
+    pub scratch: nav::Scratch,
 }
 
 /// The result of checking rules 3 and 4 for one drop on the bot's map.
@@ -682,17 +685,24 @@ fn deliver(
         let d = match mem.drop_at {
             Some(d) => d,
             None => {
-                let dist =
-                    dist.get_or_insert_with(|| nav::distances(arena, view.known_blocks, view.at));
                 let (known, ex) = (view.known_blocks, &mem.excluded);
                 let next = match placement {
-                    Placement::CentreOut => {
-                        placement::next_position(arena, known, dist, &mem.remembered, ex)
-                    }
+                    Placement::CentreOut => placement::next_position_searched(
+                        arena,
+                        known,
+                        view.at,
+                        &mem.remembered,
+                        ex,
+                        &mut mem.scratch,
+                    ),
                     Placement::Raster => {
+                        let dist =
+                            dist.get_or_insert_with(|| nav::distances(arena, known, view.at));
                         placement::next_in_order(arena, known, dist, ex, u64::from)
                     }
                     Placement::RandomOrder => {
+                        let dist =
+                            dist.get_or_insert_with(|| nav::distances(arena, known, view.at));
                         let seed = mem.order_seed;
                         placement::next_in_order(arena, known, dist, ex, |c| {
                             SplitMix64(seed ^ u64::from(c)).next_u64()
@@ -745,17 +755,13 @@ fn deliver(
                 // there. Its own drop is judged by the same rules when the bot gets there,
                 // so a pocket deeper than one cell is filled from the inside out.
                 reject(mem, d);
-                let dist =
-                    dist.get_or_insert_with(|| nav::distances(arena, view.known_blocks, view.at));
-                let sub = cells
+                let open: Vec<CellId> = cells
                     .iter()
                     .copied()
-                    .filter(|&u| {
-                        dist[u as usize] != u32::MAX
-                            && !mem.excluded.contains(&u)
-                            && !view.sees_bot_at(u)
-                    })
-                    .min_by_key(|&u| (dist[u as usize], u));
+                    .filter(|&u| !mem.excluded.contains(&u) && !view.sees_bot_at(u))
+                    .collect();
+                let sub =
+                    nav::closest_of(arena, view.known_blocks, view.at, &open, &mut mem.scratch);
                 match sub {
                     Some(u) => {
                         mem.drop_at = Some(u);
@@ -767,6 +773,17 @@ fn deliver(
         }
     }
     Action::Wait
+}
+
+/// A goal as a number, for the failed-search cache.
+fn goal_key(goal: Goal) -> u64 {
+    match goal {
+        Goal::None => 0,
+        Goal::Loading => 1,
+        Goal::Beside(d) => 2 + u64::from(d),
+        Goal::Aside => u64::MAX,
+        Goal::Leave => u64::MAX - 1,
+    }
 }
 
 fn reject(mem: &mut PaperMemory, d: CellId) {
@@ -820,32 +837,61 @@ fn navigate(
             .path
             .last()
             .is_some_and(|&n| arena.adjacent(at, n) && view.passable(n));
+    let known = view.known_blocks;
     if !usable {
         if mem.path_goal == goal {
             dec.replans += 1;
         }
         mem.path_goal = goal;
-        match nav::path_to(arena, view.known_blocks, at, reached, |_| false) {
-            Some(p) if !p.is_empty() => mem.path = p,
-            _ => {
-                mem.path.clear();
-                return Action::Wait;
-            }
+        let found = nav::path_into(
+            arena,
+            known,
+            at,
+            reached,
+            |_| false,
+            &mut mem.scratch,
+            &mut mem.path,
+        );
+        if !found || mem.path.is_empty() {
+            mem.path.clear();
+            return Action::Wait;
         }
     }
     let mut next = *mem.path.last().expect("non-empty path");
     if view.sees_bot_at(next) {
-        // Rule 1: plan again, treating the bots in view as obstacles.
+        // Rule 1: plan again, treating the bots in view as obstacles. A search that failed
+        // is not repeated while the bot, its map, its goal and the bots it sees are the same.
         dec.replans += 1;
         dec.tally.bump(tally::RULE1_REROUTES);
-        match nav::path_to(arena, view.known_blocks, at, reached, |c| {
-            view.sees_bot_at(c)
-        }) {
-            Some(p) if !p.is_empty() => {
-                mem.path = p;
-                next = *mem.path.last().expect("non-empty path");
-            }
-            _ => {
+        let key = goal_key(goal);
+        let known_count = view.known_count;
+        let again = mem.scratch.failed.as_ref().is_some_and(|(c, k, g, bots)| {
+            *c == at && *k == known_count && *g == key && bots.as_slice() == view.bots_seen
+        });
+        let mut tmp = std::mem::take(&mut mem.scratch.tmp);
+        let found = !again
+            && nav::path_into(
+                arena,
+                known,
+                at,
+                reached,
+                |c| view.sees_bot_at(c),
+                &mut mem.scratch,
+                &mut tmp,
+            )
+            && !tmp.is_empty();
+        if found {
+            std::mem::swap(&mut mem.path, &mut tmp);
+            next = *mem.path.last().expect("non-empty path");
+        } else if !again {
+            let mut bots = mem.scratch.failed.take().map(|f| f.3).unwrap_or_default();
+            bots.clear();
+            bots.extend_from_slice(view.bots_seen);
+            mem.scratch.failed = Some((at, known_count, key, bots));
+        }
+        mem.scratch.tmp = tmp;
+        if !found {
+            {
                 // No way round. With `step-aside`, a loaded bot standing in the shape steps
                 // out of it, so that it never corks a passage that an empty bot needs to
                 // leave by; the paper's bot waits.

@@ -3,6 +3,7 @@
 //! Each of the six steps is a separate function so each can be tested on its own; the order
 //! of candidates and every tie-break are exact integer comparisons.
 
+use super::nav;
 use crate::world::{Arena, CellId};
 use fixedbitset::FixedBitSet;
 
@@ -131,6 +132,71 @@ pub fn next_position(
         }
     }
     new_piece(arena, known, dist, excluded)
+}
+
+/// [`next_position`] found by goal-directed searches instead of a distance field over the
+/// whole map: the same cell in every case (the reference stays for tests), at a cost that
+/// grows with how far the bot is from its candidates rather than with the grid.
+///
+/// Steps 4–6 over the reachable candidates become: among the remembered candidates, then
+/// among all, the highest score level holding a reachable cell, and its closest cell
+/// ([`nav::closest_of`]). Cells whose every open side is closed on the map are left out
+/// without a search (the usual unreachable candidate: four known block neighbours).
+pub fn next_position_searched(
+    arena: &Arena,
+    known: &FixedBitSet,
+    from: CellId,
+    remembered: &[CellId],
+    excluded: &[CellId],
+    s: &mut nav::Scratch,
+) -> Option<CellId> {
+    if knows_no_block(known) {
+        if let Some(c) = centroid_cell(arena, arena.targets()) {
+            if !excluded.contains(&c) && nav::closest_of(arena, known, from, &[c], s).is_some() {
+                return Some(c);
+            }
+        }
+    } else {
+        let mut all = candidates(arena, known, excluded);
+        all.retain(|&c| c == from || arena.n4(c).any(|n| nav::open(arena, known, n)));
+        let rem: Vec<CellId> = all
+            .iter()
+            .copied()
+            .filter(|c| remembered.contains(c))
+            .collect();
+        if let Some(c) = best_reachable(arena, known, from, &rem, s) {
+            return Some(c);
+        }
+        if let Some(c) = best_reachable(arena, known, from, &all, s) {
+            return Some(c);
+        }
+    }
+    new_piece(arena, known, &nav::distances(arena, known, from), excluded)
+}
+
+/// Steps 5–6 over the reachable cells of `cands`: the highest score holding a reachable
+/// cell, and the closest cell of that score.
+fn best_reachable(
+    arena: &Arena,
+    known: &FixedBitSet,
+    from: CellId,
+    cands: &[CellId],
+    s: &mut nav::Scratch,
+) -> Option<CellId> {
+    let mut level: Vec<CellId> = Vec::with_capacity(cands.len());
+    for score in (1..=4).rev() {
+        level.clear();
+        level.extend(
+            cands
+                .iter()
+                .copied()
+                .filter(|&c| block_neighbours(arena, known, c) == score),
+        );
+        if let Some(c) = nav::closest_of(arena, known, from, &level, s) {
+            return Some(c);
+        }
+    }
+    None
 }
 
 /// The baselines' placement: the reachable empty target cell (on the map, not excluded)
@@ -291,5 +357,64 @@ mod tests {
         // And returns None when the map is complete.
         let (a, k) = world(&["F...", ".oo.", "...."]);
         assert_eq!(place(&a, &k, at(&a, 0, 2), &[], &[]), None);
+    }
+
+    /// The searched placement and the reused-buffer path search decide exactly as the
+    /// reference (a distance field over the whole map, a fresh breadth-first search) on
+    /// random maps, random knowledge and random positions.
+    #[test]
+    fn searched_placement_and_paths_match_the_reference() {
+        use crate::schedule::rng::SplitMix64;
+        let mut rng = SplitMix64(12345);
+        let mut s = nav::Scratch::default();
+        let mut out = Vec::new();
+        let mut checked = 0;
+        for _ in 0..3000 {
+            let (w, h) = (3 + rng.below(10) as u32, 3 + rng.below(9) as u32);
+            let mut t = Vec::new();
+            for _ in 0..w * h {
+                t.push(match rng.below(10) {
+                    0 => Terrain::Obstacle,
+                    1..=5 => Terrain::Target,
+                    _ => Terrain::Free,
+                });
+            }
+            t[0] = Terrain::Factory;
+            if rng.below(2) == 0 {
+                t[(w * h - 1) as usize] = Terrain::Factory;
+            }
+            let a = Arena::new(w, h, t);
+            let mut known = FixedBitSet::with_capacity(a.len() as usize);
+            for &c in a.targets() {
+                if rng.below(3) == 0 {
+                    known.insert(c as usize);
+                }
+            }
+            let open: Vec<CellId> = (0..a.len()).filter(|&c| nav::open(&a, &known, c)).collect();
+            if open.is_empty() {
+                continue;
+            }
+            let from = open[rng.below(open.len() as u64) as usize];
+            let rem: Vec<CellId> = (0..rng.below(4))
+                .map(|_| open[rng.below(open.len() as u64) as usize])
+                .collect();
+            let ex: Vec<CellId> = (0..rng.below(3))
+                .map(|_| open[rng.below(open.len() as u64) as usize])
+                .collect();
+            let reference = next_position(&a, &known, &nav::distances(&a, &known, from), &rem, &ex);
+            let searched = next_position_searched(&a, &known, from, &rem, &ex, &mut s);
+            assert_eq!(searched, reference, "placement from {from} on {w}x{h}");
+            let bots: Vec<CellId> = (0..rng.below(4))
+                .map(|_| open[rng.below(open.len() as u64) as usize])
+                .collect();
+            let goal = |c: CellId| a.is_loading(c);
+            let blocked = |c: CellId| bots.contains(&c);
+            let p = nav::path_to(&a, &known, from, goal, blocked);
+            let found = nav::path_into(&a, &known, from, goal, blocked, &mut s, &mut out);
+            assert_eq!(p.is_some(), found);
+            assert_eq!(p.unwrap_or_default(), out);
+            checked += 1;
+        }
+        assert!(checked > 2500);
     }
 }
