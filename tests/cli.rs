@@ -346,3 +346,81 @@ fn a_violation_exits_1_names_itself_and_marks_its_cells() {
         );
     }
 }
+
+#[test]
+fn the_controller_comes_from_the_flag_else_the_scenario_and_bad_specs_exit_2() {
+    let d = tempfile::tempdir().unwrap();
+    let map = "[shape]\nmap = \"\"\"\nF.......\n..###...\n..###...\n........\n\"\"\"\n";
+    let lit = write(
+        &d,
+        "lit.toml",
+        format!("controller = \"paper-literal\"\n{map}").as_bytes(),
+    );
+    let plain = write(&d, "plain.toml", map.as_bytes());
+    let controller = |args: &[&str]| {
+        let out = run(args);
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert!(
+            v["rules"]["stuck_finishes"].is_u64(),
+            "rule counters in --json"
+        );
+        v["controller"].as_str().unwrap().to_string()
+    };
+    let (l, p) = (lit.to_str().unwrap(), plain.to_str().unwrap());
+    assert_eq!(controller(&["run", l, "--json"]), "paper-literal");
+    assert_eq!(controller(&["run", p, "--json"]), "paper");
+    assert_eq!(
+        controller(&["run", l, "--json", "--controller", "paper:give-way=off"]),
+        "paper:give-way=off"
+    );
+    // A trace records the variant, and replay runs it.
+    let t = d.path().join("t.trace");
+    let out = run(&["run", l, "--trace", t.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0));
+    let out = run(&["replay", t.to_str().unwrap()]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // Two scenarios that ask for different controllers need the flag.
+    let c = d.path().join("c");
+    let out = run(&[
+        "check",
+        l,
+        p,
+        "--seeds",
+        "0..2",
+        "--corpus",
+        c.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--controller") && err.contains("plain.toml"),
+        "{err}"
+    );
+    // Bad specs, on the command line and in a scenario.
+    let out = run(&["run", p, "--controller", "paper:nerve=off"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown option \"nerve\""));
+    let bad = write(
+        &d,
+        "bad.toml",
+        format!("controller = \"greedy\"\n{map}").as_bytes(),
+    );
+    let out = run(&["run", bad.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("bad.toml") && err.contains("unknown controller"),
+        "{err}"
+    );
+}
