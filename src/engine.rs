@@ -353,7 +353,9 @@ fn stop<M>(state: &mut State<M>, t: u64, f: Finding) {
 }
 
 /// Runs one tick's activations in `order` (ids not active, or repeated, are skipped), then
-/// judges progress. Call after [`begin_tick`].
+/// judges progress. Call after [`begin_tick`]. Each activation is four named steps:
+/// [`sense`], the controller's decision, [`apply`], and the oracle's judgement; the first
+/// finding ends the run in the middle of the tick.
 pub fn act<C: Controller>(
     ctrl: &C,
     state: &mut State<C::Memory>,
@@ -377,22 +379,7 @@ pub fn act<C: Controller>(
         let world = &mut state.world;
         let bot = &mut state.bots[i];
         bot.stats.activations += 1;
-        // Sense.
-        seen.clear();
-        if t >= bot.blind_until {
-            for c in world.arena.window(bot.at, state.radius) {
-                if world.has_block(c) {
-                    if !bot.known.put(c as usize) {
-                        bot.known_count += 1;
-                    }
-                } else if let Some(o) = world.occupant(c) {
-                    if o != id {
-                        seen.push(c);
-                    }
-                }
-            }
-        }
-        // Decide.
+        sense(world, bot, id, t, state.radius, &mut seen);
         let view = View {
             arena: &world.arena,
             known_blocks: &bot.known,
@@ -414,94 +401,29 @@ pub fn act<C: Controller>(
             Action::Wait => decision.wants,
             _ => None,
         };
-        // Act.
-        let kind = match decision.action {
-            Action::Move(d) => match world.arena.step(bot.at, d) {
-                Some(n) if world.passable(n) && world.occupant(n).is_none() => {
-                    world.clear_occupant(bot.at);
-                    world.set_occupant(n, id);
-                    bot.at = n;
-                    bot.stats.moves += 1;
-                    Some(EventKind::Move { to: n })
-                }
-                other => Some(EventKind::Bump {
-                    at: other.unwrap_or(bot.at),
-                }),
-            },
-            Action::Load => {
-                let factory = world
-                    .arena
-                    .n4(bot.at)
-                    .find(|&n| world.arena.terrain(n) == crate::world::Terrain::Factory);
-                match factory {
-                    Some(f) if !bot.carrying => {
-                        bot.carrying = true;
-                        bot.stats.loads += 1;
-                        state.loaded += 1;
-                        Some(EventKind::Load { factory: f })
-                    }
-                    _ => Some(EventKind::Bump { at: bot.at }),
-                }
-            }
-            Action::Drop(c) => {
-                let ok = bot.carrying
-                    && c < world.arena.len()
-                    && world.arena.adjacent(bot.at, c)
-                    && world.arena.is_target(c)
-                    && !world.has_block(c)
-                    && world.occupant(c).is_none();
-                if ok {
-                    world.put_block(c);
-                    bot.carrying = false;
-                    if !bot.known.put(c as usize) {
-                        bot.known_count += 1;
-                    }
-                    bot.stats.drops += 1;
-                    dropped = true;
-                    Some(EventKind::Drop { at: c })
-                } else {
-                    let at = if c < world.arena.len() { c } else { bot.at };
-                    Some(EventKind::Bump { at })
-                }
-            }
-            Action::Wait => {
-                bot.stats.waits += 1;
-                None
-            }
-            Action::Finish => {
-                bot.status = Status::Finished;
-                Some(EventKind::Finish)
-            }
+        let Some(kind) = apply(world, bot, id, decision.action, &mut state.loaded) else {
+            continue;
         };
-        bot.feedback = match kind {
-            Some(EventKind::Bump { at }) => {
-                bot.stats.bumps += 1;
-                Feedback::Bumped(at)
-            }
-            Some(_) => Feedback::Done,
-            None => Feedback::None,
-        };
-        if let Some(kind) = kind {
-            progressed |= matches!(
-                kind,
-                EventKind::Move { .. } | EventKind::Load { .. } | EventKind::Drop { .. }
-            );
-            events.push(Event {
-                tick: t,
-                bot: id,
-                kind,
+        progressed |= matches!(
+            kind,
+            EventKind::Move { .. } | EventKind::Load { .. } | EventKind::Drop { .. }
+        );
+        dropped |= matches!(kind, EventKind::Drop { .. });
+        events.push(Event {
+            tick: t,
+            bot: id,
+            kind,
+        });
+        // The judge, after every action and every drop; its first finding ends the run.
+        let found = oracle
+            .after_action(state, id, &kind)
+            .or_else(|| match kind {
+                EventKind::Drop { at } => oracle.after_drop(state, id, at),
+                _ => None,
             });
-            // The judge, after every action and every drop; its first finding ends the run.
-            let found = oracle
-                .after_action(state, id, &kind)
-                .or_else(|| match kind {
-                    EventKind::Drop { at } => oracle.after_drop(state, id, at),
-                    _ => None,
-                });
-            if let Some(f) = found {
-                stop(state, t, f);
-                return;
-            }
+        if let Some(f) = found {
+            stop(state, t, f);
+            return;
         }
     }
     state.tick = t + 1;
@@ -517,6 +439,112 @@ pub fn act<C: Controller>(
         (None, _) => None,
     };
     state.outcome = judge(state);
+}
+
+/// Sensing is physics, so the engine does it for the bot: unless blind, its map learns
+/// every block within Chebyshev distance `radius`, and `seen` gets the cells of the other
+/// bots there (not their ids, not whether they carry).
+fn sense<M>(
+    world: &World,
+    bot: &mut Bot<M>,
+    id: BotId,
+    t: u64,
+    radius: u32,
+    seen: &mut Vec<CellId>,
+) {
+    seen.clear();
+    if t < bot.blind_until {
+        return;
+    }
+    for c in world.arena.window(bot.at, radius) {
+        if world.has_block(c) {
+            if !bot.known.put(c as usize) {
+                bot.known_count += 1;
+            }
+        } else if let Some(o) = world.occupant(c) {
+            if o != id {
+                seen.push(c);
+            }
+        }
+    }
+}
+
+/// Carries out an action at once (SPEC §3) and sets the bot's feedback for its next
+/// activation. Returns the event, or `None` for a wait. An action that cannot succeed is a
+/// bump: it changes nothing but the counters and the feedback.
+fn apply<M>(
+    world: &mut World,
+    bot: &mut Bot<M>,
+    id: BotId,
+    action: Action,
+    loaded: &mut u64,
+) -> Option<EventKind> {
+    let kind = match action {
+        Action::Move(d) => match world.arena.step(bot.at, d) {
+            Some(n) if world.passable(n) && world.occupant(n).is_none() => {
+                world.clear_occupant(bot.at);
+                world.set_occupant(n, id);
+                bot.at = n;
+                bot.stats.moves += 1;
+                Some(EventKind::Move { to: n })
+            }
+            other => Some(EventKind::Bump {
+                at: other.unwrap_or(bot.at),
+            }),
+        },
+        Action::Load => {
+            let factory = world
+                .arena
+                .n4(bot.at)
+                .find(|&n| world.arena.terrain(n) == crate::world::Terrain::Factory);
+            match factory {
+                Some(f) if !bot.carrying => {
+                    bot.carrying = true;
+                    bot.stats.loads += 1;
+                    *loaded += 1;
+                    Some(EventKind::Load { factory: f })
+                }
+                _ => Some(EventKind::Bump { at: bot.at }),
+            }
+        }
+        Action::Drop(c) => {
+            let ok = bot.carrying
+                && c < world.arena.len()
+                && world.arena.adjacent(bot.at, c)
+                && world.arena.is_target(c)
+                && !world.has_block(c)
+                && world.occupant(c).is_none();
+            if ok {
+                world.put_block(c);
+                bot.carrying = false;
+                if !bot.known.put(c as usize) {
+                    bot.known_count += 1;
+                }
+                bot.stats.drops += 1;
+                Some(EventKind::Drop { at: c })
+            } else {
+                let at = if c < world.arena.len() { c } else { bot.at };
+                Some(EventKind::Bump { at })
+            }
+        }
+        Action::Wait => {
+            bot.stats.waits += 1;
+            None
+        }
+        Action::Finish => {
+            bot.status = Status::Finished;
+            Some(EventKind::Finish)
+        }
+    };
+    bot.feedback = match kind {
+        Some(EventKind::Bump { at }) => {
+            bot.stats.bumps += 1;
+            Feedback::Bumped(at)
+        }
+        Some(_) => Feedback::Done,
+        None => Feedback::None,
+    };
+    kind
 }
 
 /// The simple progress judge (SPEC §7 outcomes other than violations).
