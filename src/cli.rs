@@ -16,6 +16,8 @@ use serde_json::json;
 use std::io::Write;
 use std::path::PathBuf;
 
+mod view;
+
 #[derive(Parser, Debug)]
 #[command(
     name = "swarmcheck",
@@ -48,6 +50,10 @@ pub enum Command {
     /// Makespan, lower bound, speedup and serial fraction per controller and bot count, and
     /// the engine's cost.
     Bench(BenchArgs),
+    /// Draw one frame of a trace as SVG, from its recorded events.
+    Render(view::RenderArgs),
+    /// Write a self-contained HTML replay viewer of a trace.
+    View(view::ViewArgs),
 }
 
 #[derive(Args, Debug)]
@@ -302,6 +308,8 @@ pub fn main() -> i32 {
         Command::Shrink(args) => cmd_shrink(&args),
         Command::FromFuzz(args) => cmd_from_fuzz(&args),
         Command::Bench(args) => cmd_bench(&args),
+        Command::Render(args) => view::cmd_render(&args),
+        Command::View(args) => view::cmd_view(&args),
     };
     match result {
         Ok(code) => code,
@@ -787,6 +795,11 @@ fn cmd_check(args: &CheckArgs) -> Result<i32, String> {
             String::new()
         }
     );
+    for r in report.runs.iter().filter(|r| r.failed()) {
+        if let Some(name) = &r.trace {
+            println!("{}", view::view_command(&args.corpus.join(name)));
+        }
+    }
     eprintln!(
         "{} runs in {:.1} s ({:.0} runs/s) on {jobs} threads",
         report.runs.len(),

@@ -1,6 +1,8 @@
 //! Text pictures of a world, for people (the terminal) and for diffs (trace replay and diff
 //! compare pictures line by line, so one picture is one line per grid row).
 
+pub mod svg;
+
 use crate::engine::{State, Status};
 use crate::world::{Arena, CellId, Pos, Terrain};
 use fixedbitset::FixedBitSet;

@@ -1,0 +1,257 @@
+//! The self-contained HTML replay viewer (`swarmcheck view`).
+//!
+//! One file, everything inline (no network): `viewer.html` is the page; [`html`] puts the
+//! run's summary in as JSON and the recorded ticks as base64 of the compact byte stream
+//! described on [`encode_ticks`]. The page decodes the stream once, keeps periodic
+//! snapshots of the state, and draws a frame by replaying the events from the nearest
+//! snapshot, so a frame costs the same at tick 10 and at tick 100,000.
+//!
+//! The viewer is built from the recorded events alone (see [`frame`] for the numbering and
+//! for what "path ahead" and "goal" mean), so a trace made by any controller can be viewed.
+
+pub mod frame;
+
+use crate::engine::{EventKind, Outcome};
+use crate::fault::FaultKind;
+use crate::trace::Trace;
+use crate::world::Terrain;
+use serde_json::json;
+
+/// The page, with `/*__META__*/null` and `__DATA__` to fill in.
+const TEMPLATE: &str = include_str!("viewer.html");
+
+/// Event codes of the tick stream (the low 4 bits of an event's head).
+pub mod code {
+    /// Moves: 0..=3 by direction (+x, +y, -x, -y); loads: 4..=7, the factory in that
+    /// direction; drops: 8..=11, the dropped cell in that direction.
+    pub const MOVE: u64 = 0;
+    pub const LOAD: u64 = 4;
+    pub const DROP: u64 = 8;
+    /// Then the bumped cell.
+    pub const BUMP: u64 = 12;
+    pub const FINISH: u64 = 13;
+    /// Then a byte (0 crash, 1 remove, 2 pause, 3 blind) and, for pause and blind, ticks.
+    pub const FAULT: u64 = 14;
+    /// Then a byte (0 move, 1 load, 2 drop) and the absolute cell: anything not adjacent.
+    pub const ABSOLUTE: u64 = 15;
+}
+
+fn varint(out: &mut Vec<u8>, mut v: u64) {
+    while v >= 0x80 {
+        out.push((v as u8) | 0x80);
+        v >>= 7;
+    }
+    out.push(v as u8);
+}
+
+/// The recorded ticks as bytes, all integers LEB128 varints. Per tick: the activation
+/// order (a count, then bot ids), then the events (a count, then per event a head
+/// `bot * 16 + code` followed by the code's operands, see [`code`]). Moves, loads and drops
+/// name their cell by its direction from the bot, so most events take two bytes.
+pub fn encode_ticks(trace: &Trace) -> Vec<u8> {
+    let a = &trace.scenario.arena;
+    let mut at: Vec<u32> = trace.scenario.starts.iter().map(|&p| a.id(p)).collect();
+    let dir = |from: u32, to: u32| -> Option<u64> {
+        let (f, t) = (a.pos(from), a.pos(to));
+        if f.y == t.y && t.x == f.x + 1 {
+            Some(0)
+        } else if f.x == t.x && t.y == f.y + 1 {
+            Some(1)
+        } else if f.y == t.y && t.x + 1 == f.x {
+            Some(2)
+        } else if f.x == t.x && t.y + 1 == f.y {
+            Some(3)
+        } else {
+            None
+        }
+    };
+    let len = a.len();
+    let mut out = Vec::new();
+    for rec in trace.ticks.iter() {
+        varint(&mut out, rec.order.len() as u64);
+        for &b in rec.order {
+            varint(&mut out, u64::from(b));
+        }
+        varint(&mut out, rec.events.len() as u64);
+        for e in rec.events {
+            let head = u64::from(e.bot) * 16;
+            let here = at.get(e.bot as usize).copied().filter(|&c| c < len);
+            let rel = |c: u32| here.filter(|_| c < len).and_then(|h| dir(h, c));
+            let absolute = |sub: u8, c: u32, out: &mut Vec<u8>| {
+                varint(out, head + code::ABSOLUTE);
+                out.push(sub);
+                varint(out, u64::from(c));
+            };
+            match e.kind {
+                EventKind::Move { to } => {
+                    match rel(to) {
+                        Some(d) => varint(&mut out, head + code::MOVE + d),
+                        None => absolute(0, to, &mut out),
+                    }
+                    if let Some(p) = at.get_mut(e.bot as usize) {
+                        *p = to;
+                    }
+                }
+                EventKind::Load { factory } => match rel(factory) {
+                    Some(d) => varint(&mut out, head + code::LOAD + d),
+                    None => absolute(1, factory, &mut out),
+                },
+                EventKind::Drop { at: c } => match rel(c) {
+                    Some(d) => varint(&mut out, head + code::DROP + d),
+                    None => absolute(2, c, &mut out),
+                },
+                EventKind::Bump { at: c } => {
+                    varint(&mut out, head + code::BUMP);
+                    varint(&mut out, u64::from(c));
+                }
+                EventKind::Finish => varint(&mut out, head + code::FINISH),
+                EventKind::Fault(k) => {
+                    varint(&mut out, head + code::FAULT);
+                    match k {
+                        FaultKind::Crash => out.push(0),
+                        FaultKind::Remove => out.push(1),
+                        FaultKind::Pause(n) => {
+                            out.push(2);
+                            varint(&mut out, u64::from(n));
+                        }
+                        FaultKind::Blind(n) => {
+                            out.push(3);
+                            varint(&mut out, u64::from(n));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Standard base64 with padding.
+pub fn base64(bytes: &[u8]) -> String {
+    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut s = String::with_capacity(bytes.len().div_ceil(3) * 4);
+    for ch in bytes.chunks(3) {
+        let b = [ch[0], *ch.get(1).unwrap_or(&0), *ch.get(2).unwrap_or(&0)];
+        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
+        for i in 0..4 {
+            if i <= ch.len() {
+                s.push(A[((n >> (18 - 6 * i)) & 63) as usize] as char);
+            } else {
+                s.push('=');
+            }
+        }
+    }
+    s
+}
+
+/// The run's summary and static world, as the page reads it.
+pub fn meta(trace: &Trace, file_name: &str) -> serde_json::Value {
+    let s = &trace.scenario;
+    let a = &s.arena;
+    let terrain: String = (0..a.len())
+        .map(|c| match a.terrain(c) {
+            Terrain::Free => '.',
+            Terrain::Target => 'T',
+            Terrain::Factory => 'F',
+            Terrain::Obstacle => 'X',
+        })
+        .collect();
+    let f = frame::failure(trace);
+    let outcome = match &trace.outcome {
+        Outcome::Violation {
+            invariant,
+            tick,
+            bots,
+            cells,
+            detail,
+        } => json!({"name": "violation", "invariant": invariant, "tick": tick, "bots": bots,
+            "cells": cells.iter().map(|p| [p.x, p.y]).collect::<Vec<_>>(), "detail": detail}),
+        Outcome::Deadlock { tick, bots, detail } => {
+            json!({"name": "deadlock", "tick": tick, "bots": bots, "detail": detail})
+        }
+        o => json!({"name": o.name()}),
+    };
+    json!({
+        "file": file_name,
+        "version": env!("CARGO_PKG_VERSION"),
+        "scenario": s.name,
+        "controller": trace.controller,
+        "seed": trace.seed,
+        "schedule": trace.schedule,
+        "check": format!("{:?}", trace.check).to_lowercase(),
+        "radius": s.radius,
+        "max_ticks": s.max_ticks,
+        "bounds": {"deadlock_ticks": s.bounds.deadlock_ticks, "livelock_ticks": s.bounds.livelock_ticks, "cycle_ticks": s.bounds.cycle_ticks},
+        "width": a.width(),
+        "height": a.height(),
+        "terrain": terrain,
+        "targets": a.targets().len(),
+        "starts": s.starts.iter().map(|&p| a.id(p)).collect::<Vec<_>>(),
+        "faults": trace.faults.events().iter().map(|e| json!({"tick": e.tick, "bot": e.bot, "kind": e.kind.name(), "arg": match e.kind { FaultKind::Pause(k) | FaultKind::Blind(k) => k, _ => 0 }})).collect::<Vec<_>>(),
+        "ticks": trace.ticks.len(),
+        "outcome": outcome,
+        "failure": {"tick": f.tick, "cells": f.cells, "bots": f.bots, "deadlock": f.deadlock, "label": f.label},
+    })
+}
+
+/// The viewer page for a trace: the same bytes for the same trace and file name.
+pub fn html(trace: &Trace, file_name: &str) -> String {
+    // Inside a <script>, "</" could close it: JSON allows "<" only inside strings, where
+    // "\u003c" means the same.
+    let meta = meta(trace, file_name).to_string().replace('<', "\\u003c");
+    let data = base64(&encode_ticks(trace));
+    let title = html_escape(&format!(
+        "swarmcheck: {} ({})",
+        trace.scenario.name, file_name
+    ));
+    // Split the template itself at its markers, so that nothing filled in is searched.
+    let (head, rest) = TEMPLATE
+        .split_once("__TITLE__")
+        .expect("template has a title");
+    let (mid, rest) = rest.split_once("__DATA__").expect("template has data");
+    let (mid2, tail) = rest
+        .split_once("/*__META__*/null")
+        .expect("template has meta");
+    let mut out = String::with_capacity(TEMPLATE.len() + meta.len() + data.len() + title.len());
+    for part in [head, &title, mid, &data, mid2, &meta, tail] {
+        out.push_str(part);
+    }
+    out
+}
+
+fn html_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn base64_matches_rfc4648_vectors() {
+        for (i, o) in [
+            ("", ""),
+            ("f", "Zg=="),
+            ("fo", "Zm8="),
+            ("foo", "Zm9v"),
+            ("foob", "Zm9vYg=="),
+            ("fooba", "Zm9vYmE="),
+            ("foobar", "Zm9vYmFy"),
+        ] {
+            assert_eq!(base64(i.as_bytes()), o);
+        }
+    }
+
+    #[test]
+    fn varints() {
+        let mut v = Vec::new();
+        varint(&mut v, 0);
+        varint(&mut v, 127);
+        varint(&mut v, 128);
+        varint(&mut v, 300);
+        assert_eq!(v, [0, 127, 0x80, 1, 0xac, 2]);
+    }
+}
