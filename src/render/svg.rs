@@ -41,7 +41,7 @@ pub fn frame_svg(trace: &Trace, k: u64) -> String {
     let s: u32 = (1200 / w.max(h).max(1)).clamp(4, 24);
     let (ox, oy) = (36u32, 48u32);
     let (gw, gh) = (w * s, h * s);
-    let legend_h = 64;
+    let legend_h = 76;
     let (tw, th) = (ox + gw + 16, oy + gh + legend_h);
     let cx = |c: CellId| f64::from(ox) + (f64::from(a.pos(c).x) + 0.5) * f64::from(s);
     let cy = |c: CellId| f64::from(oy) + (f64::from(a.pos(c).y) + 0.5) * f64::from(s);
@@ -261,27 +261,36 @@ pub fn frame_svg(trace: &Trace, k: u64) -> String {
     // Wait-for arrows of a deadlock.
     if failing && fail.deadlock {
         for w in frame::wait_arrows(trace, &f, &fail.bots) {
-            let (p, q) = (f.bots[w.from as usize].at, f.bots[w.to as usize].at);
-            let (x1, y1, x2, y2) = (cx(p), cy(p), cx(q), cy(q));
-            // Shorten to the discs' edges.
-            let (dx, dy) = (x2 - x1, y2 - y1);
-            let l = (dx * dx + dy * dy).sqrt().max(1e-9);
-            let (ux, uy) = (dx / l * r, dy / l * r);
-            let start = if w.known {
-                ""
+            // Over the discs, centre to centre; an unrecorded direction gets a dashed arrow
+            // each way, shifted sideways so the two do not overlap.
+            let dirs: &[(u32, u32)] = if w.known {
+                &[(w.from, w.to)]
             } else {
-                r#" marker-start="url(#arrow)" stroke-dasharray="4,2""#
+                &[(w.from, w.to), (w.to, w.from)]
             };
-            let _ = writeln!(
-                o,
-                r##"<line class="wait" data-from="{}" data-to="{}" x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="#d00" stroke-width="2" marker-end="url(#arrow)"{start}/>"##,
-                w.from,
-                w.to,
-                x1 + ux,
-                y1 + uy,
-                x2 - ux,
-                y2 - uy
-            );
+            for &(from, to) in dirs {
+                let (p, q) = (f.bots[from as usize].at, f.bots[to as usize].at);
+                let (x1, y1, x2, y2) = (cx(p), cy(p), cx(q), cy(q));
+                let (dx, dy) = (x2 - x1, y2 - y1);
+                let l = (dx * dx + dy * dy).sqrt().max(1e-9);
+                let (ux, uy) = (dx / l, dy / l);
+                let e = f64::from(s) * 0.12;
+                let side = if w.known { 0.0 } else { f64::from(s) * 0.22 };
+                let (sx, sy) = (-uy * side, ux * side);
+                let dash = if w.known {
+                    ""
+                } else {
+                    r#" stroke-dasharray="4,2""#
+                };
+                let _ = writeln!(
+                    o,
+                    r##"<line class="wait" data-from="{from}" data-to="{to}" x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="#d00" stroke-width="2" marker-end="url(#arrow)"{dash}/>"##,
+                    x1 + ux * e + sx,
+                    y1 + uy * e + sy,
+                    x2 - ux * e + sx,
+                    y2 - uy * e + sy
+                );
+            }
         }
     }
     // Legend.
@@ -306,8 +315,13 @@ pub fn frame_svg(trace: &Trace, k: u64) -> String {
     );
     let _ = writeln!(
         o,
-        r##"<text x="{ox}" y="{}" font-size="10" fill="#555">lines: path ahead, from the recording (next moves up to the next load or drop) · dashed square: next recorded drop · red: named by the failure · arrows: wait-for (solid: bumped into; dashed: adjacent, not recorded)</text>"##,
+        r##"<text x="{ox}" y="{}" font-size="10" fill="#555">lines: path ahead, from the recording (next moves up to the next load or drop) · dashed square: next recorded drop</text>"##,
         ly + 32
+    );
+    let _ = writeln!(
+        o,
+        r##"<text x="{ox}" y="{}" font-size="10" fill="#555">red: named by the failure · red arrows: wait-for (solid: bumped into; dashed pair: adjacent, direction not recorded)</text>"##,
+        ly + 46
     );
     o.push_str("</svg>\n");
     o
