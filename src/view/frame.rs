@@ -287,3 +287,93 @@ pub fn wait_arrows(trace: &Trace, frame: &Frame, bots: &[BotId]) -> Vec<WaitArro
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fault::{FaultEvent, FaultPlan};
+
+    type PaperState = crate::State<<crate::Paper as crate::Controller>::Memory>;
+
+    fn recorded(spec: &str, faults: &[&str], seed: u64) -> (PaperState, Trace) {
+        let path = format!("{}/specs/{spec}", env!("CARGO_MANIFEST_DIR"));
+        let scenario = crate::Scenario::load(std::path::Path::new(&path)).unwrap();
+        let faults: Vec<FaultEvent> = faults.iter().map(|f| f.parse().unwrap()).collect();
+        let sched = crate::schedule::by_name("shuffle", seed, 1000).unwrap();
+        let (st, trace) = crate::trace::record(
+            &crate::Paper,
+            &scenario,
+            sched,
+            FaultPlan::new(faults),
+            seed,
+            crate::oracle::CheckMode::Fast,
+        );
+        (st, trace)
+    }
+
+    #[test]
+    fn the_last_frame_is_the_engines_final_state() {
+        for (spec, faults, seed) in [
+            ("ring.toml", &[][..], 0),
+            (
+                "corridor.toml",
+                &["pause=5@3:1", "blind=4@6:2", "crash@40:3", "remove@60:0"][..],
+                7,
+            ),
+            ("square.toml", &["remove@30:2", "pause=20@10:0"][..], 3),
+        ] {
+            let (st, trace) = recorded(spec, faults, seed);
+            let f = Frame::at(&trace, trace.ticks.len() as u64);
+            assert_eq!(f.tick, st.tick, "{spec}");
+            assert_eq!(&f.blocks, st.world.blocks(), "{spec}");
+            assert_eq!(f.placed, u64::from(st.world.placed()), "{spec}");
+            assert_eq!((f.loaded, f.lost), (st.loaded, st.lost), "{spec}");
+            for (i, (a, b)) in f.bots.iter().zip(&st.bots).enumerate() {
+                assert_eq!((a.at, a.carrying), (b.at, b.carrying), "{spec} bot {i}");
+                // A pause that is over shows as active once the next tick begins; the
+                // engine resumes it then too.
+                let ended = |s: Status| match s {
+                    Status::Paused { until } if until <= st.tick => Status::Active,
+                    s => s,
+                };
+                assert_eq!(ended(a.status), ended(b.status), "{spec} bot {i}");
+            }
+        }
+    }
+
+    #[test]
+    fn frames_agree_with_the_ascii_picture_from_events() {
+        let (_, trace) = recorded("ring.toml", &[], 0);
+        let n = trace.ticks.len() as u64;
+        for k in [1, n / 4, n / 2, n] {
+            let f = Frame::at(&trace, k);
+            let pic = crate::trace::picture_from_events(&trace, Some(k - 1));
+            assert_eq!(f.placed as usize, pic.matches('#').count(), "frame {k}");
+        }
+    }
+
+    #[test]
+    fn the_path_ahead_ends_at_the_next_drop_which_is_the_goal() {
+        let (_, trace) = recorded("square.toml", &[], 1);
+        let k = 20;
+        let f = Frame::at(&trace, k);
+        let ahead = ahead(&trace, k, f.bots.len(), 100_000);
+        for (i, ah) in ahead.iter().enumerate() {
+            // Walk the path: every step is to an N4 neighbour.
+            let a = &trace.scenario.arena;
+            let mut at = f.bots[i].at;
+            for &c in &ah.path {
+                assert!(a.adjacent(at, c), "bot {i}");
+                at = c;
+            }
+            // A bot that carries now drops next, next to where its path ends.
+            if f.bots[i].carrying {
+                let g = ah.goal.expect("a carrying bot of a completed run drops");
+                assert!(
+                    a.adjacent(at, g),
+                    "bot {i}: the drop is beside the path's end"
+                );
+            }
+        }
+    }
+}

@@ -246,6 +246,149 @@ mod tests {
     }
 
     #[test]
+    fn the_template_has_each_marker_once_in_order() {
+        let at = |m: &str| {
+            assert_eq!(TEMPLATE.matches(m).count(), 1, "{m}");
+            TEMPLATE.find(m).unwrap()
+        };
+        assert!(at("__TITLE__") < at("__DATA__"));
+        assert!(at("__DATA__") < at("/*__META__*/null"));
+    }
+
+    /// Decodes the tick stream the way the page does (src/view/viewer.html, `eachEvent`).
+    fn decode(trace: &Trace, bytes: &[u8]) -> Vec<(Vec<u32>, Vec<(u32, EventKind)>)> {
+        let a = &trace.scenario.arena;
+        let w = i64::from(a.width());
+        let d = [1, w, -1, -w];
+        let mut pos: Vec<i64> = trace
+            .scenario
+            .starts
+            .iter()
+            .map(|&p| i64::from(a.id(p)))
+            .collect();
+        let mut p = 0usize;
+        let rv = |p: &mut usize| {
+            let (mut v, mut shift) = (0u64, 0);
+            loop {
+                let b = bytes[*p];
+                *p += 1;
+                v |= u64::from(b & 127) << shift;
+                shift += 7;
+                if b & 128 == 0 {
+                    return v;
+                }
+            }
+        };
+        let mut out = Vec::new();
+        while p < bytes.len() {
+            let n = rv(&mut p);
+            let order = (0..n).map(|_| rv(&mut p) as u32).collect();
+            let m = rv(&mut p);
+            let mut events = Vec::new();
+            for _ in 0..m {
+                let head = rv(&mut p);
+                let (bot, k) = ((head / 16) as u32, head % 16);
+                let here = pos[bot as usize];
+                let kind = match k {
+                    0..=3 => {
+                        pos[bot as usize] = here + d[k as usize];
+                        EventKind::Move {
+                            to: pos[bot as usize] as u32,
+                        }
+                    }
+                    4..=7 => EventKind::Load {
+                        factory: (here + d[k as usize - 4]) as u32,
+                    },
+                    8..=11 => EventKind::Drop {
+                        at: (here + d[k as usize - 8]) as u32,
+                    },
+                    12 => EventKind::Bump {
+                        at: rv(&mut p) as u32,
+                    },
+                    13 => EventKind::Finish,
+                    14 => {
+                        let f = bytes[p];
+                        p += 1;
+                        EventKind::Fault(match f {
+                            0 => FaultKind::Crash,
+                            1 => FaultKind::Remove,
+                            2 => FaultKind::Pause(rv(&mut p) as u32),
+                            _ => FaultKind::Blind(rv(&mut p) as u32),
+                        })
+                    }
+                    _ => {
+                        let sub = bytes[p];
+                        p += 1;
+                        let c = rv(&mut p) as u32;
+                        match sub {
+                            0 => {
+                                pos[bot as usize] = i64::from(c);
+                                EventKind::Move { to: c }
+                            }
+                            1 => EventKind::Load { factory: c },
+                            _ => EventKind::Drop { at: c },
+                        }
+                    }
+                };
+                events.push((bot, kind));
+            }
+            out.push((order, events));
+        }
+        out
+    }
+
+    #[test]
+    fn the_tick_stream_decodes_back_to_every_recorded_event() {
+        use crate::fault::{FaultEvent, FaultPlan};
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/specs/corridor.toml");
+        let scenario = crate::Scenario::load(std::path::Path::new(path)).unwrap();
+        let faults: Vec<FaultEvent> = ["pause=5@3:1", "blind=4@6:2", "crash@40:3", "remove@60:0"]
+            .iter()
+            .map(|f| f.parse().unwrap())
+            .collect();
+        let sched = crate::schedule::by_name("shuffle", 7, 1000).unwrap();
+        let (_, trace) = crate::trace::record(
+            &crate::Paper,
+            &scenario,
+            sched,
+            FaultPlan::new(faults),
+            7,
+            crate::oracle::CheckMode::Fast,
+        );
+        let bytes = encode_ticks(&trace);
+        let got = decode(&trace, &bytes);
+        assert_eq!(got.len(), trace.ticks.len());
+        let mut kinds = std::collections::BTreeSet::new();
+        for (t, (rec, (order, events))) in trace.ticks.iter().zip(&got).enumerate() {
+            assert_eq!(rec.order, &order[..], "order of tick {t}");
+            let want: Vec<(u32, EventKind)> = rec.events.iter().map(|e| (e.bot, e.kind)).collect();
+            assert_eq!(&want, events, "events of tick {t}");
+            for e in rec.events {
+                kinds.insert(match e.kind {
+                    EventKind::Move { .. } => 0,
+                    EventKind::Load { .. } => 1,
+                    EventKind::Drop { .. } => 2,
+                    EventKind::Bump { .. } => 3,
+                    EventKind::Finish => 4,
+                    EventKind::Fault(_) => 5,
+                });
+            }
+        }
+        assert!(kinds.len() >= 4, "moves, loads, drops and faults at least");
+        // About two bytes per event and per activation, as documented.
+        let events: usize = trace
+            .ticks
+            .iter()
+            .map(|t| t.events.len() + t.order.len())
+            .sum();
+        assert!(
+            bytes.len() < 3 * events + 2 * trace.ticks.len(),
+            "{} bytes",
+            bytes.len()
+        );
+    }
+
+    #[test]
     fn varints() {
         let mut v = Vec::new();
         varint(&mut v, 0);
