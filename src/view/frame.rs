@@ -112,12 +112,10 @@ impl Frame {
                         self.lost += 1;
                     }
                 }
-                EventKind::Fault(FaultKind::Pause(k)) => {
-                    if b.status == Status::Active {
-                        b.status = Status::Paused {
-                            until: t + u64::from(k),
-                        };
-                    }
+                EventKind::Fault(FaultKind::Pause(k)) if b.status == Status::Active => {
+                    b.status = Status::Paused {
+                        until: t + u64::from(k),
+                    };
                 }
                 _ => {}
             }

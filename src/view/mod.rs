@@ -256,7 +256,10 @@ mod tests {
     }
 
     /// Decodes the tick stream the way the page does (src/view/viewer.html, `eachEvent`).
-    fn decode(trace: &Trace, bytes: &[u8]) -> Vec<(Vec<u32>, Vec<(u32, EventKind)>)> {
+    /// One decoded tick: the order, and (bot, event) pairs.
+    type Decoded = (Vec<u32>, Vec<(u32, EventKind)>);
+
+    fn decode(trace: &Trace, bytes: &[u8]) -> Vec<Decoded> {
         let a = &trace.scenario.arena;
         let w = i64::from(a.width());
         let d = [1, w, -1, -w];
