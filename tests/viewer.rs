@@ -560,17 +560,53 @@ fn browser_go_to_failure_lands_one_tick_before_the_violation_and_screenshots_it(
     eprintln!("failure screenshot: {}", shot.display());
 }
 
+/// Page weight, time to first frame and the time of a jump, for one trace; one line.
+fn figures(chrome: &Path, dir: &Path, trace: &Path, t: &Trace, label: &str) -> String {
+    let page = view(dir, trace, &format!("{label}.html"));
+    let bytes = std::fs::metadata(&page).unwrap().len();
+    let trace_bytes = std::fs::metadata(trace).unwrap().len();
+    let n = t.ticks.len() as u64;
+    let started = std::time::Instant::now();
+    let s = page_state(chrome, &page, "");
+    let wall = started.elapsed();
+    assert_no_errors(&s);
+    let first = s["firstFrameMs"].as_f64().expect("a first frame");
+    let b = page_state(chrome, &page, "bench");
+    assert_no_errors(&b);
+    let mid = page_state(chrome, &page, &format!("tick={}", n / 2));
+    assert_no_errors(&mid);
+    assert_eq!(mid["blocks"], blocks_at(t, n / 2) as u64);
+    let line = format!(
+        "{label}: {} bots, {n} ticks; trace {trace_bytes} bytes, page {bytes} bytes; first frame at {first} ms after navigation start (decoding {} ms of it); 50 slider jumps: median {} ms, max {} ms; chromium run {:.2} s wall",
+        t.scenario.starts.len(),
+        s["initMs"],
+        b["bench"]["medianMs"],
+        b["bench"]["maxMs"],
+        wall.as_secs_f64()
+    );
+    // Generous bounds: a page this heavy or this slow would be broken.
+    assert!(bytes < 40_000_000, "{line}");
+    assert!(first < 20_000.0, "{line}");
+    line
+}
+
 #[test]
-fn browser_thousand_bots_page_weight_and_time_to_first_frame() {
+fn browser_page_weight_and_time_to_first_frame_pentagram_and_1000_bots() {
     let Some(chrome) = chromium() else { return };
     let d = tempfile::tempdir().unwrap();
+    let (pentagram, tp) = record(
+        d.path(),
+        &spec("pentagram.toml"),
+        &["--seed", "0"],
+        "pentagram.trace",
+    );
     let toml = d.path().join("big-square.toml");
     std::fs::write(
         &toml,
         "name = \"big-square\"\nmargin = 12\nbots = 4\n[shape]\npolygon = [[0, 0], [80, 0], [80, 80], [0, 80]]\n",
     )
     .unwrap();
-    let (p, t) = record(
+    let (big, tb) = record(
         d.path(),
         toml.to_str().unwrap(),
         &[
@@ -585,31 +621,12 @@ fn browser_thousand_bots_page_weight_and_time_to_first_frame() {
         ],
         "big.trace",
     );
-    assert_eq!(t.scenario.starts.len(), 1000);
-    let n = t.ticks.len() as u64;
-    let page = view(d.path(), &p, "big.html");
-    let bytes = std::fs::metadata(&page).unwrap().len();
-    let trace_bytes = std::fs::metadata(&p).unwrap().len();
-    let started = std::time::Instant::now();
-    let s = page_state(&chrome, &page, "");
-    let wall = started.elapsed();
-    assert_no_errors(&s);
-    assert_eq!(s["bots"], 1000);
-    let first = s["firstFrameMs"].as_f64().expect("a first frame");
-    let mid = page_state(&chrome, &page, &format!("tick={}", n / 2));
-    assert_no_errors(&mid);
-    assert_eq!(mid["blocks"], blocks_at(&t, n / 2) as u64);
-    let figures = format!(
-        "1000-bot trace: {n} ticks, trace {trace_bytes} bytes, page {bytes} bytes; first frame at {first} ms after navigation start (decode {} ms); seek to frame {} {} ms + draw {} ms; chromium run {:.2} s wall",
-        s["initMs"],
-        n / 2,
-        mid["seekMs"],
-        mid["lastRenderMs"],
-        wall.as_secs_f64()
-    );
-    eprintln!("{figures}");
-    std::fs::write(out_dir().join("figures-1000-bots.txt"), &figures).unwrap();
-    // Generous bounds: a page that took this long or weighed this much would be broken.
-    assert!(bytes < 40_000_000, "{figures}");
-    assert!(first < 20_000.0, "{figures}");
+    assert_eq!(tb.scenario.starts.len(), 1000);
+    let lines = [
+        figures(&chrome, d.path(), &pentagram, &tp, "pentagram"),
+        figures(&chrome, d.path(), &big, &tb, "big-square-1000-bots"),
+    ]
+    .join("\n");
+    eprintln!("{lines}");
+    std::fs::write(out_dir().join("figures.txt"), lines + "\n").unwrap();
 }
