@@ -527,6 +527,50 @@ fn browser_slider_shows_the_tick_and_the_traces_block_count() {
 }
 
 #[test]
+fn browser_faults_and_a_removed_bot_replay_without_errors() {
+    let Some(chrome) = chromium() else { return };
+    let d = tempfile::tempdir().unwrap();
+    let (p, t) = record(
+        d.path(),
+        &spec("square.toml"),
+        &[
+            "--seed",
+            "3",
+            "--fault",
+            "pause=20@10:0",
+            "--fault",
+            "remove@30:2",
+            "--fault",
+            "crash@50:1",
+            "--fault",
+            "blind=9@5:3",
+        ],
+        "faults.trace",
+    );
+    let page = view(d.path(), &p, "faults.html");
+    let n = t.ticks.len() as u64;
+    for hash in [
+        "bench".to_string(),
+        "tick=29&follow=2".to_string(),
+        "tick=31&follow=2".to_string(),
+        format!("tick={n}&follow=1"),
+    ] {
+        let s = page_state(&chrome, &page, &hash);
+        assert_no_errors(&s);
+        let k = s["frame"].as_u64().unwrap();
+        assert_eq!(s["blocks"], blocks_at(&t, k) as u64, "#{hash}");
+        let f = swarmcheck::view::frame::Frame::at(&t, k);
+        assert_eq!(s["carried"], f.carried(), "#{hash}");
+        assert_eq!(s["lost"], f.lost, "#{hash}");
+    }
+    // No failure: the button is there but does nothing.
+    let s = page_state(&chrome, &page, "tick=5&failure");
+    assert_no_errors(&s);
+    assert_eq!(s["frame"], 5);
+    assert_eq!(s["failureFrame"], serde_json::Value::Null);
+}
+
+#[test]
 fn browser_go_to_failure_lands_one_tick_before_the_violation_and_screenshots_it() {
     let Some(chrome) = chromium() else { return };
     let d = tempfile::tempdir().unwrap();
