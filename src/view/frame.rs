@@ -299,7 +299,7 @@ mod tests {
         let faults: Vec<FaultEvent> = faults.iter().map(|f| f.parse().unwrap()).collect();
         let sched = crate::schedule::by_name("shuffle", seed, 1000).unwrap();
         let (st, trace) = crate::trace::record(
-            &crate::Paper,
+            &crate::Paper::default(),
             &scenario,
             sched,
             FaultPlan::new(faults),

@@ -351,7 +351,7 @@ mod tests {
             .collect();
         let sched = crate::schedule::by_name("shuffle", 7, 1000).unwrap();
         let (_, trace) = crate::trace::record(
-            &crate::Paper,
+            &crate::Paper::default(),
             &scenario,
             sched,
             FaultPlan::new(faults),
