@@ -293,6 +293,8 @@ mod tests {
 
     type PaperState = crate::State<<crate::Paper as crate::Controller>::Memory>;
 
+    // `Paper::default()`: the controller may carry options; Default builds it either way.
+    #[allow(clippy::default_constructed_unit_structs)]
     fn recorded(spec: &str, faults: &[&str], seed: u64) -> (PaperState, Trace) {
         let path = format!("{}/specs/{spec}", env!("CARGO_MANIFEST_DIR"));
         let scenario = crate::Scenario::load(std::path::Path::new(&path)).unwrap();

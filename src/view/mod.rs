@@ -341,6 +341,8 @@ mod tests {
     }
 
     #[test]
+    // `Paper::default()`: the controller may carry options; Default builds it either way.
+    #[allow(clippy::default_constructed_unit_structs)]
     fn the_tick_stream_decodes_back_to_every_recorded_event() {
         use crate::fault::{FaultEvent, FaultPlan};
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/specs/corridor.toml");
