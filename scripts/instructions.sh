@@ -19,7 +19,7 @@ count() {
         "$bin" run "$@" --corpus "$tmp/corpus" --json 2>/dev/null >"$tmp/run.json" || true
     local ir acts
     ir=$(callgrind_annotate "$tmp/cg.out" 2>/dev/null | awk '/PROGRAM TOTALS/ { gsub(",", "", $1); print $1 }')
-    acts=$(grep -o '"activations":[0-9]*' "$tmp/run.json" | tail -n 1 | cut -d: -f2)
+    acts=$(grep -o '"activations":[0-9]*' "$tmp/run.json" | head -n 1 | cut -d: -f2)
     echo "$ir $acts"
 }
 
