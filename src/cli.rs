@@ -1,5 +1,5 @@
 //! The command line: a thin layer over the library. Parses flags, loads the scenario, runs,
-//! prints. Exit status per SPEC §9: 0 as expected, 1 a check found a failure, 2 bad input.
+//! prints. Exit status per docs/MODEL.md: 0 as expected, 1 a check found a failure, 2 bad input.
 
 use crate::controller::{Controller, Paper};
 use crate::engine::{Outcome, Sim, State};
@@ -36,7 +36,7 @@ pub enum Command {
     Replay(ReplayArgs),
     /// The first tick at which two traces differ, with diffs of grids and events.
     Diff(DiffArgs),
-    /// Write a trace in the SPEC §8 JSON Lines form.
+    /// Write a trace in the JSON Lines form (docs/MODEL.md, "Traces").
     Export(ExportArgs),
     /// Run every (scenario, seed) of a campaign in parallel; save the failing runs.
     Check(Box<CheckArgs>),
@@ -186,7 +186,7 @@ pub struct DiffArgs {
 #[derive(Args, Debug)]
 pub struct ExportArgs {
     pub trace: PathBuf,
-    /// JSON Lines (SPEC §8), the one export format.
+    /// JSON Lines (docs/MODEL.md, "Traces"), the one export format.
     #[arg(long, required = true)]
     pub jsonl: bool,
     /// Write here (atomically) instead of stdout.
@@ -262,7 +262,7 @@ pub struct RunArgs {
     /// Record the run into this binary trace file.
     #[arg(long)]
     pub trace: Option<PathBuf>,
-    /// Write the run in the SPEC §8 JSON Lines form to this file.
+    /// Write the run in the JSON Lines form (docs/MODEL.md) to this file.
     #[arg(long)]
     pub jsonl: Option<PathBuf>,
     /// Where failing runs are saved.
