@@ -65,6 +65,7 @@ pub struct Arena {
     terrain: Vec<Terrain>,
     /// Cells next to a factory that are not themselves obstacles or factories. A loading cell
     /// can hold a block when it is a target cell; then it stops being one (SPEC §1).
+    #[serde(deserialize_with = "checked_bits::deserialize")]
     loading: FixedBitSet,
     target_cells: Vec<CellId>,
     factories: Vec<CellId>,
@@ -102,6 +103,42 @@ impl Arena {
             a.loading.insert(n as usize);
         }
         a
+    }
+
+    /// Whether a decoded arena is one [`Arena::new`] would build: a grid of at least one
+    /// cell and at most `scenario::MAX_CELLS`, one terrain per cell, and the derived lists
+    /// and loading cells consistent with the terrain. Anything deserialized must pass this
+    /// before use: every index below trusts it.
+    pub fn validate(&self) -> Result<(), String> {
+        let cells = u64::from(self.width) * u64::from(self.height);
+        if self.width == 0 || self.height == 0 || cells > crate::scenario::MAX_CELLS {
+            return Err(format!(
+                "grid {}x{} is empty or larger than {} cells",
+                self.width,
+                self.height,
+                crate::scenario::MAX_CELLS
+            ));
+        }
+        if self.terrain.len() as u64 != cells {
+            return Err(format!(
+                "{} terrain cells for a {}x{} grid",
+                self.terrain.len(),
+                self.width,
+                self.height
+            ));
+        }
+        if self.loading.len() as u64 != cells {
+            return Err(format!(
+                "loading-cell set of length {} for {cells} cells",
+                self.loading.len()
+            ));
+        }
+        if *self != Arena::new(self.width, self.height, self.terrain.clone()) {
+            return Err(
+                "the arena's targets, factories or loading cells contradict its terrain".into(),
+            );
+        }
+        Ok(())
     }
 
     pub fn width(&self) -> u32 {
@@ -210,9 +247,93 @@ impl Arena {
         let p = self.pos(c);
         let x0 = p.x.saturating_sub(r);
         let y0 = p.y.saturating_sub(r);
-        let x1 = (p.x + r).min(self.width - 1);
-        let y1 = (p.y + r).min(self.height - 1);
+        let x1 = p.x.saturating_add(r).min(self.width - 1);
+        let y1 = p.y.saturating_add(r).min(self.height - 1);
         (y0..=y1).flat_map(move |y| (x0..=x1).map(move |x| y * self.width + x))
+    }
+}
+
+/// A bit set decoded through a checked path: fixedbitset's own `Deserialize` panics on a
+/// byte string whose length is not a whole number of words and allocates whatever length it
+/// is told, so a hostile trace could crash or exhaust memory. This reads the same encoding
+/// (`length` as u64, then the words' bytes, little-endian) and refuses any length that does
+/// not match the bytes given.
+pub(crate) mod checked_bits {
+    use fixedbitset::FixedBitSet;
+    use serde::de::{self, Deserializer, SeqAccess, Visitor};
+    use std::fmt;
+
+    struct Bytes(Vec<u8>);
+
+    impl<'de> serde::Deserialize<'de> for Bytes {
+        fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+            struct V;
+            impl<'de> Visitor<'de> for V {
+                type Value = Bytes;
+                fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                    f.write_str("bytes")
+                }
+                fn visit_bytes<E: de::Error>(self, v: &[u8]) -> Result<Bytes, E> {
+                    Ok(Bytes(v.to_vec()))
+                }
+                fn visit_byte_buf<E: de::Error>(self, v: Vec<u8>) -> Result<Bytes, E> {
+                    Ok(Bytes(v))
+                }
+                fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Bytes, A::Error> {
+                    let mut v = Vec::new();
+                    while let Some(b) = seq.next_element::<u8>()? {
+                        v.push(b);
+                    }
+                    Ok(Bytes(v))
+                }
+            }
+            d.deserialize_bytes(V)
+        }
+    }
+
+    /// Bits from their length and bytes; `None` when they do not agree.
+    pub fn from_parts(length: u64, bytes: &[u8]) -> Option<FixedBitSet> {
+        const W: usize = std::mem::size_of::<usize>();
+        let words = usize::try_from(length).ok()?.div_ceil(usize::BITS as usize);
+        if bytes.len() != words.checked_mul(W)? {
+            return None;
+        }
+        let blocks: Vec<usize> = bytes
+            .chunks_exact(W)
+            .map(|c| usize::from_le_bytes(c.try_into().expect("a whole word")))
+            .collect();
+        let bits = FixedBitSet::with_capacity_and_blocks(length as usize, blocks);
+        // Bits past the length must be clear, as in every set this crate writes.
+        let tail = (length as usize) % (usize::BITS as usize);
+        if tail != 0 && bits.as_slice().last().is_some_and(|&w| w >> tail != 0) {
+            return None;
+        }
+        Some(bits)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<FixedBitSet, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = FixedBitSet;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a bit set (length and words)")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<FixedBitSet, A::Error> {
+                let length: u64 = seq
+                    .next_element()?
+                    .ok_or_else(|| de::Error::invalid_length(0, &self))?;
+                let data: Bytes = seq
+                    .next_element()?
+                    .ok_or_else(|| de::Error::invalid_length(1, &self))?;
+                from_parts(length, &data.0).ok_or_else(|| {
+                    de::Error::custom(format!(
+                        "a bit set of {length} bits with {} bytes of words",
+                        data.0.len()
+                    ))
+                })
+            }
+        }
+        d.deserialize_struct("FixedBitset", &["length", "data"], V)
     }
 }
 

@@ -118,9 +118,10 @@ fn no_room_for_the_bots() {
     bad_file("room.toml", text, "no room for 3 bots");
     bad_flags(
         "square.toml",
-        &["--bots", "100000"],
-        "no room for 100000 bots",
+        &["--bots", "60000"],
+        "no room for 60000 bots",
     );
+    bad_flags("square.toml", &["--bots", "100000"], "at most 65536");
 }
 
 #[test]
@@ -258,16 +259,29 @@ fn bare_pbm_gets_the_default_world() {
 }
 
 #[test]
+fn a_walled_off_target_is_bad_input_at_load() {
+    // No controller can build this: the target is walled off by obstacles. It is refused at
+    // load (exit 2), not run until a progress bound and blamed on the controller.
+    let text = b"[shape]\nmap = \"\"\"\nF.......\n..XXX...\n..X#X...\n..XXX...\n........\n\"\"\"\n";
+    let err = bad_file("walled.toml", text, "cannot be reached");
+    assert!(err.contains("(3,2)"), "{err}");
+    // Also behind factories, and in a bare bitmap's default world it cannot happen.
+    let text = b"[shape]\nmap = \"\"\"\n.F...\nF#F..\n.F...\n\"\"\"\n";
+    bad_file("fenced.toml", text, "cannot be reached");
+}
+
+#[test]
 fn a_stuck_swarm_is_a_failure_exit_1() {
-    // The target is walled off by obstacles: nobody can ever drop. The bots still shuffle
-    // about (giving way to each other), so the run ends as a livelock.
-    let d = tempfile::tempdir().unwrap();
-    let f = write(
-        &d,
-        "walled.toml",
-        b"[shape]\nmap = \"\"\"\nF.......\n..XXX...\n..X#X...\n..XXX...\n........\n\"\"\"\n",
-    );
-    let out = run(&["run", f.to_str().unwrap(), "--json"]);
+    // The only bot is paused for longer than the deadlock bound: no progress.
+    let out = run(&[
+        "run",
+        spec("square.toml").to_str().unwrap(),
+        "--bots",
+        "1",
+        "--fault",
+        "pause=100000@0:0",
+        "--json",
+    ]);
     assert_eq!(
         out.status.code(),
         Some(1),
@@ -275,7 +289,7 @@ fn a_stuck_swarm_is_a_failure_exit_1() {
         String::from_utf8_lossy(&out.stderr)
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(v["outcome"], "livelock");
+    assert_eq!(v["outcome"], "deadlock");
     assert_eq!(v["placed"], 0);
 }
 

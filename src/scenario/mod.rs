@@ -49,6 +49,10 @@ pub const DEFAULT_RADIUS: u32 = 2;
 pub const DEFAULT_MARGIN: u32 = 3;
 /// Largest grid accepted, in cells.
 pub const MAX_CELLS: u64 = 1 << 24;
+/// Largest sensing radius accepted, in the TOML and on the command line alike.
+pub const MAX_RADIUS: u32 = 1 << 12;
+/// Most bots a scenario may have.
+pub const MAX_BOTS: u32 = 1 << 16;
 
 /// Progress bounds (SPEC §7). Derived from the grid unless the scenario or the command line
 /// sets them; see [`Bounds::derive`] for the formulas.
@@ -113,11 +117,111 @@ impl Scenario {
         self.starts.len() as u32
     }
 
+    /// Whether a scenario that did not come through [`Scenario::load`] (one decoded from a
+    /// trace) is one the engine can run: a valid arena with a factory and a target, 1 to
+    /// [`MAX_BOTS`] bots on distinct open cells of the grid, a radius in `1..=MAX_RADIUS`
+    /// and bounds of at least 1. Every index the engine and the renderers use trusts this.
+    /// It does not ask whether the shape can be built (see [`Scenario::check_buildable`]):
+    /// a trace may record a run of a world built by hand.
+    pub fn validate(&self) -> Result<(), String> {
+        let a = &self.arena;
+        a.validate()?;
+        if a.factories().is_empty() {
+            return Err("the scenario has no factory".into());
+        }
+        if a.targets().is_empty() {
+            return Err("the scenario has no target cells".into());
+        }
+        let n = self.starts.len();
+        if n == 0 || n > MAX_BOTS as usize {
+            return Err(format!("{n} bots (expected 1 to {MAX_BOTS})"));
+        }
+        let mut taken = fixedbitset::FixedBitSet::with_capacity(a.len() as usize);
+        for (i, p) in self.starts.iter().enumerate() {
+            if p.x >= a.width() || p.y >= a.height() {
+                return Err(format!("bot {i} starts at {p}, off the grid"));
+            }
+            let c = a.id(*p);
+            if !a.is_open(c) {
+                return Err(format!("bot {i} starts at {p}, not a free or target cell"));
+            }
+            if taken.put(c as usize) {
+                return Err(format!("two bots start on {p}"));
+            }
+        }
+        if !(1..=MAX_RADIUS).contains(&self.radius) {
+            return Err(format!(
+                "radius {} (expected 1 to {MAX_RADIUS})",
+                self.radius
+            ));
+        }
+        let b = &self.bounds;
+        if self.max_ticks == 0
+            || b.deadlock_ticks == 0
+            || b.livelock_ticks == 0
+            || b.cycle_ticks == 0
+        {
+            return Err("a tick limit or progress bound of 0".into());
+        }
+        Ok(())
+    }
+
+    /// Refuses a shape no controller can build: every target cell must lie in a region of
+    /// open cells (free or target, N4-connected, in the empty world) that holds a bot start
+    /// and a factory's loading cell, so that some bot can fetch a block and carry it there.
+    /// A target walled off by obstacles or factories would otherwise run until a progress
+    /// bound and be blamed on the controller. Names the first unreachable target.
+    pub fn check_buildable(&self) -> Result<(), String> {
+        let a = &self.arena;
+        const NONE: u32 = u32::MAX;
+        let mut label = vec![NONE; a.len() as usize];
+        let mut good: Vec<bool> = Vec::new();
+        let mut queue: Vec<CellId> = Vec::new();
+        for p in &self.starts {
+            let s = a.id(*p);
+            if label[s as usize] != NONE {
+                continue;
+            }
+            let k = good.len() as u32;
+            let (mut size, mut loading) = (0u64, false);
+            label[s as usize] = k;
+            queue.push(s);
+            while let Some(c) = queue.pop() {
+                size += 1;
+                loading |= a.is_loading(c);
+                for n in a.n4(c) {
+                    if a.is_open(n) && label[n as usize] == NONE {
+                        label[n as usize] = k;
+                        queue.push(n);
+                    }
+                }
+            }
+            // A bot alone on one cell can drop nowhere (drops go into a neighbour).
+            good.push(loading && size >= 2);
+        }
+        let ok = |t: CellId| {
+            let k = label[t as usize];
+            k != NONE && good[k as usize]
+        };
+        let cut: Vec<CellId> = a.targets().iter().copied().filter(|&t| !ok(t)).collect();
+        match cut.first() {
+            None => Ok(()),
+            Some(&c) => Err(format!(
+                "target cell {} (and {} more) cannot be reached by any bot from a factory's loading cells: no controller can build this shape",
+                a.pos(c),
+                cut.len() - 1
+            )),
+        }
+    }
+
     /// Changes the bot count: keeps the first `n` starts, or adds default starts next to the
     /// factories for the new bots.
     pub fn set_bots(&mut self, n: u32) -> Result<(), String> {
         if n == 0 {
             return Err("bots must be at least 1".into());
+        }
+        if n > MAX_BOTS {
+            return Err(format!("bots must be at most {MAX_BOTS}"));
         }
         if (n as usize) <= self.starts.len() {
             self.starts.truncate(n as usize);
@@ -570,7 +674,8 @@ fn build(name: String, raw: RawScenario, layer: Layer) -> Result<Scenario, (Span
         }
     }
     let arena = Arena::new(width, height, terrain);
-    let radius = positive(&raw.radius, "radius", 1, 1 << 12)?.map_or(DEFAULT_RADIUS, |r| r as u32);
+    let radius = positive(&raw.radius, "radius", 1, i64::from(MAX_RADIUS))?
+        .map_or(DEFAULT_RADIUS, |r| r as u32);
     let mut given: Vec<CellId> = Vec::new();
     let sspan = raw.starts.as_ref().map(|s| s.span());
     let explicit = raw
@@ -600,7 +705,7 @@ fn build(name: String, raw: RawScenario, layer: Layer) -> Result<Scenario, (Span
             return Err((sspan, format!("two bots start on {p}")));
         }
     }
-    let bots = match positive(&raw.bots, "bots", 0, 1 << 16)? {
+    let bots = match positive(&raw.bots, "bots", 0, i64::from(MAX_BOTS))? {
         Some(0) => {
             return Err((
                 raw.bots.as_ref().map(|s| s.span()),
@@ -627,14 +732,16 @@ fn build(name: String, raw: RawScenario, layer: Layer) -> Result<Scenario, (Span
         bounds.cycle_ticks = c as u64;
     }
     let starts = starts.into_iter().map(|c| arena.pos(c)).collect();
-    Ok(Scenario {
+    let s = Scenario {
         name,
         arena,
         starts,
         radius,
         max_ticks,
         bounds,
-    })
+    };
+    s.check_buildable().map_err(|m| (None, m))?;
+    Ok(s)
 }
 
 /// Completes `given` to `n` bot starts. New bots go round the factories in order (bot `i`

@@ -24,6 +24,7 @@
 
 pub mod jsonl;
 pub mod replay;
+pub mod validate;
 
 use crate::controller::Controller;
 use crate::engine::{Event, Outcome, Sim, State};
@@ -448,9 +449,16 @@ impl Trace {
         if used != payload.len() {
             return Err(DecodeError::Corrupt("payload has trailing bytes".into()));
         }
-        if !trace.ticks.well_formed() {
-            return Err(DecodeError::Corrupt("inconsistent tick table".into()));
+        // One encoding per trace: a payload that decodes but is not what this trace
+        // encodes to (a non-minimal integer, say) is not one a swarmcheck wrote.
+        let canonical = bincode::serde::encode_to_vec(&trace, bincode::config::standard())
+            .map_err(|e| DecodeError::Corrupt(e.to_string()))?;
+        if canonical != payload {
+            return Err(DecodeError::Corrupt(
+                "the payload is not in canonical encoding".into(),
+            ));
         }
+        trace.validate().map_err(DecodeError::Corrupt)?;
         Ok((trace, writer))
     }
 
