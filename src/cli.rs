@@ -110,7 +110,7 @@ pub struct CheckArgs {
     pub fault: Vec<String>,
     #[arg(long, default_value = "paper")]
     pub controller: String,
-    /// Worker threads (default: one per core). Results do not depend on it.
+    /// Worker threads (default, and 0: one per core). Results do not depend on it.
     #[arg(long)]
     pub jobs: Option<usize>,
     /// Run only shard I of N (seeds whose offset from A is I-1 modulo N).
@@ -321,10 +321,13 @@ pub fn load_scenario(file: &std::path::Path, w: &WorldArgs) -> Result<Scenario, 
             .map_err(|m| InputError::new(&name, format!("--bots {n}: {m}")))?;
     }
     if let Some(r) = w.radius {
-        if r == 0 {
+        if !(1..=crate::scenario::MAX_RADIUS).contains(&r) {
             return Err(InputError::new(
                 &name,
-                "--radius 0: radius must be at least 1",
+                format!(
+                    "--radius {r}: radius must be at least 1 and at most {}",
+                    crate::scenario::MAX_RADIUS
+                ),
             ));
         }
         s.radius = r;
@@ -351,6 +354,9 @@ pub fn load_scenario(file: &std::path::Path, w: &WorldArgs) -> Result<Scenario, 
 }
 
 fn cmd_run(args: &RunArgs) -> Result<i32, String> {
+    if args.every == Some(0) {
+        return Err("--every 0: draw every K ticks needs K of at least 1".into());
+    }
     let scenario = load_scenario(&args.file, &args.world).map_err(|e| e.to_string())?;
     let mut events = Vec::new();
     for f in &args.faults {
@@ -404,7 +410,7 @@ fn run_with<C: Controller>(
     } else {
         Box::new(std::io::stdout())
     };
-    let every = args.every.filter(|&k| k > 0);
+    let every = args.every;
     let mut events = Vec::new();
     while sim.state.outcome.is_none() {
         events.clear();
@@ -480,8 +486,21 @@ fn run_with<C: Controller>(
 }
 
 fn cmd_replay(args: &ReplayArgs) -> Result<i32, String> {
+    if args.every == Some(0) {
+        return Err("--every 0: draw every K ticks needs K of at least 1".into());
+    }
     let trace = Trace::load(&args.trace).map_err(|e| e.to_string())?;
-    let every = args.every.filter(|&k| k > 0);
+    if let Some(at) = args.at {
+        if at >= trace.ticks.len() as u64 {
+            return Err(format!(
+                "{}: --at {at}: the trace has {} ticks (0 to {})",
+                args.trace.display(),
+                trace.ticks.len(),
+                trace.ticks.len().saturating_sub(1)
+            ));
+        }
+    }
+    let every = args.every;
     let report = with_controller!(trace.controller.as_str(), |c| Ok(replay::replay(
         c,
         &trace,
@@ -756,9 +775,11 @@ fn cmd_check(args: &CheckArgs) -> Result<i32, String> {
     } else {
         indicatif::ProgressBar::hidden()
     };
-    let jobs = args
-        .jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    // `--jobs 0`, like no `--jobs`, means one thread per core.
+    let jobs = match args.jobs {
+        Some(n) if n > 0 => n,
+        _ => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
     let started = std::time::Instant::now();
     let report = with_controller!(args.controller.as_str(), |c| run_campaign(
         c,
@@ -900,6 +921,15 @@ fn cmd_bench(args: &BenchArgs) -> Result<i32, String> {
     }
     if args.sides.iter().any(|&s| !(8..=4096).contains(&s)) {
         return Err("--sides must lie in 8..=4096".into());
+    }
+    let mut distinct = args.sides.clone();
+    distinct.sort_unstable();
+    distinct.dedup();
+    if distinct.len() < 2 {
+        return Err(
+            "--sides needs at least two different sides (the cost exponent is a fitted line)"
+                .into(),
+        );
     }
     let mut scenarios = Vec::new();
     for f in &args.files {

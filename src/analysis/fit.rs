@@ -3,9 +3,14 @@
 
 use faer::prelude::*;
 
-/// Least squares for `y ≈ X·β`, with `X` given as rows. Returns β.
+/// Least squares for `y ≈ X·β`, with `X` given as rows. Returns β, or NaNs when there are
+/// fewer rows than unknowns (or the rows and `y` disagree): nothing to fit, and faer
+/// would assert.
 pub fn lstsq(rows: &[Vec<f64>], y: &[f64]) -> Vec<f64> {
     let (m, k) = (rows.len(), rows.first().map_or(0, |r| r.len()));
+    if m < k || y.len() != m || rows.iter().any(|r| r.len() != k) {
+        return vec![f64::NAN; k];
+    }
     let a = Mat::<f64>::from_fn(m, k, |i, j| rows[i][j]);
     let b = Mat::<f64>::from_fn(m, 1, |i, _| y[i]);
     let x = a.qr().solve_lstsq(&b);
@@ -38,6 +43,16 @@ pub fn power_law(x: &[f64], y: &[f64]) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn too_few_points_give_nan_not_a_panic() {
+        let (a, b) = line(&[3.0], &[1.0]);
+        assert!(a.is_nan() && b.is_nan());
+        let (c, e) = power_law(&[], &[]);
+        assert!(c.is_nan() && e.is_nan());
+        // Equal x: rank-deficient, still no panic.
+        let _ = line(&[2.0, 2.0], &[1.0, 3.0]);
+    }
 
     #[test]
     fn recovers_a_line() {
