@@ -125,6 +125,13 @@ pub struct CheckArgs {
     /// Write the runs as JUnit XML (one test case per run).
     #[arg(long)]
     pub junit: Option<PathBuf>,
+    /// Journal finished runs here (default: campaign-<hash of the settings>.journal in
+    /// --corpus). A journal left by a killed campaign is resumed.
+    #[arg(long, conflicts_with = "resume")]
+    pub journal: Option<PathBuf>,
+    /// Resume the campaign of this journal (which must exist and match the settings).
+    #[arg(long)]
+    pub resume: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -215,7 +222,80 @@ pub struct WorldArgs {
     /// How the oracle judges drops: fast (O(1) local proof, else a full search) or full.
     #[arg(long, default_value = "fast")]
     pub check: CheckMode,
+    /// Refuse work expected to need more memory than this (bytes, or with K, M, G, T;
+    /// default 4G).
+    #[arg(long)]
+    pub memory_limit: Option<String>,
 }
+
+impl WorldArgs {
+    fn memory_limit(&self) -> Result<u64, String> {
+        match &self.memory_limit {
+            None => Ok(crate::limits::DEFAULT_MEMORY_LIMIT),
+            Some(s) => crate::limits::parse_size(s).map_err(|e| format!("--memory-limit: {e}")),
+        }
+    }
+}
+
+/// Refuses an output file before any work starts: its folder must exist and be writable,
+/// and it must not be a folder itself. Nothing is created.
+pub fn check_output(p: &std::path::Path, flag: &str) -> Result<(), String> {
+    let shown = p.display();
+    if p.is_dir() {
+        return Err(format!("{shown}: {flag}: is a folder, not a file"));
+    }
+    let dir = p
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(std::path::Path::new("."));
+    if !dir.is_dir() {
+        return Err(format!(
+            "{shown}: {flag}: the folder {} does not exist",
+            dir.display()
+        ));
+    }
+    tempfile::Builder::new()
+        .prefix(".tmp-")
+        .tempfile_in(dir)
+        .map(drop)
+        .map_err(|e| format!("{shown}: {flag}: cannot write in {}: {e}", dir.display()))
+}
+
+/// Checks a corpus folder before any work starts: it is created if missing, but only
+/// inside an existing folder, and must be writable.
+pub fn check_corpus(dir: &std::path::Path) -> Result<(), String> {
+    check_dir(dir, "--corpus")
+}
+
+/// A folder for outputs: created if missing, but only inside an existing folder; writable.
+pub fn check_dir(dir: &std::path::Path, flag: &str) -> Result<(), String> {
+    let shown = dir.display();
+    if !dir.exists() {
+        let parent = dir
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(std::path::Path::new("."));
+        if !parent.is_dir() {
+            return Err(format!(
+                "{shown}: {flag}: the folder {} does not exist",
+                parent.display()
+            ));
+        }
+        std::fs::create_dir(dir).map_err(|e| format!("{shown}: {flag}: cannot create: {e}"))?;
+    }
+    if !dir.is_dir() {
+        return Err(format!("{shown}: {flag}: not a folder"));
+    }
+    tempfile::Builder::new()
+        .prefix(".tmp-")
+        .tempfile_in(dir)
+        .map(drop)
+        .map_err(|e| format!("{shown}: {flag}: cannot write: {e}"))
+}
+
+/// Exit status when an output could not be written after the work was done: 4, or 5 when
+/// a check also found a failure (1 + 4).
+pub const EXIT_WRITE_FAILED: i32 = 4;
 
 #[derive(Args, Debug)]
 pub struct RunArgs {
@@ -358,6 +438,18 @@ fn cmd_run(args: &RunArgs) -> Result<i32, String> {
         return Err("--every 0: draw every K ticks needs K of at least 1".into());
     }
     let scenario = load_scenario(&args.file, &args.world).map_err(|e| e.to_string())?;
+    crate::limits::check(
+        &format!("{}: this run", args.file.display()),
+        crate::limits::run_bytes(&scenario),
+        args.world.memory_limit()?,
+    )?;
+    if let Some(p) = &args.trace {
+        check_output(p, "--trace")?;
+    }
+    if let Some(p) = &args.jsonl {
+        check_output(p, "--jsonl")?;
+    }
+    check_corpus(&args.corpus)?;
     let mut events = Vec::new();
     for f in &args.faults {
         let e = f
@@ -429,22 +521,31 @@ fn run_with<C: Controller>(
         .clone()
         .expect("the loop ends with an outcome");
     let trace = rec.finish(&sim, scenario, args.seed, sched_name.clone());
+    // The outputs were checked before the run; should a write still fail, the outcome is
+    // reported all the same, a failing run is still saved where it can be, and the exit
+    // status says both.
+    let mut write_errors = Vec::new();
     if let Some(p) = &args.trace {
-        write_atomic(p, &trace.encode())
-            .map_err(|e| format!("{}: cannot write: {e}", p.display()))?;
+        if let Err(e) = write_atomic(p, &trace.encode()) {
+            write_errors.push(format!("{}: cannot write: {e}", p.display()));
+        }
     }
     if let Some(p) = &args.jsonl {
-        write_atomic(p, jsonl::export(&trace).as_bytes())
-            .map_err(|e| format!("{}: cannot write: {e}", p.display()))?;
+        if let Err(e) = write_atomic(p, jsonl::export(&trace).as_bytes()) {
+            write_errors.push(format!("{}: cannot write: {e}", p.display()));
+        }
     }
     let saved = if outcome.is_failure() {
-        let p = save_to_corpus(&trace, &args.corpus).map_err(|e| {
-            format!(
-                "{}: cannot save the failing run: {e}",
-                args.corpus.display()
-            )
-        })?;
-        Some(p)
+        match save_to_corpus(&trace, &args.corpus) {
+            Ok(p) => Some(p),
+            Err(e) => {
+                write_errors.push(format!(
+                    "{}: cannot save the failing run: {e}",
+                    args.corpus.display()
+                ));
+                None
+            }
+        }
     } else {
         None
     };
@@ -482,7 +583,15 @@ fn run_with<C: Controller>(
     if let Some(p) = saved {
         eprintln!("  saved {}", p.display());
     }
-    Ok(if outcome.is_failure() { 1 } else { 0 })
+    let code = if outcome.is_failure() { 1 } else { 0 };
+    if write_errors.is_empty() {
+        Ok(code)
+    } else {
+        for e in &write_errors {
+            eprintln!("error: {e}");
+        }
+        Ok(code + EXIT_WRITE_FAILED)
+    }
 }
 
 fn cmd_replay(args: &ReplayArgs) -> Result<i32, String> {
@@ -603,6 +712,9 @@ fn cmd_diff(args: &DiffArgs) -> Result<i32, String> {
 }
 
 fn cmd_export(args: &ExportArgs) -> Result<i32, String> {
+    if let Some(p) = &args.output {
+        check_output(p, "-o")?;
+    }
     let trace = Trace::load(&args.trace).map_err(|e| e.to_string())?;
     let text = jsonl::export(&trace);
     match &args.output {
@@ -726,7 +838,8 @@ pub fn summary_json<M>(
 }
 
 fn cmd_check(args: &CheckArgs) -> Result<i32, String> {
-    use crate::explore::{Campaign, parse_seeds, parse_shard, run_campaign};
+    use crate::explore::journal::{Header, Journal};
+    use crate::explore::{Campaign, parse_seeds, parse_shard, run_campaign_journaled};
     use std::io::IsTerminal;
     let seeds = parse_seeds(&args.seeds)?;
     let shard = parse_shard(&args.shard)?;
@@ -751,6 +864,8 @@ fn cmd_check(args: &CheckArgs) -> Result<i32, String> {
     };
     // Check the schedule's spelling once, before starting any run.
     schedule::by_name(&args.schedule, 0, 1).map_err(|e| format!("--schedule: {e}"))?;
+    let controller = with_controller!(args.controller.as_str(), |c| Ok(c.name().to_string()))
+        .map_err(|e| format!("--controller: {e}"))?;
     let campaign = Campaign {
         scenarios,
         seeds,
@@ -761,9 +876,45 @@ fn cmd_check(args: &CheckArgs) -> Result<i32, String> {
         check: args.world.check,
         corpus: args.corpus.clone(),
     };
-    let total = (campaign.scenarios.len() * campaign.shard_seeds().len()) as u64;
+    // `--jobs 0`, like no `--jobs`, means one thread per core.
+    let jobs = match args.jobs {
+        Some(n) if n > 0 => n,
+        _ => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    // Memory: the runs in flight, and the report's line per run.
+    let total = u128::from(campaign.shard_len()) * campaign.scenarios.len() as u128;
+    let per_run = campaign
+        .scenarios
+        .iter()
+        .map(|(_, s)| crate::limits::run_bytes(s))
+        .max()
+        .unwrap_or(0);
+    let need = per_run * jobs.min(usize::try_from(total).unwrap_or(usize::MAX)) as u128
+        + total * u128::from(crate::limits::REPORT_BYTES_PER_RUN);
+    crate::limits::check(
+        &format!("this campaign ({total} runs on {jobs} threads)"),
+        need,
+        args.world.memory_limit()?,
+    )?;
+    // Outputs, before any work.
+    if let Some(p) = &args.json_report {
+        check_output(p, "--json-report")?;
+    }
+    if let Some(p) = &args.junit {
+        check_output(p, "--junit")?;
+    }
+    check_corpus(&args.corpus)?;
+    let header = Header::new(&controller, &campaign);
+    let journal_path = match (&args.resume, &args.journal) {
+        (Some(p), _) | (None, Some(p)) => p.clone(),
+        (None, None) => args.corpus.join(header.file_name()),
+    };
+    if args.resume.is_none() {
+        check_output(&journal_path, "--journal")?;
+    }
+    let (mut journal, done) = Journal::open(&journal_path, &header, args.resume.is_some())?;
     let bar = if std::io::stderr().is_terminal() {
-        let b = indicatif::ProgressBar::new(total);
+        let b = indicatif::ProgressBar::new(u64::try_from(total).unwrap_or(u64::MAX));
         b.set_style(
             indicatif::ProgressStyle::with_template(
                 "{elapsed_precise} [{bar:40}] {pos}/{len} runs ({per_sec}, eta {eta})",
@@ -771,31 +922,24 @@ fn cmd_check(args: &CheckArgs) -> Result<i32, String> {
             .expect("a valid template")
             .progress_chars("=> "),
         );
+        b.set_position(done.len() as u64);
         b
     } else {
         indicatif::ProgressBar::hidden()
     };
-    // `--jobs 0`, like no `--jobs`, means one thread per core.
-    let jobs = match args.jobs {
-        Some(n) if n > 0 => n,
-        _ => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
     let started = std::time::Instant::now();
-    let report = with_controller!(args.controller.as_str(), |c| run_campaign(
+    let run = with_controller!(args.controller.as_str(), |c| run_campaign_journaled(
         c,
         &campaign,
         jobs,
-        &|| bar.inc(1)
-    ))
-    .map_err(|e| {
-        if e.starts_with("unknown controller") {
-            format!("--controller: {e}")
-        } else {
-            e
-        }
-    })?;
+        &|| bar.inc(1),
+        Some(&mut journal),
+        done
+    ))?;
+    drop(journal);
     bar.finish_and_clear();
     let secs = started.elapsed().as_secs_f64();
+    let report = &run.report;
     print!("{}", report.summary_table());
     let fails = report.failures();
     println!(
@@ -808,14 +952,42 @@ fn cmd_check(args: &CheckArgs) -> Result<i32, String> {
             String::new()
         }
     );
+    let fresh = report.runs.len() - run.resumed;
     eprintln!(
-        "{} runs in {:.1} s ({:.0} runs/s) on {jobs} threads",
-        report.runs.len(),
-        secs,
-        report.runs.len() as f64 / secs.max(1e-9)
+        "{fresh} runs in {secs:.1} s ({:.0} runs/s) on {jobs} threads{}",
+        fresh as f64 / secs.max(1e-9),
+        if run.resumed > 0 {
+            format!(
+                "; {} more resumed from {}",
+                run.resumed,
+                journal_path.display()
+            )
+        } else {
+            String::new()
+        }
     );
-    write_reports(&report, args.json_report.as_deref(), args.junit.as_deref())?;
-    Ok(if fails > 0 { 1 } else { 0 })
+    let code = if fails > 0 { 1 } else { 0 };
+    if let Some(e) = &run.stopped {
+        eprintln!("error: {e}");
+        eprintln!(
+            "stopped after {} of {total} runs; no report written; the journal {} keeps the finished runs: run the same command again (or --resume {}) to go on",
+            report.runs.len(),
+            journal_path.display(),
+            journal_path.display()
+        );
+        return Ok(code + EXIT_WRITE_FAILED);
+    }
+    if let Err(e) = write_reports(report, args.json_report.as_deref(), args.junit.as_deref()) {
+        eprintln!("error: {e}");
+        eprintln!(
+            "the journal {} keeps every run: run the same command again to write the reports",
+            journal_path.display()
+        );
+        return Ok(code + EXIT_WRITE_FAILED);
+    }
+    // Done and reported: the journal has served its purpose.
+    let _ = std::fs::remove_file(&journal_path);
+    Ok(code)
 }
 
 fn write_reports(
@@ -835,6 +1007,12 @@ fn write_reports(
 }
 
 fn cmd_merge(args: &MergeArgs) -> Result<i32, String> {
+    if let Some(p) = &args.output {
+        check_output(p, "-o")?;
+    }
+    if let Some(p) = &args.junit {
+        check_output(p, "--junit")?;
+    }
     let mut reports = Vec::new();
     for p in &args.reports {
         let text =
@@ -855,6 +1033,10 @@ fn cmd_merge(args: &MergeArgs) -> Result<i32, String> {
 }
 
 fn cmd_shrink(args: &ShrinkArgs) -> Result<i32, String> {
+    match &args.output {
+        Some(p) => check_output(p, "-o")?,
+        None => check_corpus(&args.corpus)?,
+    }
     let trace = Trace::load(&args.trace).map_err(|e| e.to_string())?;
     let shrunk = with_controller!(trace.controller.as_str(), |c| {
         crate::explore::shrink::shrink(c, &trace, args.budget)
@@ -877,6 +1059,10 @@ fn cmd_shrink(args: &ShrinkArgs) -> Result<i32, String> {
 
 fn cmd_from_fuzz(args: &FromFuzzArgs) -> Result<i32, String> {
     use crate::explore::fuzz::{Input, check_case, run_case};
+    match &args.output {
+        Some(p) => check_output(p, "-o")?,
+        None => check_corpus(&args.corpus)?,
+    }
     let name = args.file.display().to_string();
     let bytes = std::fs::read(&args.file).map_err(|e| format!("{name}: cannot read: {e}"))?;
     let case = Input::from_bytes(&bytes)
@@ -965,7 +1151,7 @@ fn cmd_bench(args: &BenchArgs) -> Result<i32, String> {
         .map_err(|e| format!("{}: {e}", args.files[0].display()))?;
     let engine = engine_cost(&first, &args.sides);
     if let Some(dir) = &args.svg {
-        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        check_dir(dir, "--svg")?;
         for sb in &out {
             let mut series: Vec<Series> = sb
                 .controllers

@@ -12,6 +12,7 @@ pub mod engine;
 pub mod error;
 pub mod explore;
 pub mod fault;
+pub mod limits;
 pub mod oracle;
 pub mod render;
 pub mod scenario;

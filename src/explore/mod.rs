@@ -5,6 +5,7 @@
 //! whatever the thread count. Reports hold no wall-clock figures.
 
 pub mod fuzz;
+pub mod journal;
 pub mod shrink;
 
 use crate::controller::Controller;
@@ -38,13 +39,51 @@ pub struct Campaign {
 }
 
 impl Campaign {
-    /// The seeds of this shard, ascending.
-    pub fn shard_seeds(&self) -> Vec<u64> {
+    /// The seeds of this shard, ascending, streamed (a range of 2^64 seeds costs nothing
+    /// until it runs).
+    pub fn shard_seeds(&self) -> impl Iterator<Item = u64> + Clone + use<> {
         let (i, n) = self.shard;
-        self.seeds
-            .clone()
-            .filter(|s| (s - self.seeds.start) % n == i - 1)
-            .collect()
+        let step = usize::try_from(n).unwrap_or(usize::MAX);
+        let end = self.seeds.end;
+        let first = self.seeds.start.checked_add(i - 1).filter(|&f| f < end);
+        first.map_or(0..0, |f| f..end).step_by(step.max(1))
+    }
+
+    /// How many seeds this shard has, without listing them.
+    pub fn shard_len(&self) -> u64 {
+        let (i, n) = self.shard;
+        let len = self.seeds.end - self.seeds.start;
+        if len < i { 0 } else { (len - i) / n + 1 }
+    }
+
+    /// Every run of the campaign, scenario by scenario, seeds ascending, streamed.
+    pub fn work(&self) -> impl Iterator<Item = (usize, u64)> + '_ {
+        (0..self.scenarios.len()).flat_map(move |i| self.shard_seeds().map(move |s| (i, s)))
+    }
+
+    /// The faults as the report names them.
+    pub fn faults_label(&self) -> String {
+        let mut f: Vec<String> = self.faults.iter().map(|e| e.to_string()).collect();
+        if self.random_faults_ppm > 0 {
+            f.push(format!(
+                "random:{}",
+                crate::schedule::lag::ppm_to_string(self.random_faults_ppm)
+            ));
+        }
+        if f.is_empty() {
+            "none".to_string()
+        } else {
+            f.join(",")
+        }
+    }
+
+    /// `I/N`, or `all`.
+    pub fn shard_label(&self) -> String {
+        if self.shard.1 == 1 {
+            "all".into()
+        } else {
+            format!("{}/{}", self.shard.0, self.shard.1)
+        }
     }
 
     /// The fault plan of one run.
@@ -330,6 +369,17 @@ pub fn run_one<C: Controller>(
     Ok((r, t))
 }
 
+/// What became of a campaign: the report of every finished run (all of them unless it
+/// stopped), and why it stopped early, if it did.
+#[derive(Debug)]
+pub struct CampaignRun {
+    pub report: Report,
+    /// Runs taken from the journal rather than run again.
+    pub resumed: usize,
+    /// The error that stopped the campaign (a full disk, an unwritable corpus).
+    pub stopped: Option<String>,
+}
+
 /// Runs a whole campaign on `jobs` threads. `progress` is told after each finished run.
 pub fn run_campaign<C: Controller>(
     ctrl: &C,
@@ -337,54 +387,92 @@ pub fn run_campaign<C: Controller>(
     jobs: usize,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Report, String> {
+    let run = run_campaign_journaled(ctrl, c, jobs, progress, None, BTreeMap::new())?;
+    match run.stopped {
+        Some(e) => Err(e),
+        None => Ok(run.report),
+    }
+}
+
+/// Runs the campaign's runs not in `done`, streaming the work list, appending each
+/// finished run to `journal`; stops at the first run that cannot be saved or journaled
+/// (the runs already finished are kept). The report holds `done` and the new runs in
+/// (scenario, seed) order, so it does not depend on `jobs` or on how often it resumed.
+pub fn run_campaign_journaled<C: Controller>(
+    ctrl: &C,
+    c: &Campaign,
+    jobs: usize,
+    progress: &(dyn Fn() + Sync),
+    journal: Option<&mut journal::Journal>,
+    done: BTreeMap<(usize, u64), RunResult>,
+) -> Result<CampaignRun, String> {
     use rayon::prelude::*;
-    let seeds = c.shard_seeds();
-    let work: Vec<(usize, u64)> = (0..c.scenarios.len())
-        .flat_map(|i| seeds.iter().map(move |&s| (i, s)))
-        .collect();
+    use std::sync::Mutex;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.max(1))
         .build()
         .map_err(|e| e.to_string())?;
-    let results: Result<Vec<RunResult>, String> = pool.install(|| {
-        work.par_iter()
-            .map(|&(i, seed)| {
-                let (name, s) = &c.scenarios[i];
-                let r = run_one(ctrl, c, name, s, seed).map(|(r, _)| r);
-                progress();
-                r
-            })
-            .collect()
-    });
-    let faults = {
-        let mut f: Vec<String> = c.faults.iter().map(|e| e.to_string()).collect();
-        if c.random_faults_ppm > 0 {
-            f.push(format!(
-                "random:{}",
-                crate::schedule::lag::ppm_to_string(c.random_faults_ppm)
+    let resumed = done.len();
+    let results = Mutex::new(done);
+    let journal = journal.map(Mutex::new);
+    let stop = Mutex::new(None::<String>);
+    {
+        let todo = c
+            .work()
+            .filter(|k| !results.lock().expect("lock").contains_key(k));
+        let finish = |key: (usize, u64)| -> Result<(), ()> {
+            let (i, seed) = key;
+            let (name, s) = &c.scenarios[i];
+            let fail = |e: String| {
+                stop.lock().expect("lock").get_or_insert(e);
+            };
+            let r = match run_one(ctrl, c, name, s, seed) {
+                Ok((r, _)) => r,
+                Err(e) => {
+                    fail(e);
+                    return Err(());
+                }
+            };
+            if let Some(j) = &journal {
+                let mut j = j.lock().expect("lock");
+                if let Err(e) = j.append(&r) {
+                    fail(format!(
+                        "{}: cannot write the journal: {e}",
+                        j.path.display()
+                    ));
+                    return Err(());
+                }
+            }
+            results.lock().expect("lock").insert(key, r);
+            progress();
+            Ok(())
+        };
+        let _ = pool.install(|| todo.par_bridge().try_for_each(finish));
+    }
+    if let Some(j) = journal {
+        let j = j.into_inner().expect("lock");
+        if let Err(e) = j.sync() {
+            stop.lock().expect("lock").get_or_insert(format!(
+                "{}: cannot sync the journal: {e}",
+                j.path.display()
             ));
         }
-        if f.is_empty() {
-            "none".to_string()
-        } else {
-            f.join(",")
-        }
-    };
-    Ok(Report {
-        format: REPORT_FORMAT.into(),
-        version: 1,
-        controller: ctrl.name().into(),
-        schedule: c.schedule.clone(),
-        faults,
-        check: c.check,
-        scenarios: c.scenarios.iter().map(|(n, _)| n.clone()).collect(),
-        seeds: [c.seeds.start, c.seeds.end],
-        shard: if c.shard.1 == 1 {
-            "all".into()
-        } else {
-            format!("{}/{}", c.shard.0, c.shard.1)
+    }
+    Ok(CampaignRun {
+        report: Report {
+            format: REPORT_FORMAT.into(),
+            version: 1,
+            controller: ctrl.name().into(),
+            schedule: c.schedule.clone(),
+            faults: c.faults_label(),
+            check: c.check,
+            scenarios: c.scenarios.iter().map(|(n, _)| n.clone()).collect(),
+            seeds: [c.seeds.start, c.seeds.end],
+            shard: c.shard_label(),
+            runs: results.into_inner().expect("lock").into_values().collect(),
         },
-        runs: results?,
+        resumed,
+        stopped: stop.into_inner().expect("lock"),
     })
 }
 
@@ -424,15 +512,24 @@ mod tests {
             check: CheckMode::Fast,
             corpus: PathBuf::from("unused"),
         };
-        let all = c.shard_seeds();
+        let all: Vec<u64> = c.shard_seeds().collect();
+        assert_eq!(c.shard_len(), 100);
         let mut union = Vec::new();
         for i in 1..=3 {
             c.shard = (i, 3);
             union.extend(c.shard_seeds());
+            assert_eq!(c.shard_len(), c.shard_seeds().count() as u64);
         }
         union.sort_unstable();
         assert_eq!(union, all);
         assert_eq!(all, (5..105).collect::<Vec<_>>());
+        // A huge range is streamed, not listed.
+        c.seeds = 0..u64::MAX;
+        c.shard = (2, 2);
+        assert_eq!(c.shard_len(), u64::MAX / 2);
+        assert_eq!(c.shard_seeds().take(3).collect::<Vec<_>>(), vec![1, 3, 5]);
+        c.seeds = 0..1;
+        assert_eq!((c.shard_len(), c.shard_seeds().count()), (0, 0));
     }
 
     #[test]

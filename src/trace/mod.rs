@@ -500,8 +500,8 @@ impl Trace {
     }
 }
 
-/// Writes `bytes` to `path` atomically: a temporary file in the same folder, flushed to
-/// disk, then renamed over. A killed writer leaves at most a stray temporary file (named
+/// Writes `bytes` to `path` atomically: a temporary file in the same folder (which must
+/// exist: nothing is created silently), flushed to disk, then renamed over. A killed writer leaves at most a stray temporary file (named
 /// `.tmp-*`), never a half-written trace.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     use std::io::Write;
@@ -509,7 +509,6 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir)?;
     let mut tmp = tempfile::Builder::new().prefix(".tmp-").tempfile_in(dir)?;
     tmp.write_all(bytes)?;
     #[cfg(unix)]
@@ -529,6 +528,7 @@ pub fn save_to_corpus(trace: &Trace, dir: &Path) -> std::io::Result<PathBuf> {
     let bytes = trace.encode();
     let path = dir.join(trace.file_name(&bytes));
     if !path.exists() {
+        std::fs::create_dir_all(dir)?;
         write_atomic(&path, &bytes)?;
     }
     Ok(path)

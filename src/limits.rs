@@ -1,0 +1,94 @@
+//! Resource limits: what a run or a campaign is expected to hold in memory, checked against
+//! a limit before any work starts, so that a scenario too big for the machine is refused
+//! with a clear error instead of aborting half-way on a failed allocation.
+//!
+//! The estimate (see [`run_bytes`]) is deliberately simple and errs on the high side: each
+//! bot keeps a map of the whole grid (a bit per cell) plus its controller's memory, the
+//! engine and the oracle keep a few words per cell, and the trace grows by a fingerprint,
+//! the activation order and about two events per bot per tick, over the ticks a healthy
+//! run takes (`2 · (w + h)` per block per bot, the figure behind the default tick limit).
+
+use crate::scenario::Scenario;
+
+/// The default limit, 4 GiB; `--memory-limit` raises (or lowers) it.
+pub const DEFAULT_MEMORY_LIMIT: u64 = 4 << 30;
+/// Bytes a campaign's report holds per finished run (in memory, and as JSON).
+pub const REPORT_BYTES_PER_RUN: u64 = 512;
+
+/// `N`, `NK`, `NM`, `NG` or `NT` (powers of 1024; an optional trailing `B` or `iB`).
+pub fn parse_size(s: &str) -> Result<u64, String> {
+    let bad =
+        || format!("bad size {s:?}: expected a number of bytes, optionally with K, M, G or T");
+    let t = s.trim();
+    let t = t
+        .strip_suffix("iB")
+        .or_else(|| t.strip_suffix('B'))
+        .unwrap_or(t);
+    let (num, shift) = match t.chars().last() {
+        Some('K' | 'k') => (&t[..t.len() - 1], 10),
+        Some('M' | 'm') => (&t[..t.len() - 1], 20),
+        Some('G' | 'g') => (&t[..t.len() - 1], 30),
+        Some('T' | 't') => (&t[..t.len() - 1], 40),
+        _ => (t, 0),
+    };
+    let n: u64 = num.trim().parse().map_err(|_| bad())?;
+    n.checked_mul(1u64 << shift).ok_or_else(bad)
+}
+
+/// A size for people: `3.2 GiB`.
+pub fn show(bytes: u128) -> String {
+    let units = ["B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB"];
+    let mut v = bytes as f64;
+    let mut u = 0;
+    while v >= 1024.0 && u + 1 < units.len() {
+        v /= 1024.0;
+        u += 1;
+    }
+    if u == 0 {
+        format!("{bytes} B")
+    } else {
+        format!("{v:.1} {}", units[u])
+    }
+}
+
+/// The expected peak memory of one run of `s`, in bytes (never wraps: u128).
+pub fn run_bytes(s: &Scenario) -> u128 {
+    let a = &s.arena;
+    let cells = u128::from(a.len());
+    let bots = u128::from(s.bot_count());
+    let (w, h) = (u128::from(a.width()), u128::from(a.height()));
+    let targets = a.targets().len() as u128;
+    let per_bot = cells.div_ceil(8) + 1024;
+    let world = cells * 48;
+    let ticks = (2 * (w + h) * targets.div_ceil(bots.max(1)) + 1024).min(u128::from(s.max_ticks));
+    let per_tick = 24 + bots * (4 + 2 * 24);
+    bots * per_bot + world + ticks * per_tick
+}
+
+/// Refuses `need` bytes over `limit`, saying what needs them and how to allow it.
+pub fn check(what: &str, need: u128, limit: u64) -> Result<(), String> {
+    if need > u128::from(limit) {
+        Err(format!(
+            "{what} needs about {} of memory, over the limit of {} (raise it with --memory-limit)",
+            show(need),
+            show(u128::from(limit))
+        ))
+    } else {
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_parse_and_never_wrap() {
+        assert_eq!(parse_size("4096"), Ok(4096));
+        assert_eq!(parse_size("4G"), Ok(4 << 30));
+        assert_eq!(parse_size("512MiB"), Ok(512 << 20));
+        assert_eq!(parse_size("1k"), Ok(1024));
+        assert!(parse_size("99999999999T").is_err());
+        assert!(parse_size("-1").is_err() && parse_size("").is_err() && parse_size("G").is_err());
+    }
+}
