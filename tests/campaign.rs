@@ -185,10 +185,10 @@ fn a_full_disk_stops_the_campaign_and_keeps_the_journal() {
     let d = tempfile::tempdir().unwrap();
     // A 64 KiB file-size limit (SIGXFSZ ignored, so writes fail with EFBIG): the saved
     // traces fit, the journal outgrows it part-way.
-    let cmd = format!("trap '' XFSZ; ulimit -f 64; exec \"$0\" \"$@\"");
+    let cmd = "trap '' XFSZ; ulimit -f 64; exec \"$0\" \"$@\"";
     let out: Output = Command::new("bash")
         .arg("-c")
-        .arg(&cmd)
+        .arg(cmd)
         .arg(env!("CARGO_BIN_EXE_swarmcheck"))
         .args(args(d.path(), seeds))
         .output()

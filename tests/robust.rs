@@ -6,7 +6,9 @@ use std::process::{Command, Output};
 use xxhash_rust::xxh3::xxh3_64;
 
 fn spec(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("specs").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("specs")
+        .join(name)
 }
 
 fn run_in(cwd: &Path, args: &[&str]) -> Output {
@@ -43,15 +45,37 @@ fn flags_out_of_range_are_refused() {
     let sq = sq.to_str().unwrap();
     let c = d.path().join("c");
     let c = c.to_str().unwrap();
-    bad(&run_in(d.path(), &["run", sq, "--radius", "4294967295"]), "at most 4096");
-    bad(&run_in(d.path(), &["run", sq, "--radius", "4097"]), "at most 4096");
-    bad(&run_in(d.path(), &["run", sq, "--render", "ascii", "--every", "0"]), "--every 0");
     bad(
-        &run_in(d.path(), &["bench", sq, "--bots", "1", "--seeds", "1", "--sides", "8"]),
+        &run_in(d.path(), &["run", sq, "--radius", "4294967295"]),
+        "at most 4096",
+    );
+    bad(
+        &run_in(d.path(), &["run", sq, "--radius", "4097"]),
+        "at most 4096",
+    );
+    bad(
+        &run_in(d.path(), &["run", sq, "--render", "ascii", "--every", "0"]),
+        "--every 0",
+    );
+    bad(
+        &run_in(
+            d.path(),
+            &["bench", sq, "--bots", "1", "--seeds", "1", "--sides", "8"],
+        ),
         "--sides",
     );
     bad(
-        &run_in(d.path(), &["check", sq, "--seeds", "0..18446744073709551615", "--corpus", c]),
+        &run_in(
+            d.path(),
+            &[
+                "check",
+                sq,
+                "--seeds",
+                "0..18446744073709551615",
+                "--corpus",
+                c,
+            ],
+        ),
         "--memory-limit",
     );
     bad(
@@ -59,12 +83,23 @@ fn flags_out_of_range_are_refused() {
         "--memory-limit",
     );
     // The largest radius is accepted (and cannot wrap the sensing window).
-    let out = run_in(d.path(), &["run", sq, "--radius", "4096", "--corpus", c, "--json"]);
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = run_in(
+        d.path(),
+        &["run", sq, "--radius", "4096", "--corpus", c, "--json"],
+    );
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["outcome"], "complete");
     // --jobs 0 is one thread per core.
-    let out = run_in(d.path(), &["check", sq, "--seeds", "0..2", "--jobs", "0", "--corpus", c]);
+    let out = run_in(
+        d.path(),
+        &["check", sq, "--seeds", "0..2", "--jobs", "0", "--corpus", c],
+    );
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(0), "{err}");
     assert!(!err.contains("on 0 threads"), "{err}");
@@ -79,13 +114,23 @@ fn memory_is_estimated_before_the_run() {
         "bots = 65536\nwidth = 1024\nheight = 1024\n[shape]\npolygon = [[0,0],[9,0],[9,9],[0,9]]\n",
     )
     .unwrap();
-    let err = bad(&run_in(d.path(), &["run", big.to_str().unwrap()]), "--memory-limit");
+    let err = bad(
+        &run_in(d.path(), &["run", big.to_str().unwrap()]),
+        "--memory-limit",
+    );
     assert!(err.contains("big.toml"), "{err}");
     let c = d.path().join("c");
     bad(
         &run_in(
             d.path(),
-            &["check", big.to_str().unwrap(), "--seeds", "0..1", "--corpus", c.to_str().unwrap()],
+            &[
+                "check",
+                big.to_str().unwrap(),
+                "--seeds",
+                "0..1",
+                "--corpus",
+                c.to_str().unwrap(),
+            ],
         ),
         "--memory-limit",
     );
@@ -98,12 +143,36 @@ fn replay_at_past_the_end_and_a_sealed_but_inconsistent_trace() {
     let t = d.path().join("t.trace");
     let out = run_in(
         d.path(),
-        &["run", s.to_str().unwrap(), "--trace", t.to_str().unwrap(), "--corpus", "c"],
+        &[
+            "run",
+            s.to_str().unwrap(),
+            "--trace",
+            t.to_str().unwrap(),
+            "--corpus",
+            "c",
+        ],
     );
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let ts = t.to_str().unwrap();
-    bad(&run_in(d.path(), &["replay", ts, "--render", "ascii", "--at", "100000"]), "--at");
-    bad(&run_in(d.path(), &["replay", ts, "--render", "ascii", "--every", "0"]), "--every");
+    bad(
+        &run_in(
+            d.path(),
+            &["replay", ts, "--render", "ascii", "--at", "100000"],
+        ),
+        "--at",
+    );
+    bad(
+        &run_in(
+            d.path(),
+            &["replay", ts, "--render", "ascii", "--every", "0"],
+        ),
+        "--every",
+    );
     let out = run_in(d.path(), &["replay", ts, "--render", "ascii", "--at", "0"]);
     assert_eq!(out.status.code(), Some(0));
     // Make the first bot start off the grid, reseal the checksum: refused by every reader.
@@ -139,13 +208,24 @@ fn a_write_that_fails_at_the_end_still_reports_the_outcome() {
         .arg("-c")
         .arg("trap '' XFSZ; ulimit -f 1; exec \"$0\" \"$@\"")
         .arg(env!("CARGO_BIN_EXE_swarmcheck"))
-        .args(["run", ring.to_str().unwrap(), "--seed", "0", "--trace", "t.trace"])
+        .args([
+            "run",
+            ring.to_str().unwrap(),
+            "--seed",
+            "0",
+            "--trace",
+            "t.trace",
+        ])
         .args(["--corpus", "c", "--json"])
         .current_dir(d.path())
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(5), "violation (1) + write failed (4): {err}");
+    assert_eq!(
+        out.status.code(),
+        Some(5),
+        "violation (1) + write failed (4): {err}"
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["outcome"], "violation");
     assert!(err.contains("t.trace: cannot write"), "{err}");

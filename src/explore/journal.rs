@@ -18,6 +18,8 @@ use std::time::{Duration, Instant};
 use xxhash_rust::xxh3::xxh3_64;
 
 pub const JOURNAL_FORMAT: &str = "swarmcheck-journal";
+/// Finished runs keyed by (scenario index, seed).
+pub type Finished = BTreeMap<(usize, u64), RunResult>;
 /// Finished runs between syncs to disk, and the longest time between them.
 pub const SYNC_EVERY: usize = 64;
 pub const SYNC_AFTER: Duration = Duration::from_secs(1);
@@ -90,7 +92,7 @@ impl Journal {
         path: &Path,
         header: &Header,
         must_exist: bool,
-    ) -> Result<(Journal, BTreeMap<(usize, u64), RunResult>), String> {
+    ) -> Result<(Journal, Finished), String> {
         let shown = path.display();
         let mut done = BTreeMap::new();
         let exists = path.exists();
