@@ -467,6 +467,12 @@ fn cmd_run(args: &RunArgs) -> Result<i32, String> {
     if let Some(spec) = &args.random_faults {
         let ppm = crate::fault::parse_random(spec)?;
         let horizon = scenario.bounds.livelock_ticks.min(scenario.max_ticks);
+        crate::limits::random_faults(
+            horizon,
+            scenario.bot_count(),
+            ppm,
+            args.world.memory_limit()?,
+        )?;
         events.extend(
             crate::fault::random_plan(args.seed, ppm, scenario.bot_count(), horizon).events(),
         );
@@ -862,6 +868,15 @@ fn cmd_check(args: &CheckArgs) -> Result<i32, String> {
         Some(spec) => crate::fault::parse_random(spec)?,
         None => 0,
     };
+    for (_, s) in &scenarios {
+        let horizon = s.bounds.livelock_ticks.min(s.max_ticks);
+        crate::limits::random_faults(
+            horizon,
+            s.bot_count(),
+            random_faults_ppm,
+            args.world.memory_limit()?,
+        )?;
+    }
     // Check the schedule's spelling once, before starting any run.
     schedule::by_name(&args.schedule, 0, 1).map_err(|e| format!("--schedule: {e}"))?;
     let controller = with_controller!(args.controller.as_str(), |c| Ok(c.name().to_string()))

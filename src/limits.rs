@@ -65,6 +65,29 @@ pub fn run_bytes(s: &Scenario) -> u128 {
     bots * per_bot + world + ticks * per_tick
 }
 
+/// Most random draws (ticks × bots) a `--faults random:RATE` plan may take, about a
+/// minute of drawing.
+pub const MAX_FAULT_DRAWS: u128 = 1 << 32;
+
+/// Refuses a random fault plan over `horizon` ticks for `bots` bots that would take too
+/// long to draw, or hold more events than `limit` bytes (24 bytes an event).
+pub fn random_faults(horizon: u64, bots: u32, rate_ppm: u64, limit: u64) -> Result<(), String> {
+    if rate_ppm == 0 {
+        return Ok(());
+    }
+    let draws = u128::from(horizon) * u128::from(bots);
+    if draws > MAX_FAULT_DRAWS {
+        return Err(format!(
+            "--faults: a random plan over {horizon} ticks for {bots} bots takes {draws} draws, over {MAX_FAULT_DRAWS}; lower --livelock-ticks or --max-ticks"
+        ));
+    }
+    check(
+        "--faults: the random fault plan",
+        draws * u128::from(rate_ppm) / 1_000_000 * 24,
+        limit,
+    )
+}
+
 /// Refuses `need` bytes over `limit`, saying what needs them and how to allow it.
 pub fn check(what: &str, need: u128, limit: u64) -> Result<(), String> {
     if need > u128::from(limit) {

@@ -82,6 +82,18 @@ fn flags_out_of_range_are_refused() {
         &run_in(d.path(), &["run", sq, "--memory-limit", "12X"]),
         "--memory-limit",
     );
+    // A random fault plan over 2^64 ticks would never finish drawing.
+    let huge = [
+        "--faults",
+        "random:0.5",
+        "--livelock-ticks",
+        "18446744073709551615",
+    ];
+    let huge2 = ["--max-ticks", "18446744073709551615"];
+    let mut a = vec!["run", sq];
+    a.extend(huge);
+    a.extend(huge2);
+    bad(&run_in(d.path(), &a), "--faults");
     // The largest radius is accepted (and cannot wrap the sensing window).
     let out = run_in(
         d.path(),

@@ -19,6 +19,9 @@ pub fn lstsq(rows: &[Vec<f64>], y: &[f64]) -> Vec<f64> {
 
 /// `y ≈ a + b·x`: returns `(a, b)`.
 pub fn line(x: &[f64], y: &[f64]) -> (f64, f64) {
+    if x.len() < 2 || x.len() != y.len() {
+        return (f64::NAN, f64::NAN);
+    }
     let rows: Vec<Vec<f64>> = x.iter().map(|&x| vec![1.0, x]).collect();
     let beta = lstsq(&rows, y);
     (beta[0], beta[1])
