@@ -24,6 +24,7 @@
 
 pub mod jsonl;
 pub mod replay;
+pub mod validate;
 
 use crate::controller::Controller;
 use crate::engine::{Event, Outcome, Sim, State};
@@ -461,9 +462,16 @@ impl Trace {
         if used != payload.len() {
             return Err(DecodeError::Corrupt("payload has trailing bytes".into()));
         }
-        if !trace.ticks.well_formed() {
-            return Err(DecodeError::Corrupt("inconsistent tick table".into()));
+        // One encoding per trace: a payload that decodes but is not what this trace
+        // encodes to (a non-minimal integer, say) is not one a swarmcheck wrote.
+        let canonical = bincode::serde::encode_to_vec(&trace, bincode::config::standard())
+            .map_err(|e| DecodeError::Corrupt(e.to_string()))?;
+        if canonical != payload {
+            return Err(DecodeError::Corrupt(
+                "the payload is not in canonical encoding".into(),
+            ));
         }
+        trace.validate().map_err(DecodeError::Corrupt)?;
         Ok((trace, writer))
     }
 
@@ -505,8 +513,8 @@ impl Trace {
     }
 }
 
-/// Writes `bytes` to `path` atomically: a temporary file in the same folder, flushed to
-/// disk, then renamed over. A killed writer leaves at most a stray temporary file (named
+/// Writes `bytes` to `path` atomically: a temporary file in the same folder (which must
+/// exist: nothing is created silently), flushed to disk, then renamed over. A killed writer leaves at most a stray temporary file (named
 /// `.tmp-*`), never a half-written trace.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     use std::io::Write;
@@ -514,7 +522,6 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir)?;
     let mut tmp = tempfile::Builder::new().prefix(".tmp-").tempfile_in(dir)?;
     tmp.write_all(bytes)?;
     #[cfg(unix)]
@@ -534,6 +541,7 @@ pub fn save_to_corpus(trace: &Trace, dir: &Path) -> std::io::Result<PathBuf> {
     let bytes = trace.encode();
     let path = dir.join(trace.file_name(&bytes));
     if !path.exists() {
+        std::fs::create_dir_all(dir)?;
         write_atomic(&path, &bytes)?;
     }
     Ok(path)
