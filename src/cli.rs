@@ -47,6 +47,9 @@ pub enum Command {
     /// Makespan, lower bound, speedup and serial fraction per controller and bot count, and
     /// the engine's cost.
     Bench(BenchArgs),
+    /// Explore every schedule (and fault placement) of a small world: prove the invariants
+    /// up to a tick bound, or give the shortest counterexample as a trace.
+    Verify(Box<crate::verify::cli::VerifyArgs>),
 }
 
 #[derive(Args, Debug)]
@@ -283,7 +286,7 @@ macro_rules! with_controller {
 
 /// The controller a run uses: the command line's, else the scenario's, else `paper`;
 /// checked, so a misspelt spec is refused before any work starts.
-fn controller_spec(
+pub(crate) fn controller_spec(
     flag: Option<&str>,
     scenarios: &[(String, &Scenario)],
 ) -> Result<String, String> {
@@ -328,6 +331,7 @@ pub fn main() -> i32 {
         Command::Shrink(args) => cmd_shrink(&args),
         Command::FromFuzz(args) => cmd_from_fuzz(&args),
         Command::Bench(args) => cmd_bench(&args),
+        Command::Verify(args) => crate::verify::cli::cmd_verify(&args),
     };
     match result {
         Ok(code) => code,

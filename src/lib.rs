@@ -17,6 +17,7 @@ pub mod render;
 pub mod scenario;
 pub mod schedule;
 pub mod trace;
+pub mod verify;
 pub mod world;
 
 pub use controller::{Controller, Paper};

@@ -166,6 +166,15 @@ pub trait Controller: Sync {
         &[]
     }
 
+    /// Whether decisions never depend on the bot's identity: `decide` does not read
+    /// [`View::id`], so renaming the bots of a state (with their memories) renames its
+    /// successors. `swarmcheck verify --symmetry on` reduces by bot symmetry only where this
+    /// holds. The default is `false`; the built-in controllers keep it, since their memories
+    /// hold per-bot random streams seeded by id, which leave nothing to reduce.
+    fn identity_free(&self) -> bool {
+        false
+    }
+
     /// The memory of a bot at the start of a run. `seed` is the run's seed, for controllers
     /// that make random choices (drawn from it deterministically).
     fn init(&self, arena: &Arena, id: BotId, start: CellId, seed: u64) -> Self::Memory;

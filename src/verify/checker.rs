@@ -1,0 +1,353 @@
+//! The search: breadth-first by default (levels of ticks, so the first failure found is a
+//! shortest one), depth-first for low memory. Both visit exactly the set of keys reachable
+//! within the tick bound: the depth-first search re-expands a state reached again by a
+//! shorter path, since a state's key does not hold the tick.
+//!
+//! Determinism: a level's states are expanded in parallel (rayon) but merged in frontier
+//! order and, within a state, in the canonical decision order, so counts, verdicts and the
+//! counterexample are the same at any thread count.
+
+use super::model::{Key, Keyer, Node, Space, Succ, outcome_class, successors};
+use crate::controller::Controller;
+use crate::engine::Outcome;
+use fixedbitset::FixedBitSet;
+use rayon::prelude::*;
+use std::collections::{BTreeMap, HashMap};
+use std::hash::{BuildHasherDefault, Hasher};
+
+/// Keys are already uniform hashes: the map's hasher just takes their low bits.
+#[derive(Default)]
+pub struct IdHasher(u64);
+
+impl Hasher for IdHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0 << 8) | u64::from(b);
+        }
+    }
+    fn write_u64(&mut self, v: u64) {
+        self.0 = v;
+    }
+    fn write_u128(&mut self, v: u128) {
+        self.0 = v as u64 ^ (v >> 64) as u64;
+    }
+}
+
+type IdMap<K, V> = HashMap<K, V, BuildHasherDefault<IdHasher>>;
+
+/// What the search keeps per distinct state: how it was first (or most shortly) reached.
+#[derive(Clone, Copy, Debug)]
+pub struct Rec {
+    pub parent: u32,
+    /// Index of the decision in the parent's canonical successor list.
+    pub decision: u32,
+    pub depth: u32,
+    /// Index of this state's core in the core graph (`u32::MAX` for terminal states).
+    pub core: u32,
+}
+
+pub const NO_PARENT: u32 = u32::MAX;
+
+/// What a failure is.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum FailureKind {
+    /// A terminal state whose outcome is a failure (violation, engine deadlock or livelock).
+    Outcome(String),
+    /// A state in which no decision changes anything (every successor has the same core)
+    /// while work remains.
+    StuckState,
+}
+
+/// The raw result of a search.
+pub struct Search {
+    pub recs: Vec<Rec>,
+    pub failure: Option<(u32, FailureKind)>,
+    pub transitions: u64,
+    pub max_depth: u32,
+    pub terminals: BTreeMap<String, u64>,
+    pub covered: FixedBitSet,
+    pub complete_reached: bool,
+    pub hit_state_limit: bool,
+    /// Edges of the core graph (between non-terminal states whose cores differ).
+    pub core_edges: Vec<(u32, u32)>,
+    pub cores: u32,
+    /// A representative state index for each core.
+    pub core_rep: Vec<u32>,
+    pub keys: Option<Vec<u128>>,
+    /// Bytes held by the visited set, the records and the core graph at the end.
+    pub stored_bytes: u64,
+    pub peak_frontier: usize,
+}
+
+pub struct Params {
+    pub space: Space,
+    pub symmetric: bool,
+    pub dfs: bool,
+    pub threads: usize,
+    pub max_states: u64,
+    pub collect_keys: bool,
+}
+
+struct Book {
+    visited: IdMap<u128, u32>,
+    core_ids: IdMap<u64, u32>,
+    s: Search,
+}
+
+impl Book {
+    fn core_id(&mut self, core: u64, rep: u32) -> u32 {
+        let next = self.core_ids.len() as u32;
+        let id = *self.core_ids.entry(core).or_insert(next);
+        if id == next {
+            self.s.core_rep.push(rep);
+        }
+        id
+    }
+}
+
+/// An expanded state: its successors' keys, in canonical order.
+struct Expansion<M> {
+    succs: Vec<(Key, Succ<M>)>,
+}
+
+fn expand<C: Controller>(ctrl: &C, node: &Node<C::Memory>, p: &Params) -> Expansion<C::Memory> {
+    let mut keyer = Keyer::default();
+    let succs = successors(ctrl, node, &p.space)
+        .into_iter()
+        .map(|s| (keyer.key(ctrl, &s.node, p.symmetric), s))
+        .collect();
+    Expansion { succs }
+}
+
+/// Runs the search from `init`. `bound` is the tick limit (the state's own `max_ticks`).
+pub fn search<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params) -> Search {
+    let targets = init.state.world.arena.len() as usize;
+    let mut keyer = Keyer::default();
+    let k0 = keyer.key(ctrl, &init, p.symmetric);
+    let mut book = Book {
+        visited: IdMap::default(),
+        core_ids: IdMap::default(),
+        s: Search {
+            recs: Vec::new(),
+            failure: None,
+            transitions: 0,
+            max_depth: 0,
+            terminals: BTreeMap::new(),
+            covered: FixedBitSet::with_capacity(targets),
+            complete_reached: false,
+            hit_state_limit: false,
+            core_edges: Vec::new(),
+            cores: 0,
+            core_rep: Vec::new(),
+            keys: None,
+            stored_bytes: 0,
+            peak_frontier: 1,
+        },
+    };
+    book.visited.insert(k0.full, 0);
+    let c0 = book.core_id(k0.core, 0);
+    book.s.recs.push(Rec {
+        parent: NO_PARENT,
+        decision: 0,
+        depth: 0,
+        core: c0,
+    });
+    book.s.covered.union_with(init.state.world.blocks());
+    if p.dfs {
+        dfs(ctrl, init, p, &mut book);
+    } else {
+        bfs(ctrl, init, p, &mut book);
+    }
+    let mut s = book.s;
+    s.cores = book.core_ids.len() as u32;
+    s.stored_bytes = (book.visited.capacity() * (16 + 4 + 1)
+        + book.core_ids.capacity() * (8 + 4 + 1)
+        + s.recs.capacity() * std::mem::size_of::<Rec>()
+        + s.core_rep.capacity() * 4
+        + s.core_edges.capacity() * 8) as u64;
+    if p.collect_keys {
+        let mut keys: Vec<u128> = book.visited.keys().copied().collect();
+        keys.sort_unstable();
+        s.keys = Some(keys);
+    }
+    s
+}
+
+/// Books the successors of state `idx` (its core `core`); returns the new non-terminal
+/// states to explore (index and node), or stops at a failure.
+fn merge<M>(
+    book: &mut Book,
+    idx: u32,
+    depth: u32,
+    exp: Expansion<M>,
+    p: &Params,
+    dfs: bool,
+    out: &mut Vec<(u32, Node<M>)>,
+) {
+    let parent_core = book.s.recs[idx as usize].core;
+    let mut all_same = !exp.succs.is_empty();
+    book.s.transitions += exp.succs.len() as u64;
+    for (dec, (key, succ)) in exp.succs.into_iter().enumerate() {
+        let st = &succ.node.state;
+        book.s.covered.union_with(st.world.blocks());
+        let terminal = st.outcome.is_some();
+        if terminal {
+            all_same = false;
+        }
+        let d = depth + 1;
+        let found = book.visited.get(&key.full).copied();
+        let new_idx = match found {
+            Some(j) => {
+                if dfs && !terminal && book.s.recs[j as usize].depth > d {
+                    let r = &mut book.s.recs[j as usize];
+                    r.parent = idx;
+                    r.decision = dec as u32;
+                    r.depth = d;
+                    let c = r.core;
+                    if c != parent_core {
+                        all_same = false;
+                        book.s.core_edges.push((parent_core, c));
+                    }
+                    out.push((j, succ.node));
+                    continue;
+                }
+                if !terminal {
+                    let c = book.s.recs[j as usize].core;
+                    if c != parent_core {
+                        all_same = false;
+                        book.s.core_edges.push((parent_core, c));
+                    }
+                }
+                continue;
+            }
+            None => {
+                let j = book.s.recs.len() as u32;
+                book.visited.insert(key.full, j);
+                let core = if terminal {
+                    u32::MAX
+                } else {
+                    book.core_id(key.core, j)
+                };
+                book.s.recs.push(Rec {
+                    parent: idx,
+                    decision: dec as u32,
+                    depth: d,
+                    core,
+                });
+                book.s.max_depth = book.s.max_depth.max(d);
+                j
+            }
+        };
+        if let Some(o) = &st.outcome {
+            *book.s.terminals.entry(outcome_class(o)).or_insert(0) += 1;
+            if *o == Outcome::Complete {
+                book.s.complete_reached = true;
+            }
+            if o.is_failure() && book.s.failure.is_none() {
+                book.s.failure = Some((new_idx, FailureKind::Outcome(outcome_class(o))));
+                return;
+            }
+            continue;
+        }
+        let c = book.s.recs[new_idx as usize].core;
+        if c != parent_core {
+            all_same = false;
+            book.s.core_edges.push((parent_core, c));
+        }
+        if book.s.recs.len() as u64 >= p.max_states {
+            book.s.hit_state_limit = true;
+            return;
+        }
+        out.push((new_idx, succ.node));
+    }
+    if all_same && book.s.failure.is_none() {
+        book.s.failure = Some((idx, FailureKind::StuckState));
+    }
+}
+
+fn bfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Book) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(p.threads.max(1))
+        .build()
+        .ok();
+    let mut frontier = vec![(0u32, init)];
+    let mut depth = 0u32;
+    while !frontier.is_empty() {
+        book.s.peak_frontier = book.s.peak_frontier.max(frontier.len());
+        let work = || -> Vec<Expansion<C::Memory>> {
+            frontier
+                .par_iter()
+                .map(|(_, n)| expand(ctrl, n, p))
+                .collect()
+        };
+        let exps = match (&pool, p.threads) {
+            (Some(pool), t) if t > 1 => pool.install(work),
+            _ => frontier.iter().map(|(_, n)| expand(ctrl, n, p)).collect(),
+        };
+        let mut next = Vec::new();
+        for ((idx, _), exp) in frontier.iter().zip(exps) {
+            merge(book, *idx, depth, exp, p, false, &mut next);
+            if book.s.failure.is_some() || book.s.hit_state_limit {
+                return;
+            }
+        }
+        frontier = next;
+        depth += 1;
+    }
+}
+
+fn dfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Book) {
+    let mut stack = vec![(0u32, init)];
+    let mut next = Vec::new();
+    while let Some((idx, node)) = stack.pop() {
+        book.s.peak_frontier = book.s.peak_frontier.max(stack.len() + 1);
+        let depth = book.s.recs[idx as usize].depth;
+        let exp = expand(ctrl, &node, p);
+        next.clear();
+        merge(book, idx, depth, exp, p, true, &mut next);
+        if book.s.failure.is_some() || book.s.hit_state_limit {
+            return;
+        }
+        // Explore in canonical order: the first successor on top.
+        stack.extend(next.drain(..).rev());
+    }
+}
+
+/// The path of decision indices from the initial state to state `idx`.
+pub fn path(recs: &[Rec], mut idx: u32) -> Vec<u32> {
+    let mut out = Vec::new();
+    while recs[idx as usize].parent != NO_PARENT {
+        out.push(recs[idx as usize].decision);
+        idx = recs[idx as usize].parent;
+    }
+    out.reverse();
+    out
+}
+
+/// Non-trivial strongly connected components of the core graph: cycles of states along
+/// which the world and every bot return to where they were without a drop ever being
+/// made (a drop adds a block, which no decision takes back, so no cycle holds one).
+pub fn core_cycles(s: &Search) -> Vec<Vec<u32>> {
+    let mut g = petgraph::graph::DiGraph::<(), ()>::with_capacity(s.cores as usize, 0);
+    for _ in 0..s.cores {
+        g.add_node(());
+    }
+    let mut edges = s.core_edges.clone();
+    edges.sort_unstable();
+    edges.dedup();
+    g.extend_with_edges(&edges);
+    let mut out: Vec<Vec<u32>> = petgraph::algo::tarjan_scc(&g)
+        .into_iter()
+        .filter(|c| c.len() > 1)
+        .map(|c| {
+            let mut v: Vec<u32> = c.into_iter().map(|n| n.index() as u32).collect();
+            v.sort_unstable();
+            v
+        })
+        .collect();
+    out.sort();
+    out
+}

@@ -1,0 +1,140 @@
+//! The `verify` subcommand's arguments and driver (kept here so `src/cli.rs` only names it).
+
+use super::{Config, Report, ScheduleSpace};
+use crate::cli::{WorldArgs, controller_spec, load_scenario};
+use crate::controller::{Builtin, Controller, builtin};
+use crate::scenario::Scenario;
+use crate::trace::{save_to_corpus, write_atomic};
+use clap::{Args, ValueEnum};
+use std::path::PathBuf;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum OnOff {
+    On,
+    Off,
+}
+
+#[derive(Args, Debug)]
+pub struct VerifyArgs {
+    /// Scenario files (.toml or .pbm); keep them tiny.
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+    #[command(flatten)]
+    pub world: WorldArgs,
+    /// Controller (as for `run`). Default: the scenario's `controller`, else paper.
+    #[arg(long)]
+    pub controller: Option<String>,
+    /// The orders a tick may have: permutations (every active bot acts, in every order) or
+    /// subsets (every ordered subset: bots may lag).
+    #[arg(long, default_value = "permutations")]
+    pub schedule: String,
+    /// Place up to K fault events (crash, remove, pause 1, blind 1) on any bot at any tick.
+    #[arg(long, default_value_t = 0)]
+    pub faults: u32,
+    /// Bot symmetry (only where the controller declares itself identity-free).
+    #[arg(long, value_enum, default_value = "off")]
+    pub symmetry: OnOff,
+    /// Partial-order reduction of the orders within a tick.
+    #[arg(long, value_enum, default_value = "off")]
+    pub por: OnOff,
+    /// Breadth-first search (the default; a counterexample is a shortest one).
+    #[arg(long, conflicts_with = "dfs")]
+    pub bfs: bool,
+    /// Depth-first search (less memory; the counterexample need not be shortest).
+    #[arg(long)]
+    pub dfs: bool,
+    /// Threads expanding a breadth-first level. Results do not depend on it.
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
+    /// Stop (verdict inconclusive) after this many distinct states.
+    #[arg(long, default_value_t = 50_000_000)]
+    pub max_states: u64,
+    /// Seed of the controllers' random streams.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Write the counterexample trace here (one FILE only); otherwise into --corpus.
+    #[arg(long)]
+    pub trace_out: Option<PathBuf>,
+    /// Where counterexample traces are saved without --trace-out.
+    #[arg(long, default_value = "corpus")]
+    pub corpus: PathBuf,
+    /// Print the reports as one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn verify_with<C: Controller>(ctrl: &C, s: &Scenario, cfg: &Config) -> Report {
+    super::verify(ctrl, s, cfg)
+}
+
+pub fn cmd_verify(args: &VerifyArgs) -> Result<i32, String> {
+    let schedule: ScheduleSpace = args
+        .schedule
+        .parse()
+        .map_err(|e| format!("--schedule: {e}"))?;
+    if args.threads == 0 {
+        return Err("--threads: must be at least 1".into());
+    }
+    if args.max_states == 0 {
+        return Err("--max-states: must be at least 1".into());
+    }
+    if args.trace_out.is_some() && args.files.len() > 1 {
+        return Err("--trace-out: names one file, so give one scenario (or use --corpus)".into());
+    }
+    let mut scenarios = Vec::new();
+    for f in &args.files {
+        let s = load_scenario(f, &args.world).map_err(|e| e.to_string())?;
+        scenarios.push((f.display().to_string(), s));
+    }
+    let named: Vec<(String, &Scenario)> = scenarios.iter().map(|(f, s)| (f.clone(), s)).collect();
+    let spec = controller_spec(args.controller.as_deref(), &named)?;
+    let cfg = Config {
+        schedule,
+        faults: args.faults,
+        symmetry: args.symmetry == OnOff::On,
+        por: args.por == OnOff::On,
+        dfs: args.dfs,
+        threads: args.threads,
+        max_states: args.max_states,
+        check: args.world.check,
+        seed: args.seed,
+        collect_keys: false,
+    };
+    let mut code = 0;
+    let mut json = Vec::new();
+    for (file, s) in &scenarios {
+        let report = match builtin(&spec)? {
+            Builtin::Paper(p) => verify_with(&p, s, &cfg),
+            Builtin::Baseline(b) => verify_with(&b, s, &cfg),
+        };
+        let mut saved = None;
+        if let Some(t) = &report.trace {
+            let path = match &args.trace_out {
+                Some(p) => write_atomic(p, &t.encode()).map(|()| p.clone()),
+                None => save_to_corpus(t, &args.corpus),
+            }
+            .map_err(|e| format!("{file}: cannot write the counterexample trace: {e}"))?;
+            saved = Some(path.display().to_string());
+        }
+        code = code.max(report.exit_code());
+        if args.json {
+            let mut j = report.to_json();
+            j["file"] = file.clone().into();
+            j["trace"] = saved.into();
+            json.push(j);
+        } else {
+            print!("{file}: {}", report.text());
+            if let Some(p) = saved {
+                println!("  trace: {p} (swarmcheck replay {p})");
+            }
+        }
+    }
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({ "results": json }))
+                .expect("JSON values serialize")
+        );
+    }
+    Ok(code)
+}

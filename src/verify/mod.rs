@@ -1,0 +1,100 @@
+//! `swarmcheck verify`: exhaustive, bounded exploration of every schedule (and, with
+//! `--faults K`, every placement of up to K fault events) of a small world.
+//!
+//! - [`model`]: the state space: nodes, decisions, successors and the canonical key;
+//! - [`checker`]: the breadth-first and depth-first searches;
+//! - [`reduce`]: the symmetry and partial-order reductions, with their soundness arguments;
+//! - [`report`]: verdicts, coverage, figures, the counterexample trace, JSON and text.
+//!
+//! Why a checker of its own rather than stateright 0.31: see `docs/VERIFY.md`.
+
+pub mod checker;
+pub mod cli;
+pub mod model;
+pub mod reduce;
+pub mod report;
+
+use crate::controller::Controller;
+use crate::engine::State;
+use crate::oracle::CheckMode;
+use crate::scenario::Scenario;
+pub use model::ScheduleSpace;
+pub use report::{Report, Verdict};
+
+/// Everything a verification run is asked to do (the scenario carries the bots, radius
+/// and tick bound).
+#[derive(Clone, Debug)]
+pub struct Config {
+    pub schedule: ScheduleSpace,
+    /// Fault events to place, at most.
+    pub faults: u32,
+    pub symmetry: bool,
+    pub por: bool,
+    pub dfs: bool,
+    pub threads: usize,
+    pub max_states: u64,
+    pub check: CheckMode,
+    /// The seed of the controllers' memories (their random streams).
+    pub seed: u64,
+    /// Keep the sorted list of reached keys in the report (for the equivalence tests).
+    pub collect_keys: bool,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Config {
+            schedule: ScheduleSpace::Permutations,
+            faults: 0,
+            symmetry: false,
+            por: false,
+            dfs: false,
+            threads: 1,
+            max_states: 50_000_000,
+            check: CheckMode::Fast,
+            seed: 0,
+            collect_keys: false,
+        }
+    }
+}
+
+/// The largest bot count for which the symmetry reduction is sound (see [`reduce`]).
+pub const SYMMETRY_MAX_BOTS: usize = 3;
+
+/// Verifies `scenario` (up to its `max_ticks`) with `ctrl`.
+pub fn verify<C: Controller>(ctrl: &C, scenario: &Scenario, cfg: &Config) -> Report {
+    let started = std::time::Instant::now();
+    let mut notes = Vec::new();
+    let mut symmetric = cfg.symmetry;
+    if symmetric && !ctrl.identity_free() {
+        notes.push(format!(
+            "symmetry off: controller {} does not declare its decisions free of bot identity",
+            ctrl.spec()
+        ));
+        symmetric = false;
+    }
+    if symmetric && scenario.starts.len() > SYMMETRY_MAX_BOTS {
+        notes.push(format!(
+            "symmetry off: sound only up to {SYMMETRY_MAX_BOTS} bots (one wait-for cycle at most)"
+        ));
+        symmetric = false;
+    }
+    let init = model::Node {
+        state: State::new(ctrl, scenario, cfg.seed),
+        faults_left: cfg.faults,
+    };
+    let params = checker::Params {
+        space: model::Space {
+            schedule: cfg.schedule,
+            por: cfg.por,
+            check: cfg.check,
+        },
+        symmetric,
+        dfs: cfg.dfs,
+        threads: cfg.threads,
+        max_states: cfg.max_states,
+        collect_keys: cfg.collect_keys,
+    };
+    let search = checker::search(ctrl, init, &params);
+    let secs = started.elapsed().as_secs_f64();
+    report::build(ctrl, scenario, cfg, &params, search, secs, notes)
+}

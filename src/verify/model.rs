@@ -1,0 +1,385 @@
+//! The state space: nodes are run states between ticks, transitions are one tick's
+//! decision (fault events, then an activation order), and states are deduplicated by a
+//! canonical key.
+//!
+//! The key is an encoding of everything in a [`State`] that can influence what happens
+//! next, and nothing else:
+//!
+//! - absolute ticks are replaced by ticks *relative to now* (time since the last progress,
+//!   since the last drop, since the wait-for cycle appeared; ticks left of a pause or a
+//!   blindness), because nothing in the engine, the oracle or the controllers reads the
+//!   absolute tick (`View::tick` is unread by every built-in controller). States that differ
+//!   only in the tick are therefore the same node, which is what makes cycles (livelocks)
+//!   visible and the space finite;
+//! - the per-bot counters ([`crate::engine::BotStats`]) are instrumentation that no
+//!   controller, judge or oracle reads, and are left out;
+//! - cell occupancy follows from the bots' cells and is not encoded again;
+//! - a terminal state (outcome set) is keyed by its outcome's class alone (name and
+//!   invariant): it has no successors, so nothing else about it matters to the search.
+//!
+//! The key is split in a *core* (world, bots, memories, fault budget) and the judge's
+//! *timers*. "No decision changes anything" (a state-space deadlock) compares cores; so do
+//! the livelock cycles (a cycle of cores is a run the progress judge can only end by its
+//! bounds).
+
+use crate::controller::{Controller, Feedback};
+use crate::engine::{self, Bot, Event, Outcome, State, Status};
+use crate::fault::{FaultEvent, FaultKind};
+use crate::oracle::{CheckMode, Oracle};
+use crate::world::BotId;
+use fixedbitset::FixedBitSet;
+use xxhash_rust::xxh3::xxh3_128;
+
+/// Which activation orders a tick may have.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ScheduleSpace {
+    /// Every active bot acts, in every order.
+    Permutations,
+    /// Every ordered subset of the active bots (bots may lag, the empty order included).
+    Subsets,
+}
+
+impl std::str::FromStr for ScheduleSpace {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "permutations" => Ok(ScheduleSpace::Permutations),
+            "subsets" => Ok(ScheduleSpace::Subsets),
+            o => Err(format!(
+                "unknown schedule space {o:?}: expected permutations or subsets"
+            )),
+        }
+    }
+}
+
+/// The fault kinds `--faults K` places: crash, remove, pause 1, blind 1.
+pub const FAULT_KINDS: [FaultKind; 4] = [
+    FaultKind::Crash,
+    FaultKind::Remove,
+    FaultKind::Pause(1),
+    FaultKind::Blind(1),
+];
+
+/// A state with the fault budget left.
+#[derive(Clone, Debug)]
+pub struct Node<M> {
+    pub state: State<M>,
+    pub faults_left: u32,
+}
+
+/// One tick's decision.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Decision {
+    /// Fault events of this tick (bot, kind), in the order a [`crate::fault::FaultPlan`]
+    /// applies them (by bot, then kind).
+    pub faults: Vec<(BotId, FaultKind)>,
+    pub order: Vec<BotId>,
+}
+
+/// The 128-bit key of a state and the 64-bit digest of its core.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Key {
+    pub full: u128,
+    pub core: u64,
+}
+
+/// Encodes keys; `buf` and `bots` are scratch space.
+#[derive(Default)]
+pub struct Keyer {
+    buf: Vec<u8>,
+    bots: Vec<Vec<u8>>,
+}
+
+fn put_bits(out: &mut Vec<u8>, bits: &FixedBitSet) {
+    for w in bits.as_slice() {
+        out.extend_from_slice(&(*w as u64).to_le_bytes());
+    }
+}
+
+fn put_u64(out: &mut Vec<u8>, v: u64) {
+    out.extend_from_slice(&v.to_le_bytes());
+}
+
+/// The outcome's class: what a terminal state is keyed by.
+pub fn outcome_class(o: &Outcome) -> String {
+    match o {
+        Outcome::Violation { invariant, .. } => format!("violation:{invariant}"),
+        o => o.name().to_string(),
+    }
+}
+
+impl Keyer {
+    /// The key of `node`. With `symmetric`, bots are encoded in a canonical order (sorted by
+    /// their own encodings) and bot identities elsewhere are replaced by cells, so states
+    /// that differ by a renaming of bots share a key (see `reduce.rs`).
+    pub fn key<C: Controller>(&mut self, ctrl: &C, node: &Node<C::Memory>, symmetric: bool) -> Key {
+        let st = &node.state;
+        let buf = &mut self.buf;
+        buf.clear();
+        if let Some(o) = &st.outcome {
+            buf.push(0xff);
+            buf.extend_from_slice(outcome_class(o).as_bytes());
+            let full = xxh3_128(buf);
+            return Key {
+                full,
+                core: full as u64,
+            };
+        }
+        let t = st.tick;
+        buf.extend_from_slice(&node.faults_left.to_le_bytes());
+        put_bits(buf, st.world.blocks());
+        put_u64(buf, st.loaded);
+        put_u64(buf, st.lost);
+        // Bots.
+        self.bots.resize_with(st.bots.len(), Vec::new);
+        for (i, b) in st.bots.iter().enumerate() {
+            let out = &mut self.bots[i];
+            out.clear();
+            encode_bot(ctrl, b, t, out);
+        }
+        let n = st.bots.len();
+        if symmetric {
+            self.bots[..n].sort_unstable();
+        }
+        for b in &self.bots[..n] {
+            buf.extend_from_slice(&(b.len() as u32).to_le_bytes());
+            buf.extend_from_slice(b);
+        }
+        let core = xxh3_128(buf) as u64;
+        // The judge's timers.
+        put_u64(buf, t - st.last_progress);
+        put_u64(buf, t - st.last_drop);
+        match &st.cycle {
+            None => buf.push(0),
+            Some((bots, since)) => {
+                buf.push(1);
+                put_u64(buf, t - since);
+                if symmetric {
+                    let mut cells: Vec<u32> =
+                        bots.iter().map(|&b| st.bots[b as usize].at).collect();
+                    cells.sort_unstable();
+                    for c in cells {
+                        buf.extend_from_slice(&c.to_le_bytes());
+                    }
+                } else {
+                    for b in bots {
+                        buf.extend_from_slice(&b.to_le_bytes());
+                    }
+                }
+            }
+        }
+        Key {
+            full: xxh3_128(buf),
+            core,
+        }
+    }
+}
+
+/// One bot, relative to tick `t`, without its counters.
+fn encode_bot<C: Controller>(ctrl: &C, b: &Bot<C::Memory>, t: u64, out: &mut Vec<u8>) {
+    out.extend_from_slice(&b.at.to_le_bytes());
+    out.push(u8::from(b.carrying));
+    let (tag, left) = match b.status {
+        Status::Active => (0u8, 0u64),
+        Status::Finished => (1, 0),
+        Status::Paused { until } => (2, until.saturating_sub(t)),
+        Status::Crashed => (3, 0),
+        Status::Removed => (4, 0),
+    };
+    out.push(tag);
+    put_u64(out, left);
+    put_u64(out, b.blind_until.saturating_sub(t));
+    put_bits(out, &b.known);
+    match b.feedback {
+        Feedback::None => out.push(0),
+        Feedback::Done => out.push(1),
+        Feedback::Bumped(c) => {
+            out.push(2);
+            out.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    crate::trace::put_opt_cell(out, b.waiting_for);
+    ctrl.encode_memory(&b.mem, out);
+}
+
+/// The fault choices of a tick: every set of events on distinct bots, at most `budget` of
+/// them, none a no-op (a crash of a crashed bot, a pause of a bot that is not active, any
+/// fault of a removed bot). The empty set comes first.
+pub fn fault_choices<M>(st: &State<M>, budget: u32) -> Vec<Vec<(BotId, FaultKind)>> {
+    let mut out = vec![Vec::new()];
+    if budget == 0 {
+        return out;
+    }
+    let singles: Vec<(BotId, FaultKind)> = st
+        .bots
+        .iter()
+        .enumerate()
+        .flat_map(|(i, b)| FAULT_KINDS.iter().map(move |&k| (i as BotId, b, k)))
+        .filter(|(_, b, k)| match (b.status, k) {
+            (Status::Removed, _) => false,
+            (Status::Crashed, FaultKind::Crash) => false,
+            (s, FaultKind::Pause(_)) => s == Status::Active,
+            _ => true,
+        })
+        .map(|(i, _, k)| (i, k))
+        .collect();
+    // Sets by increasing size, each in lexicographic order of (bot, kind) lists.
+    let mut level: Vec<(usize, Vec<(BotId, FaultKind)>)> = vec![(0, Vec::new())];
+    for _ in 0..budget {
+        let mut next = Vec::new();
+        for (from, set) in &level {
+            for (j, &(b, k)) in singles.iter().enumerate().skip(*from) {
+                if set.last().is_some_and(|&(lb, _)| lb >= b) {
+                    continue;
+                }
+                let mut s = set.clone();
+                s.push((b, k));
+                next.push((j + 1, s));
+            }
+        }
+        if next.is_empty() {
+            break;
+        }
+        out.extend(next.iter().map(|(_, s)| s.clone()));
+        level = next;
+    }
+    out
+}
+
+/// The activation orders of a tick over `active` (ascending ids), in lexicographic order;
+/// with `independent`, only the lexicographically least order of each class of orders
+/// that differ by swapping independent bots (see `reduce.rs`).
+pub fn orders(
+    active: &[BotId],
+    space: ScheduleSpace,
+    independent: Option<&dyn Fn(BotId, BotId) -> bool>,
+) -> Vec<Vec<BotId>> {
+    let mut out = Vec::new();
+    let mut cur = Vec::with_capacity(active.len());
+    let mut used = vec![false; active.len()];
+    fn rec(
+        active: &[BotId],
+        space: ScheduleSpace,
+        ind: Option<&dyn Fn(BotId, BotId) -> bool>,
+        cur: &mut Vec<BotId>,
+        used: &mut [bool],
+        out: &mut Vec<Vec<BotId>>,
+    ) {
+        if space == ScheduleSpace::Subsets || cur.len() == active.len() {
+            out.push(cur.clone());
+        }
+        if cur.len() == active.len() {
+            return;
+        }
+        for (i, &b) in active.iter().enumerate() {
+            if used[i] {
+                continue;
+            }
+            // Canonical: b may not be moved before a larger bot it commutes with all the
+            // way back (the lexicographic normal form of a trace).
+            if let Some(ind) = ind {
+                let mut bad = false;
+                for &a in cur.iter().rev() {
+                    if !ind(a, b) {
+                        break;
+                    }
+                    if a > b {
+                        bad = true;
+                        break;
+                    }
+                }
+                if bad {
+                    continue;
+                }
+            }
+            used[i] = true;
+            cur.push(b);
+            rec(active, space, ind, cur, used, out);
+            cur.pop();
+            used[i] = false;
+        }
+    }
+    rec(active, space, independent, &mut cur, &mut used, &mut out);
+    out
+}
+
+/// One successor: the decision, the state after it and what happened.
+pub struct Succ<M> {
+    pub decision: Decision,
+    pub node: Node<M>,
+    pub events: Vec<Event>,
+}
+
+/// Options of the successor function.
+#[derive(Clone, Copy, Debug)]
+pub struct Space {
+    pub schedule: ScheduleSpace,
+    pub por: bool,
+    pub check: CheckMode,
+}
+
+/// Every successor of `node`, in the canonical decision order (fault sets, then orders).
+pub fn successors<C: Controller>(
+    ctrl: &C,
+    node: &Node<C::Memory>,
+    space: &Space,
+) -> Vec<Succ<C::Memory>> {
+    let mut out = Vec::new();
+    if node.state.outcome.is_some() {
+        return out;
+    }
+    let t = node.state.tick;
+    for faults in fault_choices(&node.state, node.faults_left) {
+        let plan: Vec<FaultEvent> = faults
+            .iter()
+            .map(|&(bot, kind)| FaultEvent { tick: t, bot, kind })
+            .collect();
+        let mut after = node.state.clone();
+        let mut events = Vec::new();
+        let mut oracle = Oracle::new(space.check);
+        engine::begin_tick(&mut after, &plan, &mut events, &mut oracle);
+        let left = node.faults_left - faults.len() as u32;
+        if after.outcome.is_some() {
+            out.push(Succ {
+                decision: Decision {
+                    faults,
+                    order: Vec::new(),
+                },
+                node: Node {
+                    state: after,
+                    faults_left: left,
+                },
+                events,
+            });
+            continue;
+        }
+        let active = after.active_ids();
+        let regions = space
+            .por
+            .then(|| super::reduce::Regions::new(&after, &active));
+        let ind = regions
+            .as_ref()
+            .map(|r| move |a: BotId, b: BotId| r.independent(a, b));
+        let ind_dyn: Option<&dyn Fn(BotId, BotId) -> bool> =
+            ind.as_ref().map(|f| f as &dyn Fn(BotId, BotId) -> bool);
+        for order in orders(&active, space.schedule, ind_dyn) {
+            let mut st = after.clone();
+            let mut ev = events.clone();
+            let mut oracle = Oracle::new(space.check);
+            engine::act(ctrl, &mut st, &order, &mut ev, &mut oracle);
+            out.push(Succ {
+                decision: Decision {
+                    faults: faults.clone(),
+                    order,
+                },
+                node: Node {
+                    state: st,
+                    faults_left: left,
+                },
+                events: ev,
+            });
+        }
+    }
+    out
+}

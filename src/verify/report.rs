@@ -1,0 +1,346 @@
+//! Verdicts and what backs them: counts, coverage, figures, and the counterexample as an
+//! ordinary trace (rebuilt by replaying the decision path through `engine::step`).
+
+use super::Config;
+use super::checker::{FailureKind, Params, Search, core_cycles, path};
+use super::model::{Node, successors};
+use crate::controller::Controller;
+use crate::engine::{Event, Outcome, State};
+use crate::fault::{FaultEvent, FaultPlan};
+use crate::scenario::Scenario;
+use crate::trace::{Ticks, Trace, fingerprint};
+use crate::world::Pos;
+use serde_json::json;
+use std::collections::BTreeMap;
+
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Verdict {
+    /// Every reachable state within the bound keeps every invariant and none is stuck.
+    Holds,
+    /// A failure is reachable: the trace reaches it.
+    Counterexample,
+    /// The state limit stopped the search first: nothing is proved.
+    Inconclusive,
+}
+
+impl Verdict {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Verdict::Holds => "holds",
+            Verdict::Counterexample => "counterexample",
+            Verdict::Inconclusive => "inconclusive",
+        }
+    }
+}
+
+/// A cycle of states without progress (no drop), which the progress judge can end only by
+/// its bounds: a livelock under a schedule that keeps to the cycle.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Livelock {
+    /// Distinct cores in the cycle's component.
+    pub states: usize,
+    /// Ticks from the initial state to the first state of the component reached.
+    pub prefix: u32,
+}
+
+#[derive(Clone, Debug)]
+pub struct Report {
+    pub scenario: String,
+    pub controller: String,
+    pub config: Config,
+    pub symmetric: bool,
+    pub max_ticks: u64,
+    pub verdict: Verdict,
+    /// What failed: an outcome class (`violation:no-enclosure`, `deadlock`, `livelock`) or
+    /// `stuck` (a reachable state in which no decision changes anything).
+    pub failure: Option<String>,
+    pub trace: Option<Trace>,
+    /// Ticks to the failure (the trace may go on: a stuck state is followed until the
+    /// engine's own bounds end the run).
+    pub failure_depth: Option<u32>,
+    pub states: u64,
+    pub transitions: u64,
+    pub max_depth: u32,
+    /// Whether some state at the tick bound was reached (a *holds* is then bounded by it;
+    /// otherwise every reachable state was explored).
+    pub bounded: bool,
+    pub terminals: BTreeMap<String, u64>,
+    /// Per target cell, whether some reached state fills it.
+    pub coverage: Vec<(Pos, bool)>,
+    pub complete_reached: bool,
+    pub livelocks: Vec<Livelock>,
+    pub seconds: f64,
+    pub bytes_per_state: f64,
+    pub peak_frontier: usize,
+    pub keys: Option<Vec<u128>>,
+    pub notes: Vec<String>,
+}
+
+impl Report {
+    /// Exit status: 0 holds (or inconclusive), 1 a counterexample.
+    pub fn exit_code(&self) -> i32 {
+        match self.verdict {
+            Verdict::Counterexample => 1,
+            _ => 0,
+        }
+    }
+
+    pub fn states_per_second(&self) -> f64 {
+        self.states as f64 / self.seconds.max(1e-9)
+    }
+
+    /// A *holds* that no reached state completes: true of a controller that never finishes
+    /// too, so it is flagged.
+    pub fn vacuous(&self) -> bool {
+        self.verdict == Verdict::Holds && !self.complete_reached
+    }
+
+    pub fn to_json(&self) -> serde_json::Value {
+        let cov: Vec<_> = self
+            .coverage
+            .iter()
+            .map(|(p, f)| json!({"x": p.x, "y": p.y, "filled": f}))
+            .collect();
+        json!({
+            "scenario": self.scenario,
+            "controller": self.controller,
+            "schedule": self.config.schedule,
+            "faults": self.config.faults,
+            "symmetry": self.symmetric,
+            "por": self.config.por,
+            "search": if self.config.dfs { "dfs" } else { "bfs" },
+            "threads": self.config.threads,
+            "seed": self.config.seed,
+            "max_ticks": self.max_ticks,
+            "verdict": self.verdict.name(),
+            "failure": self.failure,
+            "failure_depth": self.failure_depth,
+            "trace_ticks": self.trace.as_ref().map(|t| t.ticks.len()),
+            "trace_outcome": self.trace.as_ref().map(|t| t.outcome.name()),
+            "states": self.states,
+            "transitions": self.transitions,
+            "max_depth": self.max_depth,
+            "bounded": self.bounded,
+            "terminals": self.terminals,
+            "complete_reached": self.complete_reached,
+            "vacuous": self.vacuous(),
+            "targets_covered": self.coverage.iter().filter(|c| c.1).count(),
+            "targets": self.coverage.len(),
+            "coverage": cov,
+            "possible_livelocks": self.livelocks.iter().map(|l| json!({"states": l.states, "prefix_ticks": l.prefix})).collect::<Vec<_>>(),
+            "seconds": self.seconds,
+            "states_per_second": self.states_per_second(),
+            "bytes_per_state": self.bytes_per_state,
+            "peak_frontier": self.peak_frontier,
+            "notes": self.notes,
+        })
+    }
+
+    pub fn text(&self) -> String {
+        use std::fmt::Write;
+        let mut s = String::new();
+        let _ = write!(s, "{}", self.verdict.name());
+        match self.verdict {
+            Verdict::Holds => {
+                if self.bounded {
+                    let _ = write!(s, " up to {} ticks", self.max_ticks);
+                } else {
+                    let _ = write!(s, " (every reachable state explored)");
+                }
+                if self.vacuous() {
+                    let _ = write!(s, "; VACUOUS: no reached state is complete");
+                }
+            }
+            Verdict::Counterexample => {
+                let _ = write!(
+                    s,
+                    ": {} after {} ticks",
+                    self.failure.as_deref().unwrap_or("?"),
+                    self.failure_depth.unwrap_or(0)
+                );
+            }
+            Verdict::Inconclusive => {
+                let _ = write!(s, ": the state limit stopped the search");
+            }
+        }
+        let _ = writeln!(s);
+        let _ = writeln!(
+            s,
+            "  {} states, {} transitions, depth {}, {:.2} s, {:.0} states/s, {:.0} bytes/state",
+            self.states,
+            self.transitions,
+            self.max_depth,
+            self.seconds,
+            self.states_per_second(),
+            self.bytes_per_state
+        );
+        let covered = self.coverage.iter().filter(|c| c.1).count();
+        let _ = writeln!(
+            s,
+            "  coverage: {covered}/{} target cells filled in some state; complete {}",
+            self.coverage.len(),
+            if self.complete_reached {
+                "reached"
+            } else {
+                "never reached"
+            }
+        );
+        if !self.terminals.is_empty() {
+            let t: Vec<String> = self
+                .terminals
+                .iter()
+                .map(|(k, v)| format!("{k} {v}"))
+                .collect();
+            let _ = writeln!(s, "  terminal states: {}", t.join(", "));
+        }
+        if !self.livelocks.is_empty() {
+            let _ = writeln!(
+                s,
+                "  possible livelocks: {} cycles of states without a drop (largest {} states)",
+                self.livelocks.len(),
+                self.livelocks.iter().map(|l| l.states).max().unwrap_or(0)
+            );
+        }
+        for n in &self.notes {
+            let _ = writeln!(s, "  note: {n}");
+        }
+        s
+    }
+}
+
+/// Replays the decision path to state `idx` through the engine, recording a trace; a stuck
+/// state is then followed, every active bot acting in id order, until the engine ends the
+/// run (its deadlock bound, at the latest its tick limit).
+fn rebuild<C: Controller>(
+    ctrl: &C,
+    scenario: &Scenario,
+    cfg: &Config,
+    p: &Params,
+    decisions: &[u32],
+) -> Trace {
+    let mut node = Node {
+        state: State::new(ctrl, scenario, cfg.seed),
+        faults_left: cfg.faults,
+    };
+    let mut buf = Vec::new();
+    let initial = fingerprint(ctrl, &node.state, &mut buf);
+    let mut ticks = Ticks::default();
+    let mut faults = Vec::new();
+    for &d in decisions {
+        let t = node.state.tick;
+        let mut succs = successors(ctrl, &node, &p.space);
+        let s = succs.swap_remove(d as usize);
+        faults.extend(s.decision.faults.iter().map(|&(bot, kind)| FaultEvent {
+            tick: t,
+            bot,
+            kind,
+        }));
+        ticks.push(
+            &s.decision.order,
+            &s.events,
+            fingerprint(ctrl, &s.node.state, &mut buf),
+        );
+        node = s.node;
+    }
+    let mut oracle = crate::oracle::Oracle::new(cfg.check);
+    let mut events: Vec<Event> = Vec::new();
+    while node.state.outcome.is_none() {
+        events.clear();
+        let order = node.state.active_ids();
+        crate::engine::step(ctrl, &mut node.state, &[], &order, &mut events, &mut oracle);
+        ticks.push(&order, &events, fingerprint(ctrl, &node.state, &mut buf));
+    }
+    Trace {
+        scenario: scenario.clone(),
+        controller: ctrl.spec(),
+        seed: cfg.seed,
+        schedule: format!(
+            "verify:{}:{}",
+            if cfg.dfs { "dfs" } else { "bfs" },
+            match cfg.schedule {
+                super::ScheduleSpace::Permutations => "permutations",
+                super::ScheduleSpace::Subsets => "subsets",
+            }
+        ),
+        check: cfg.check,
+        faults: FaultPlan::new(faults),
+        initial,
+        ticks,
+        outcome: node.state.outcome.clone().unwrap_or(Outcome::Timeout),
+    }
+}
+
+pub(super) fn build<C: Controller>(
+    ctrl: &C,
+    scenario: &Scenario,
+    cfg: &Config,
+    p: &Params,
+    s: Search,
+    seconds: f64,
+    notes: Vec<String>,
+) -> Report {
+    let arena = &scenario.arena;
+    let coverage = arena
+        .targets()
+        .iter()
+        .map(|&c| (arena.pos(c), s.covered.contains(c as usize)))
+        .collect();
+    let (verdict, failure, trace, failure_depth) = match &s.failure {
+        Some((idx, kind)) => {
+            let decisions = path(&s.recs, *idx);
+            let trace = rebuild(ctrl, scenario, cfg, p, &decisions);
+            let name = match kind {
+                FailureKind::Outcome(c) => c.clone(),
+                FailureKind::StuckState => "stuck".to_string(),
+            };
+            (
+                Verdict::Counterexample,
+                Some(name),
+                Some(trace),
+                Some(decisions.len() as u32),
+            )
+        }
+        None if s.hit_state_limit => (Verdict::Inconclusive, None, None, None),
+        None => (Verdict::Holds, None, None, None),
+    };
+    let livelocks = if verdict == Verdict::Holds {
+        core_cycles(&s)
+            .iter()
+            .map(|c| Livelock {
+                states: c.len(),
+                prefix: c
+                    .iter()
+                    .map(|&k| s.recs[s.core_rep[k as usize] as usize].depth)
+                    .min()
+                    .unwrap_or(0),
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let states = s.recs.len() as u64;
+    Report {
+        scenario: scenario.name.clone(),
+        controller: ctrl.spec(),
+        config: cfg.clone(),
+        symmetric: p.symmetric,
+        max_ticks: scenario.max_ticks,
+        verdict,
+        failure,
+        trace,
+        failure_depth,
+        states,
+        transitions: s.transitions,
+        max_depth: s.max_depth,
+        bounded: s.terminals.contains_key("timeout"),
+        terminals: s.terminals,
+        coverage,
+        complete_reached: s.complete_reached,
+        livelocks,
+        seconds,
+        bytes_per_state: s.stored_bytes as f64 / states.max(1) as f64,
+        peak_frontier: s.peak_frontier,
+        keys: s.keys,
+        notes,
+    }
+}
