@@ -77,6 +77,9 @@ pub struct Search {
     /// A representative state index for each core.
     pub core_rep: Vec<u32>,
     pub keys: Option<Vec<u128>>,
+    /// With `collect_keys` in an unreduced search: the reached states' keys under bot
+    /// symmetry, sorted (what a symmetry-reduced search must reach exactly).
+    pub sym_keys: Option<Vec<u128>>,
     /// Bytes held by the visited set, the records and the core graph at the end.
     pub stored_bytes: u64,
     pub peak_frontier: usize,
@@ -93,6 +96,7 @@ pub struct Params {
 
 struct Book {
     visited: IdMap<u128, u32>,
+    sym_seen: std::collections::HashSet<u128>,
     core_ids: IdMap<u64, u32>,
     s: Search,
 }
@@ -111,15 +115,25 @@ impl Book {
 /// An expanded state: its successors' keys, in canonical order.
 struct Expansion<M> {
     succs: Vec<(Key, Succ<M>)>,
+    /// With `collect_keys` in an unreduced search: each successor's key under symmetry.
+    sym: Vec<u128>,
 }
 
 fn expand<C: Controller>(ctrl: &C, node: &Node<C::Memory>, p: &Params) -> Expansion<C::Memory> {
     let mut keyer = Keyer::default();
-    let succs = successors(ctrl, node, &p.space)
+    let succs: Vec<(Key, Succ<C::Memory>)> = successors(ctrl, node, &p.space)
         .into_iter()
         .map(|s| (keyer.key(ctrl, &s.node, p.symmetric), s))
         .collect();
-    Expansion { succs }
+    let sym = if p.collect_keys && !p.symmetric {
+        succs
+            .iter()
+            .map(|(_, s)| keyer.key(ctrl, &s.node, true).full)
+            .collect()
+    } else {
+        Vec::new()
+    };
+    Expansion { succs, sym }
 }
 
 /// Runs the search from `init`. `bound` is the tick limit (the state's own `max_ticks`).
@@ -129,6 +143,7 @@ pub fn search<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params) -> Sea
     let k0 = keyer.key(ctrl, &init, p.symmetric);
     let mut book = Book {
         visited: IdMap::default(),
+        sym_seen: Default::default(),
         core_ids: IdMap::default(),
         s: Search {
             recs: Vec::new(),
@@ -143,11 +158,15 @@ pub fn search<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params) -> Sea
             cores: 0,
             core_rep: Vec::new(),
             keys: None,
+            sym_keys: None,
             stored_bytes: 0,
             peak_frontier: 1,
         },
     };
     book.visited.insert(k0.full, 0);
+    if p.collect_keys && !p.symmetric {
+        book.sym_seen.insert(keyer.key(ctrl, &init, true).full);
+    }
     let c0 = book.core_id(k0.core, 0);
     book.s.recs.push(Rec {
         parent: NO_PARENT,
@@ -172,6 +191,11 @@ pub fn search<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params) -> Sea
         let mut keys: Vec<u128> = book.visited.keys().copied().collect();
         keys.sort_unstable();
         s.keys = Some(keys);
+        if !p.symmetric {
+            let mut sk: Vec<u128> = book.sym_seen.iter().copied().collect();
+            sk.sort_unstable();
+            s.sym_keys = Some(sk);
+        }
     }
     s
 }
@@ -190,6 +214,7 @@ fn merge<M>(
     let parent_core = book.s.recs[idx as usize].core;
     let mut all_same = !exp.succs.is_empty();
     book.s.transitions += exp.succs.len() as u64;
+    book.sym_seen.extend(exp.sym.iter().copied());
     for (dec, (key, succ)) in exp.succs.into_iter().enumerate() {
         let st = &succ.node.state;
         book.s.covered.union_with(st.world.blocks());
@@ -246,7 +271,7 @@ fn merge<M>(
             if *o == Outcome::Complete {
                 book.s.complete_reached = true;
             }
-            if o.is_failure() && book.s.failure.is_none() {
+            if counts_as_failure(o, p) && book.s.failure.is_none() {
                 book.s.failure = Some((new_idx, FailureKind::Outcome(outcome_class(o))));
                 return;
             }
@@ -265,6 +290,17 @@ fn merge<M>(
     }
     if all_same && book.s.failure.is_none() {
         book.s.failure = Some((idx, FailureKind::StuckState));
+    }
+}
+
+/// Whether a terminal outcome is a failure of the controller. Under `subsets` the engine's
+/// progress bounds (deadlock, livelock) are not: a schedule that activates nobody reaches
+/// them on every world, so they say nothing about the controller; they are counted among
+/// the terminal states. Invariant violations always are.
+fn counts_as_failure(o: &Outcome, p: &Params) -> bool {
+    match o {
+        Outcome::Violation { .. } => true,
+        _ => o.is_failure() && p.space.schedule == super::model::ScheduleSpace::Permutations,
     }
 }
 

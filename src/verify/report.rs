@@ -73,6 +73,7 @@ pub struct Report {
     pub bytes_per_state: f64,
     pub peak_frontier: usize,
     pub keys: Option<Vec<u128>>,
+    pub sym_keys: Option<Vec<u128>>,
     pub notes: Vec<String>,
 }
 
@@ -341,6 +342,7 @@ pub(super) fn build<C: Controller>(
         bytes_per_state: s.stored_bytes as f64 / states.max(1) as f64,
         peak_frontier: s.peak_frontier,
         keys: s.keys,
+        sym_keys: s.sym_keys,
         notes,
     }
 }

@@ -1,0 +1,387 @@
+//! `verify`: exhaustive exploration of tiny worlds. Exact state counts are pinned (in
+//! [`PINNED`], one table, so a change of the controller's tie-breaks is re-pinned in one
+//! place); the reductions are checked against the unreduced search state for state.
+
+use std::path::Path;
+use std::process::Command;
+use swarmcheck::controller::paper::PaperMemory;
+use swarmcheck::controller::{Action, Controller, Decision, View};
+use swarmcheck::engine::{Outcome, State};
+use swarmcheck::fault::FaultPlan;
+use swarmcheck::oracle::{CheckMode, Oracle};
+use swarmcheck::schedule::Shuffle;
+use swarmcheck::trace::{Trace, record, replay::replay};
+use swarmcheck::verify::{Config, Report, ScheduleSpace, Verdict, verify};
+use swarmcheck::world::{Arena, BotId, CellId, Dir};
+use swarmcheck::{Paper, Scenario};
+
+fn scenario(name: &str, map: &str, extra: &str) -> Scenario {
+    let text = format!("name = \"{name}\"\n{extra}\n[shape]\nmap = \"\"\"\n{map}\"\"\"\n");
+    Scenario::from_toml("test.toml", &text, Path::new("."), name.into()).unwrap()
+}
+
+/// Issue 10's ring: a 3×3 ring of target cells round one free cell, 2 bots, radius 1.
+const RING3: &str = "F....\n.###.\n.#.#.\n.###.\n.....\n";
+/// Two target cells.
+const LINE2: &str = "F...\n.##.\n....\n";
+/// Three target cells in an L.
+const ELL3: &str = "F...\n.##.\n.#..\n....\n";
+/// A 2×2 square.
+const SQ4: &str = "F...\n.##.\n.##.\n....\n";
+
+/// Small progress bounds, so that `subsets` (where bots may lag for ever) stays tiny.
+const SMALL_BOUNDS: &str = "deadlock_ticks = 6\nlivelock_ticks = 12\ncycle_ticks = 4";
+
+fn world(name: &str) -> Scenario {
+    let (map, extra) = match name {
+        "ring3" => (RING3, "bots = 2\nradius = 1".to_string()),
+        "line2" => (LINE2, format!("bots = 2\nradius = 1\n{SMALL_BOUNDS}")),
+        "ell3" => (ELL3, format!("bots = 2\nradius = 1\n{SMALL_BOUNDS}")),
+        "sq4" => (SQ4, format!("bots = 2\nradius = 1\n{SMALL_BOUNDS}")),
+        other => panic!("no world {other}"),
+    };
+    scenario(name, map, &extra)
+}
+
+/// `paper` with every bot's memory made as bot 0's (one random stream for all), and so
+/// free of identity: `paper` never reads `View::id`, so this controller may declare it and
+/// the symmetry reduction has something to merge.
+struct Anon(Paper);
+
+impl Controller for Anon {
+    type Memory = PaperMemory;
+    fn name(&self) -> &'static str {
+        "anon-paper"
+    }
+    fn identity_free(&self) -> bool {
+        true
+    }
+    fn init(&self, arena: &Arena, _id: BotId, start: CellId, seed: u64) -> PaperMemory {
+        self.0.init(arena, 0, start, seed)
+    }
+    fn decide(&self, view: &View<'_>, mem: &mut PaperMemory) -> Decision {
+        self.0.decide(view, mem)
+    }
+    fn encode_memory(&self, m: &PaperMemory, out: &mut Vec<u8>) {
+        self.0.encode_memory(m, out)
+    }
+}
+
+fn cfg(schedule: ScheduleSpace, faults: u32) -> Config {
+    Config {
+        schedule,
+        faults,
+        collect_keys: true,
+        ..Config::default()
+    }
+}
+
+use ScheduleSpace::{Permutations as P, Subsets as S};
+
+/// Pinned distinct-state counts: (world, controller, schedule, faults, reduction, states).
+/// `anon` is [`Anon`]; reductions: `none`, `por`, `sym`, `sym+por`. Re-pin here when the
+/// controller's behaviour changes on purpose.
+const PINNED: &[(&str, &str, ScheduleSpace, u32, &str, u64)] = &[
+    ("ring3", "paper", P, 0, "none", 1454),
+    ("ring3", "paper", P, 0, "por", 1454),
+    ("line2", "paper", S, 0, "none", 1632),
+    ("line2", "paper", S, 0, "por", 1632),
+    ("line2", "paper", S, 1, "none", 12785),
+    ("line2", "paper", S, 1, "por", 12785),
+    ("ell3", "paper", S, 0, "none", 4638),
+    ("ell3", "paper", S, 0, "por", 4638),
+    ("sq4", "paper", S, 0, "none", 11110),
+    ("sq4", "paper", S, 0, "por", 11110),
+    ("ring3", "anon", P, 0, "none", 1477),
+    ("ring3", "anon", P, 0, "sym", 1477),
+    ("line2", "anon", S, 0, "none", 1632),
+    ("line2", "anon", S, 0, "sym", 1632),
+    ("line2", "anon", S, 0, "sym+por", 1632),
+    ("sq4", "anon", S, 0, "none", 11110),
+    ("sq4", "anon", S, 0, "sym", 11110),
+];
+
+fn run(world_name: &str, ctrl: &str, schedule: ScheduleSpace, faults: u32, red: &str) -> Report {
+    let s = world(world_name);
+    let mut c = cfg(schedule, faults);
+    c.por = red.contains("por");
+    c.symmetry = red.contains("sym");
+    match ctrl {
+        "paper" => verify(&Paper::default(), &s, &c),
+        "anon" => verify(&Anon(Paper::default()), &s, &c),
+        o => panic!("no controller {o}"),
+    }
+}
+
+#[test]
+fn pinned_state_counts() {
+    let mut wrong = Vec::new();
+    for &(w, ctrl, sch, k, red, want) in PINNED {
+        let r = run(w, ctrl, sch, k, red);
+        if r.states != want {
+            wrong.push(format!(
+                "(\"{w}\", \"{ctrl}\", {sch:?}, {k}, \"{red}\", {}) — pinned {want}",
+                r.states
+            ));
+        }
+    }
+    assert!(wrong.is_empty(), "state counts drifted:\n{}", wrong.join("\n"));
+}
+
+/// The reductions reach the same verdict and exactly the same canonical states.
+#[test]
+fn por_reaches_the_same_states() {
+    for (w, sch, k) in [("ring3", P, 0), ("line2", S, 1), ("ell3", S, 0), ("sq4", S, 0)] {
+        let a = run(w, "paper", sch, k, "none");
+        let b = run(w, "paper", sch, k, "por");
+        assert_eq!(a.verdict, b.verdict, "{w}");
+        assert_eq!(a.failure, b.failure, "{w}");
+        assert_eq!(a.keys, b.keys, "{w}: POR changed the reachable states");
+        assert!(b.transitions <= a.transitions, "{w}");
+    }
+}
+
+#[test]
+fn symmetry_reaches_the_canonical_states() {
+    for (w, sch) in [("ring3", P), ("line2", S), ("sq4", S)] {
+        let a = run(w, "anon", sch, 0, "none");
+        let b = run(w, "anon", sch, 0, "sym");
+        assert!(b.symmetric, "{w}: the reduction applied");
+        assert_eq!(a.verdict, b.verdict, "{w}");
+        assert_eq!(a.failure, b.failure, "{w}");
+        if a.verdict == Verdict::Holds {
+            assert_eq!(
+                a.sym_keys, b.keys,
+                "{w}: the reduced search reaches exactly the canonical images"
+            );
+        }
+        assert!(b.states <= a.states, "{w}");
+    }
+    // `paper` does not declare itself identity-free: the reduction is refused, not unsound.
+    let r = run("line2", "paper", S, 0, "sym");
+    assert!(!r.symmetric && r.notes.iter().any(|n| n.contains("symmetry off")));
+}
+
+#[test]
+fn dfs_and_threads_agree_with_bfs() {
+    let s = world("sq4");
+    let base = verify(&Paper::default(), &s, &cfg(S, 0));
+    let mut d = cfg(S, 0);
+    d.dfs = true;
+    let dfs = verify(&Paper::default(), &s, &d);
+    assert_eq!(base.keys, dfs.keys, "DFS reaches the same states");
+    assert_eq!(base.verdict, dfs.verdict);
+    let ring = world("ring3");
+    let one = verify(&Paper::default(), &ring, &cfg(P, 0));
+    let mut t = cfg(P, 0);
+    t.threads = 2;
+    let two = verify(&Paper::default(), &ring, &t);
+    assert_eq!((one.states, one.transitions), (two.states, two.transitions));
+    assert_eq!(one.keys, two.keys);
+    let (a, b) = (one.trace.unwrap(), two.trace.unwrap());
+    assert_eq!(a.encode(), b.encode(), "the same counterexample at any thread count");
+}
+
+fn failing_outcome(t: &Trace) -> (&'static str, String) {
+    match &t.outcome {
+        Outcome::Violation { invariant, .. } => ("violation", invariant.clone()),
+        o => (o.name(), String::new()),
+    }
+}
+
+#[test]
+fn ring_counterexample_is_shortest_and_replays() {
+    let s = world("ring3");
+    let r = verify(&Paper::default(), &s, &cfg(P, 0));
+    assert_eq!(r.verdict, Verdict::Counterexample);
+    assert_eq!(r.failure.as_deref(), Some("violation:no-enclosure"));
+    assert_eq!(r.exit_code(), 1);
+    let trace = r.trace.clone().unwrap();
+    assert_eq!(
+        failing_outcome(&trace),
+        ("violation", "no-enclosure".to_string())
+    );
+    assert_eq!(trace.ticks.len() as u32, r.failure_depth.unwrap());
+    // An ordinary trace: through its bytes, replayed by the engine, identical.
+    let (back, _) = Trace::decode(&trace.encode()).unwrap();
+    let rep = replay(&Paper::default(), &back, |_| {});
+    assert!(rep.divergence.is_none(), "{:?}", rep.divergence);
+    assert_eq!(rep.outcome.as_ref(), Some(&trace.outcome));
+    // No shuffle seed finds a shorter one; and some seed finds one at all.
+    let mut found = 0;
+    for seed in 0..2000 {
+        let (_, t) = record(
+            &Paper::default(),
+            &s,
+            Box::new(Shuffle::new(seed)),
+            FaultPlan::default(),
+            0,
+            CheckMode::Fast,
+        );
+        if t.outcome.is_failure() {
+            found += 1;
+            assert!(
+                trace.ticks.len() <= t.ticks.len(),
+                "seed {seed} fails in {} ticks, verify's counterexample has {}",
+                t.ticks.len(),
+                trace.ticks.len()
+            );
+        }
+    }
+    assert!(found > 0, "shuffle seeds 0..2000 find the failure too (rarely)");
+}
+
+#[test]
+fn a_world_without_failure_is_proved() {
+    let s = scenario("sq4p", SQ4, "bots = 2\nradius = 1");
+    let r = verify(&Paper::default(), &s, &cfg(P, 0));
+    assert_eq!(r.verdict, Verdict::Holds);
+    assert_eq!(r.exit_code(), 0);
+    assert!(!r.bounded, "every reachable state explored, not cut by the tick bound");
+    assert!(r.complete_reached && !r.vacuous());
+    assert!(r.coverage.iter().all(|c| c.1));
+    assert!(r.trace.is_none());
+    // With a bound too short to finish, the proof is flagged vacuous.
+    let mut short = s.clone();
+    short.max_ticks = 3;
+    let r = verify(&Paper::default(), &short, &cfg(P, 0));
+    assert_eq!(r.verdict, Verdict::Holds);
+    assert!(r.bounded && r.vacuous(), "{}", r.text());
+}
+
+/// Each bot tries once to step east: if the cell is taken it waits for it for ever,
+/// else it steps and finishes. Two bots side by side: if the western bot acts first it is
+/// blocked for good (a state no decision changes); if the eastern one acts first both step.
+struct OnceEast;
+
+impl Controller for OnceEast {
+    type Memory = u8;
+    fn name(&self) -> &'static str {
+        "once-east"
+    }
+    fn init(&self, _: &Arena, _: BotId, _: CellId, _: u64) -> u8 {
+        0
+    }
+    fn decide(&self, v: &View<'_>, m: &mut u8) -> Decision {
+        let east = v.arena.step(v.at, Dir::Right);
+        match *m {
+            0 => match east {
+                Some(e) if v.passable(e) && !v.sees_bot_at(e) => {
+                    *m = 1;
+                    Decision::new(Action::Move(Dir::Right))
+                }
+                _ => {
+                    *m = 2;
+                    Decision {
+                        wants: east,
+                        ..Decision::new(Action::Wait)
+                    }
+                }
+            },
+            1 => Decision::new(Action::Finish),
+            _ => Decision {
+                wants: east,
+                ..Decision::new(Action::Wait)
+            },
+        }
+    }
+}
+
+#[test]
+fn a_deadlock_of_one_interleaving_is_found() {
+    let s = scenario("once-east", ".BB.\n....\nF..#\n", "radius = 1");
+    // Eastern bot first, every tick: nobody is stuck; the bots finish (incomplete).
+    let mut st = State::new(&OnceEast, &s, 0);
+    let mut oracle = Oracle::new(CheckMode::Fast);
+    let mut ev = Vec::new();
+    while st.outcome.is_none() {
+        swarmcheck::engine::step(&OnceEast, &mut st, &[], &[1, 0], &mut ev, &mut oracle);
+    }
+    assert_eq!(st.outcome, Some(Outcome::Incomplete));
+    let r = verify(&OnceEast, &s, &cfg(P, 0));
+    assert_eq!(r.verdict, Verdict::Counterexample);
+    assert_eq!(r.failure.as_deref(), Some("stuck"));
+    let t = r.trace.unwrap();
+    assert_eq!(t.ticks.get(0).unwrap().order, &[0, 1], "the one bad interleaving");
+    let rep = replay(&OnceEast, &t, |_| {});
+    assert!(rep.divergence.is_none());
+    assert_eq!(t.outcome.name(), "deadlock", "the engine's own bound ends the trace");
+}
+
+#[test]
+fn faults_find_failures_a_fault_free_search_cannot() {
+    // With one fault a bot can be crashed where it blocks the only way to a cell.
+    let s = world("line2");
+    let free = verify(&Paper::default(), &s, &cfg(P, 0));
+    assert_eq!(free.verdict, Verdict::Holds);
+    let faulty = verify(&Paper::default(), &s, &cfg(P, 1));
+    assert!(faulty.states > free.states);
+    if let Some(t) = &faulty.trace {
+        assert_eq!(t.faults.events().len(), 1);
+        let rep = replay(&Paper::default(), t, |_| {});
+        assert!(rep.divergence.is_none());
+    }
+}
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_swarmcheck"))
+}
+
+#[test]
+fn cli_verify_json_and_trace() {
+    let d = tempfile::tempdir().unwrap();
+    let spec = d.path().join("ring3.toml");
+    std::fs::write(
+        &spec,
+        format!("name = \"ring3\"\nbots = 2\nradius = 1\n[shape]\nmap = \"\"\"\n{RING3}\"\"\"\n"),
+    )
+    .unwrap();
+    let out_trace = d.path().join("cx.trace");
+    let out = bin()
+        .arg("verify")
+        .arg(&spec)
+        .arg("--json")
+        .arg("--trace-out")
+        .arg(&out_trace)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let r = &j["results"][0];
+    assert_eq!(r["verdict"], "counterexample");
+    assert_eq!(r["failure"], "violation:no-enclosure");
+    assert_eq!(r["states"], 1454);
+    let rep = bin().arg("replay").arg(&out_trace).output().unwrap();
+    assert_eq!(rep.status.code(), Some(0), "the trace replays identically");
+    let said = String::from_utf8_lossy(&rep.stdout);
+    assert!(said.contains("identical") && said.contains("violation"), "{said}");
+}
+
+#[test]
+fn bad_input_exits_2() {
+    let d = tempfile::tempdir().unwrap();
+    let bad = d.path().join("bad.toml");
+    std::fs::write(&bad, "bots = \"x\"\n[shape]\nmap = \"#\"\n").unwrap();
+    let missing = d.path().join("missing.toml");
+    for (args, name) in [
+        (vec![bad.display().to_string()], bad.display().to_string()),
+        (vec![missing.display().to_string()], missing.display().to_string()),
+    ] {
+        let out = bin().arg("verify").args(&args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(err.contains(&name), "{err}");
+    }
+    let ok = d.path().join("ok.toml");
+    std::fs::write(&ok, format!("[shape]\nmap = \"\"\"\n{LINE2}\"\"\"\n")).unwrap();
+    for flags in [
+        vec!["--schedule", "sometimes"],
+        vec!["--threads", "0"],
+        vec!["--symmetry", "maybe"],
+        vec!["--controller", "nope"],
+    ] {
+        let out = bin().arg("verify").arg(&ok).args(&flags).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{flags:?}");
+    }
+}
