@@ -125,13 +125,22 @@ fn pinned_state_counts() {
             ));
         }
     }
-    assert!(wrong.is_empty(), "state counts drifted:\n{}", wrong.join("\n"));
+    assert!(
+        wrong.is_empty(),
+        "state counts drifted:\n{}",
+        wrong.join("\n")
+    );
 }
 
 /// The reductions reach the same verdict and exactly the same canonical states.
 #[test]
 fn por_reaches_the_same_states() {
-    for (w, sch, k) in [("ring3", P, 0), ("line2", S, 1), ("ell3", S, 0), ("sq4", S, 0)] {
+    for (w, sch, k) in [
+        ("ring3", P, 0),
+        ("line2", S, 1),
+        ("ell3", S, 0),
+        ("sq4", S, 0),
+    ] {
         let a = run(w, "paper", sch, k, "none");
         let b = run(w, "paper", sch, k, "por");
         assert_eq!(a.verdict, b.verdict, "{w}");
@@ -179,7 +188,11 @@ fn dfs_and_threads_agree_with_bfs() {
     assert_eq!((one.states, one.transitions), (two.states, two.transitions));
     assert_eq!(one.keys, two.keys);
     let (a, b) = (one.trace.unwrap(), two.trace.unwrap());
-    assert_eq!(a.encode(), b.encode(), "the same counterexample at any thread count");
+    assert_eq!(
+        a.encode(),
+        b.encode(),
+        "the same counterexample at any thread count"
+    );
 }
 
 fn failing_outcome(t: &Trace) -> (&'static str, String) {
@@ -228,7 +241,10 @@ fn ring_counterexample_is_shortest_and_replays() {
             );
         }
     }
-    assert!(found > 0, "shuffle seeds 0..2000 find the failure too (rarely)");
+    assert!(
+        found > 0,
+        "shuffle seeds 0..2000 find the failure too (rarely)"
+    );
 }
 
 #[test]
@@ -237,7 +253,10 @@ fn a_world_without_failure_is_proved() {
     let r = verify(&Paper::default(), &s, &cfg(P, 0));
     assert_eq!(r.verdict, Verdict::Holds);
     assert_eq!(r.exit_code(), 0);
-    assert!(!r.bounded, "every reachable state explored, not cut by the tick bound");
+    assert!(
+        !r.bounded,
+        "every reachable state explored, not cut by the tick bound"
+    );
     assert!(r.complete_reached && !r.vacuous());
     assert!(r.coverage.iter().all(|c| c.1));
     assert!(r.trace.is_none());
@@ -302,10 +321,18 @@ fn a_deadlock_of_one_interleaving_is_found() {
     assert_eq!(r.verdict, Verdict::Counterexample);
     assert_eq!(r.failure.as_deref(), Some("stuck"));
     let t = r.trace.unwrap();
-    assert_eq!(t.ticks.get(0).unwrap().order, &[0, 1], "the one bad interleaving");
+    assert_eq!(
+        t.ticks.get(0).unwrap().order,
+        &[0, 1],
+        "the one bad interleaving"
+    );
     let rep = replay(&OnceEast, &t, |_| {});
     assert!(rep.divergence.is_none());
-    assert_eq!(t.outcome.name(), "deadlock", "the engine's own bound ends the trace");
+    assert_eq!(
+        t.outcome.name(),
+        "deadlock",
+        "the engine's own bound ends the trace"
+    );
 }
 
 #[test]
@@ -345,7 +372,12 @@ fn cli_verify_json_and_trace() {
         .arg(&out_trace)
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let r = &j["results"][0];
     assert_eq!(r["verdict"], "counterexample");
@@ -354,7 +386,10 @@ fn cli_verify_json_and_trace() {
     let rep = bin().arg("replay").arg(&out_trace).output().unwrap();
     assert_eq!(rep.status.code(), Some(0), "the trace replays identically");
     let said = String::from_utf8_lossy(&rep.stdout);
-    assert!(said.contains("identical") && said.contains("violation"), "{said}");
+    assert!(
+        said.contains("identical") && said.contains("violation"),
+        "{said}"
+    );
 }
 
 #[test]
@@ -365,7 +400,10 @@ fn bad_input_exits_2() {
     let missing = d.path().join("missing.toml");
     for (args, name) in [
         (vec![bad.display().to_string()], bad.display().to_string()),
-        (vec![missing.display().to_string()], missing.display().to_string()),
+        (
+            vec![missing.display().to_string()],
+            missing.display().to_string(),
+        ),
     ] {
         let out = bin().arg("verify").args(&args).output().unwrap();
         assert_eq!(out.status.code(), Some(2));
@@ -384,4 +422,40 @@ fn bad_input_exits_2() {
         let out = bin().arg("verify").arg(&ok).args(&flags).output().unwrap();
         assert_eq!(out.status.code(), Some(2), "{flags:?}");
     }
+}
+
+/// The symmetric key is the same for a state and its renaming, and only then.
+#[test]
+fn symmetric_key_is_a_canonical_representative() {
+    use swarmcheck::verify::model::{Keyer, Node};
+    let s = world("ring3");
+    let ctrl = Anon(Paper::default());
+    let st = State::new(&ctrl, &s, 0);
+    let mut swapped = st.clone();
+    // (Occupancy follows from the bots' cells and is not part of the key.)
+    swapped.bots.swap(0, 1);
+    let node = |st: &State<PaperMemory>| Node {
+        state: st.clone(),
+        faults_left: 0,
+    };
+    let mut k = Keyer::default();
+    let (a, b) = (node(&st), node(&swapped));
+    assert_eq!(k.key(&ctrl, &a, true), k.key(&ctrl, &b, true));
+    assert_ne!(k.key(&ctrl, &a, false), k.key(&ctrl, &b, false));
+    // Two bots exchanging places (bodies only) is a renaming for `anon-paper`, whose
+    // memories are alike, but not for `paper`, whose per-bot random streams differ.
+    let swap_places = |st: &mut State<PaperMemory>| {
+        let (a0, a1) = (st.bots[0].at, st.bots[1].at);
+        st.bots[0].at = a1;
+        st.bots[1].at = a0;
+    };
+    let mut places = st.clone();
+    swap_places(&mut places);
+    assert_eq!(k.key(&ctrl, &a, true), k.key(&ctrl, &node(&places), true));
+    let p = Paper::default();
+    let st = State::new(&p, &s, 0);
+    let mut sw = st.clone();
+    swap_places(&mut sw);
+    let (a, b) = (node(&st), node(&sw));
+    assert_ne!(k.key(&p, &a, true), k.key(&p, &b, true));
 }

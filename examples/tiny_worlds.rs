@@ -1,0 +1,156 @@
+//! The smallest worlds on which `paper` can fail, found by `verify` over every free
+//! polyomino of up to `MAX_CELLS` cells (one factory in the corner, a free margin of one
+//! cell), for 1 and 2 bots and radius 1 and 2. Prints the table of docs/FINDINGS.md and
+//! saves each row's counterexample into `corpus/` (with `--save`).
+//!
+//! `cargo run --release --example tiny_worlds [-- MAX_CELLS [--save]]`
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+use swarmcheck::verify::{Config, ScheduleSpace, Verdict, verify};
+use swarmcheck::{Paper, Scenario};
+
+type Shape = Vec<(i32, i32)>;
+
+fn normalize(s: &[(i32, i32)]) -> Shape {
+    let x0 = s.iter().map(|c| c.0).min().unwrap();
+    let y0 = s.iter().map(|c| c.1).min().unwrap();
+    let mut v: Shape = s.iter().map(|&(x, y)| (x - x0, y - y0)).collect();
+    v.sort_unstable();
+    v
+}
+
+/// The canonical form under rotations and reflections.
+fn canonical(s: &[(i32, i32)]) -> Shape {
+    let mut best: Option<Shape> = None;
+    for r in 0..8 {
+        let t: Shape = s
+            .iter()
+            .map(|&(x, y)| {
+                let (x, y) = if r & 4 != 0 { (-x, y) } else { (x, y) };
+                match r & 3 {
+                    0 => (x, y),
+                    1 => (-y, x),
+                    2 => (-x, -y),
+                    _ => (y, -x),
+                }
+            })
+            .collect();
+        let n = normalize(&t);
+        if best.as_ref().is_none_or(|b| n < *b) {
+            best = Some(n);
+        }
+    }
+    best.unwrap()
+}
+
+/// Free polyominoes by size.
+fn polyominoes(max: usize) -> Vec<Vec<Shape>> {
+    let mut by_size = vec![Vec::new(), vec![vec![(0, 0)]]];
+    for n in 2..=max {
+        let mut seen = BTreeSet::new();
+        for s in &by_size[n - 1] {
+            for &(x, y) in s {
+                for (dx, dy) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
+                    let c = (x + dx, y + dy);
+                    if s.contains(&c) {
+                        continue;
+                    }
+                    let mut t = s.clone();
+                    t.push(c);
+                    seen.insert(canonical(&t));
+                }
+            }
+        }
+        by_size.push(seen.into_iter().collect());
+    }
+    by_size
+}
+
+fn map_of(s: &Shape) -> String {
+    let w = s.iter().map(|c| c.0).max().unwrap() + 3;
+    let h = s.iter().map(|c| c.1).max().unwrap() + 3;
+    let mut out = String::new();
+    for y in 0..h {
+        for x in 0..w {
+            out.push(if (x, y) == (0, 0) {
+                'F'
+            } else if s.contains(&(x - 1, y - 1)) {
+                '#'
+            } else {
+                '.'
+            });
+        }
+        out.push('\n');
+    }
+    out
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let max: usize = args.iter().find_map(|a| a.parse().ok()).unwrap_or(5);
+    let save = args.iter().any(|a| a == "--save");
+    let shapes = polyominoes(max);
+    // (failure, radius) -> (cells, bots, shape index, map, trace ticks)
+    let mut best: BTreeMap<(String, u32), (usize, u32, String, usize)> = BTreeMap::new();
+    let mut runs = 0;
+    let mut proved = 0;
+    let mut inconclusive = 0;
+    let started = std::time::Instant::now();
+    for (cells, list) in shapes.iter().enumerate().skip(1) {
+        for (i, shape) in list.iter().enumerate() {
+            let map = map_of(shape);
+            for bots in 1..=2u32 {
+                for radius in 1..=2u32 {
+                    let name = format!("tiny{cells}-{i}");
+                    let text = format!(
+                        "name = \"{name}\"\nbots = {bots}\nradius = {radius}\n[shape]\nmap = \"\"\"\n{map}\"\"\"\n"
+                    );
+                    let s = Scenario::from_toml("tiny.toml", &text, Path::new("."), name.clone())
+                        .expect("a valid tiny world");
+                    let cfg = Config {
+                        schedule: ScheduleSpace::Permutations,
+                        max_states: 300_000,
+                        ..Config::default()
+                    };
+                    let r = verify(&Paper::default(), &s, &cfg);
+                    runs += 1;
+                    match r.verdict {
+                        Verdict::Holds => proved += 1,
+                        Verdict::Inconclusive => inconclusive += 1,
+                        Verdict::Counterexample => {
+                            let kind = r.failure.clone().unwrap();
+                            let key = (kind, radius);
+                            let t = r.trace.as_ref().unwrap();
+                            let better = best.get(&key).is_none_or(|b| (cells, bots) < (b.0, b.1));
+                            if better {
+                                let path = if save {
+                                    swarmcheck::trace::save_to_corpus(t, Path::new("corpus"))
+                                        .map(|p| p.display().to_string())
+                                        .unwrap_or_else(|e| format!("(not saved: {e})"))
+                                } else {
+                                    "-".to_string()
+                                };
+                                eprintln!("{key:?}: {name} bots {bots} -> {path}");
+                                best.insert(key, (cells, bots, map.clone(), t.ticks.len()));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    println!(
+        "{runs} runs over {} shapes of 1..={max} cells: {proved} proved, {inconclusive} inconclusive, {:.0} s",
+        shapes.iter().map(Vec::len).sum::<usize>(),
+        started.elapsed().as_secs_f64()
+    );
+    println!("| failure | radius | target cells | bots | trace ticks | world |");
+    println!("|---|---|---|---|---|---|");
+    for ((kind, radius), (cells, bots, map, ticks)) in &best {
+        println!(
+            "| {kind} | {radius} | {cells} | {bots} | {ticks} | `{}` |",
+            map.trim_end().replace('\n', "/")
+        );
+    }
+}
