@@ -32,28 +32,36 @@ impl Controller for Anon {
     }
 }
 
-/// A cheap controller, to measure the checker and the engine without path planning: each
-/// bot walks round its own little square (right, down, left, up), waiting when blocked.
+/// A cheap, memoryless controller, to measure the checker and the engine without path
+/// planning, and to show the symmetry reduction at work: every bot circles the grid's
+/// border clockwise (interior cells head up), waiting when the next cell is taken. Bots'
+/// records then differ only by cell and feedback, so a state whose bots sit on each
+/// other's cells is a renaming of it.
 struct Walker;
 
 impl Controller for Walker {
-    type Memory = u8;
+    type Memory = ();
     fn name(&self) -> &'static str {
         "walker"
     }
     fn identity_free(&self) -> bool {
         true
     }
-    fn init(&self, _: &Arena, _: BotId, _: CellId, _: u64) -> u8 {
-        0
-    }
-    fn decide(&self, v: &View<'_>, m: &mut u8) -> Decision {
-        let d = [Dir::Right, Dir::Down, Dir::Left, Dir::Up][(*m % 4) as usize];
+    fn init(&self, _: &Arena, _: BotId, _: CellId, _: u64) {}
+    fn decide(&self, v: &View<'_>, _: &mut ()) -> Decision {
+        let p = v.arena.pos(v.at);
+        let (w, h) = (v.arena.width(), v.arena.height());
+        let d = if p.y == 0 && p.x + 1 < w {
+            Dir::Right
+        } else if p.x + 1 == w && p.y + 1 < h {
+            Dir::Down
+        } else if p.y + 1 == h && p.x > 0 {
+            Dir::Left
+        } else {
+            Dir::Up
+        };
         match v.arena.step(v.at, d) {
-            Some(n) if v.passable(n) && !v.sees_bot_at(n) => {
-                *m = m.wrapping_add(1);
-                Decision::new(Action::Move(d))
-            }
+            Some(n) if v.passable(n) && !v.sees_bot_at(n) => Decision::new(Action::Move(d)),
             n => Decision {
                 wants: n,
                 ..Decision::new(Action::Wait)
@@ -144,19 +152,25 @@ fn main() {
     // The checker's own speed: a cheap controller on an open 5x5 world with 3 bots.
     let open = scenario(
         "open",
-        "F.....\n......\n..#...\n......\n......\n......\n",
-        "bots = 3\nradius = 1\ndeadlock_ticks = 1000\nlivelock_ticks = 1000000\nmax_ticks = 1000000",
+        "......\n......\n..#...\n...F..\n......\n......\n",
+        "bots = 3\nradius = 1\nlivelock_ticks = 1000000\nmax_ticks = 10",
     );
-    for (red, sym) in [("none", false), ("sym", true)] {
+    for (red, sym, por) in [
+        ("none", false, false),
+        ("por", false, true),
+        ("sym", true, false),
+        ("sym+por", true, true),
+    ] {
         let cfg = Config {
-            schedule: ScheduleSpace::Permutations,
+            schedule: ScheduleSpace::Subsets,
             symmetry: sym,
-            max_states: 3_000_000,
+            por,
+            max_states: 300_000,
             ..Config::default()
         };
         let r = verify(&Walker, &open, &cfg);
         row(
-            &format!("open 6x6 (3 bots), walker, permutations, {red}"),
+            &format!("open 6x6 (3 bots), walker, subsets, max_ticks 10, {red}"),
             &r,
         );
     }
