@@ -84,6 +84,8 @@ use ScheduleSpace::{Permutations as P, Subsets as S};
 const PINNED: &[(&str, &str, ScheduleSpace, u32, &str, u64)] = &[
     ("ring3", "paper", P, 0, "none", 1454),
     ("ring3", "paper", P, 0, "por", 1454),
+    ("ring3", "paper", P, 1, "none", 20588),
+    ("ring3", "paper", P, 1, "por", 20588),
     ("line2", "paper", S, 0, "none", 1632),
     ("line2", "paper", S, 0, "por", 1632),
     ("line2", "paper", S, 1, "none", 12785),
@@ -337,17 +339,32 @@ fn a_deadlock_of_one_interleaving_is_found() {
 
 #[test]
 fn faults_find_failures_a_fault_free_search_cannot() {
-    // With one fault a bot can be crashed where it blocks the only way to a cell.
+    // On two cells one fault never breaks anything: the space grows, the proof holds.
     let s = world("line2");
     let free = verify(&Paper::default(), &s, &cfg(P, 0));
-    assert_eq!(free.verdict, Verdict::Holds);
     let faulty = verify(&Paper::default(), &s, &cfg(P, 1));
+    assert_eq!(
+        (free.verdict.clone(), faulty.verdict.clone()),
+        (Verdict::Holds, Verdict::Holds)
+    );
     assert!(faulty.states > free.states);
-    if let Some(t) = &faulty.trace {
-        assert_eq!(t.faults.events().len(), 1);
-        let rep = replay(&Paper::default(), t, |_| {});
-        assert!(rep.divergence.is_none());
-    }
+    // On the ring one fault walls a bot in 19 ticks sooner than any fault-free schedule.
+    let ring = world("ring3");
+    let r = verify(&Paper::default(), &ring, &cfg(P, 1));
+    assert_eq!(r.failure.as_deref(), Some("violation:no-enclosure"));
+    assert_eq!(r.failure_depth, Some(34));
+    let t = r.trace.unwrap();
+    assert_eq!(
+        t.faults.events().len(),
+        1,
+        "the counterexample uses its one fault"
+    );
+    let rep = replay(&Paper::default(), &t, |_| {});
+    assert!(rep.divergence.is_none());
+    assert_eq!(
+        failing_outcome(&t),
+        ("violation", "no-enclosure".to_string())
+    );
 }
 
 fn bin() -> Command {
