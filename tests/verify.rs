@@ -476,3 +476,57 @@ fn symmetric_key_is_a_canonical_representative() {
     let (a, b) = (node(&st), node(&sw));
     assert_ne!(k.key(&p, &a, true), k.key(&p, &b, true));
 }
+
+/// A bot that circles the grid's border clockwise for ever and never builds anything.
+struct Circler;
+
+impl Controller for Circler {
+    type Memory = ();
+    fn name(&self) -> &'static str {
+        "circler"
+    }
+    fn init(&self, _: &Arena, _: BotId, _: CellId, _: u64) {}
+    fn decide(&self, v: &View<'_>, _: &mut ()) -> Decision {
+        let p = v.arena.pos(v.at);
+        let (w, h) = (v.arena.width(), v.arena.height());
+        let d = if p.y == 0 && p.x + 1 < w {
+            Dir::Right
+        } else if p.x + 1 == w && p.y + 1 < h {
+            Dir::Down
+        } else if p.y + 1 == h && p.x > 0 {
+            Dir::Left
+        } else {
+            Dir::Up
+        };
+        Decision::new(Action::Move(d))
+    }
+}
+
+#[test]
+fn a_cycle_without_progress_is_a_possible_livelock_with_a_trace() {
+    let map = "....\n.#F.\n....\n....\n";
+    // Within 30 ticks the engine's livelock bound (200) is not reached: the proof holds,
+    // is vacuous (nothing is ever built), and the 12-cell circuit is a possible livelock.
+    let s = scenario(
+        "circuit",
+        map,
+        "bots = 1\nstarts = [[0, 0]]\nmax_ticks = 30\nlivelock_ticks = 200\ndeadlock_ticks = 200",
+    );
+    let r = verify(&Circler, &s, &cfg(P, 0));
+    assert_eq!(r.verdict, Verdict::Holds, "{}", r.text());
+    assert!(r.vacuous());
+    assert_eq!(r.livelocks.len(), 1, "{}", r.text());
+    assert_eq!(r.livelocks[0].states, 12);
+    let t = r.livelock_trace.expect("the livelock as a trace");
+    assert_eq!(t.outcome.name(), "timeout");
+    assert!(replay(&Circler, &t, |_| {}).divergence.is_none());
+    // With the bound within reach, the same cycle is the engine's livelock: a failure.
+    let s = scenario(
+        "circuit",
+        map,
+        "bots = 1\nstarts = [[0, 0]]\nmax_ticks = 100\nlivelock_ticks = 40\ndeadlock_ticks = 200",
+    );
+    let r = verify(&Circler, &s, &cfg(P, 0));
+    assert_eq!(r.failure.as_deref(), Some("livelock"));
+    assert_eq!(r.failure_depth, Some(40));
+}

@@ -76,6 +76,8 @@ pub struct Search {
     pub cores: u32,
     /// A representative state index for each core.
     pub core_rep: Vec<u32>,
+    /// Core digest to core index.
+    pub core_of: HashMap<u64, u32>,
     pub keys: Option<Vec<u128>>,
     /// With `collect_keys` in an unreduced search: the reached states' keys under bot
     /// symmetry, sorted (what a symmetry-reduced search must reach exactly).
@@ -157,6 +159,7 @@ pub fn search<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params) -> Sea
             core_edges: Vec::new(),
             cores: 0,
             core_rep: Vec::new(),
+            core_of: HashMap::new(),
             keys: None,
             sym_keys: None,
             stored_bytes: 0,
@@ -182,6 +185,7 @@ pub fn search<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params) -> Sea
     }
     let mut s = book.s;
     s.cores = book.core_ids.len() as u32;
+    s.core_of = book.core_ids.iter().map(|(&k, &v)| (k, v)).collect();
     s.stored_bytes = (book.visited.capacity() * (16 + 4 + 1)
         + book.core_ids.capacity() * (8 + 4 + 1)
         + s.recs.capacity() * std::mem::size_of::<Rec>()

@@ -55,6 +55,10 @@ pub struct VerifyArgs {
     /// Write the counterexample trace here (one FILE only); otherwise into --corpus.
     #[arg(long)]
     pub trace_out: Option<PathBuf>,
+    /// Write the first possible livelock (the way into the cycle, then the cycle repeated
+    /// until the run ends) as a trace here (one FILE only).
+    #[arg(long)]
+    pub livelock_trace: Option<PathBuf>,
     /// Where counterexample traces are saved without --trace-out.
     #[arg(long, default_value = "corpus")]
     pub corpus: PathBuf,
@@ -78,7 +82,7 @@ pub fn cmd_verify(args: &VerifyArgs) -> Result<i32, String> {
     if args.max_states == 0 {
         return Err("--max-states: must be at least 1".into());
     }
-    if args.trace_out.is_some() && args.files.len() > 1 {
+    if (args.trace_out.is_some() || args.livelock_trace.is_some()) && args.files.len() > 1 {
         return Err("--trace-out: names one file, so give one scenario (or use --corpus)".into());
     }
     let mut scenarios = Vec::new();
@@ -115,6 +119,10 @@ pub fn cmd_verify(args: &VerifyArgs) -> Result<i32, String> {
             }
             .map_err(|e| format!("{file}: cannot write the counterexample trace: {e}"))?;
             saved = Some(path.display().to_string());
+        }
+        if let (Some(p), Some(t)) = (&args.livelock_trace, &report.livelock_trace) {
+            write_atomic(p, &t.encode())
+                .map_err(|e| format!("{file}: cannot write the livelock trace: {e}"))?;
         }
         code = code.max(report.exit_code());
         if args.json {

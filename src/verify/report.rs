@@ -55,6 +55,9 @@ pub struct Report {
     /// `stuck` (a reachable state in which no decision changes anything).
     pub failure: Option<String>,
     pub trace: Option<Trace>,
+    /// The first possible livelock as a trace: the shortest way into the cycle, then the
+    /// cycle repeated until the engine's own bounds end the run.
+    pub livelock_trace: Option<Trace>,
     /// Ticks to the failure (the trace may go on: a stuck state is followed until the
     /// engine's own bounds end the run).
     pub failure_depth: Option<u32>,
@@ -128,6 +131,7 @@ impl Report {
             "targets_covered": self.coverage.iter().filter(|c| c.1).count(),
             "targets": self.coverage.len(),
             "coverage": cov,
+            "livelock_trace_ticks": self.livelock_trace.as_ref().map(|t| t.ticks.len()),
             "possible_livelocks": self.livelocks.iter().map(|l| json!({"states": l.states, "prefix_ticks": l.prefix})).collect::<Vec<_>>(),
             "seconds": self.seconds,
             "states_per_second": self.states_per_second(),
@@ -228,6 +232,9 @@ fn rebuild<C: Controller>(
     let mut ticks = Ticks::default();
     let mut faults = Vec::new();
     for &d in decisions {
+        if node.state.outcome.is_some() {
+            break;
+        }
         let t = node.state.tick;
         let mut succs = successors(ctrl, &node, &p.space);
         let s = succs.swap_remove(d as usize);
@@ -319,8 +326,17 @@ pub(super) fn build<C: Controller>(
     } else {
         Vec::new()
     };
+    let livelock_trace = if verdict == Verdict::Holds {
+        core_cycles(&s)
+            .first()
+            .and_then(|c| livelock_decisions(ctrl, scenario, cfg, p, &s, c))
+            .map(|d| rebuild(ctrl, scenario, cfg, p, &d))
+    } else {
+        None
+    };
     let states = s.recs.len() as u64;
     Report {
+        livelock_trace,
         scenario: scenario.name.clone(),
         controller: ctrl.spec(),
         config: cfg.clone(),
@@ -345,4 +361,62 @@ pub(super) fn build<C: Controller>(
         sym_keys: s.sym_keys,
         notes,
     }
+}
+
+/// The decisions of a way into the cycle `cores` (a component of the core graph) and
+/// round it once, repeated to cover the tick bound: the prefix is the search's path to the
+/// component's first core; the loop is found by a breadth-first search from that state
+/// through states whose cores lie in the component, back to its core.
+fn livelock_decisions<C: Controller>(
+    ctrl: &C,
+    scenario: &Scenario,
+    cfg: &Config,
+    p: &Params,
+    s: &Search,
+    cores: &[u32],
+) -> Option<Vec<u32>> {
+    use super::model::Keyer;
+    use std::collections::{HashSet, VecDeque};
+    let in_cycle: HashSet<u32> = cores.iter().copied().collect();
+    let start = s.core_rep[cores[0] as usize];
+    let prefix = path(&s.recs, start);
+    let mut node = Node {
+        state: State::new(ctrl, scenario, cfg.seed),
+        faults_left: cfg.faults,
+    };
+    for &d in &prefix {
+        node = successors(ctrl, &node, &p.space)
+            .swap_remove(d as usize)
+            .node;
+    }
+    let mut keyer = Keyer::default();
+    let home = keyer.key(ctrl, &node, p.symmetric).core;
+    let mut seen = HashSet::new();
+    let mut queue = VecDeque::from([(node, Vec::<u32>::new())]);
+    let mut lap = None;
+    'search: while let Some((n, ds)) = queue.pop_front() {
+        for (i, sc) in successors(ctrl, &n, &p.space).into_iter().enumerate() {
+            if sc.node.state.outcome.is_some() {
+                continue;
+            }
+            let k = keyer.key(ctrl, &sc.node, p.symmetric);
+            let mut d2 = ds.clone();
+            d2.push(i as u32);
+            if k.core == home {
+                lap = Some(d2);
+                break 'search;
+            }
+            let inside = s.core_of.get(&k.core).is_some_and(|c| in_cycle.contains(c));
+            if inside && seen.insert(k.full) && seen.len() < 1_000_000 {
+                queue.push_back((sc.node, d2));
+            }
+        }
+    }
+    let lap = lap?;
+    let mut out = prefix;
+    let bound = scenario.max_ticks as usize;
+    while out.len() < bound {
+        out.extend_from_slice(&lap);
+    }
+    Some(out)
 }
