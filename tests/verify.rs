@@ -399,7 +399,12 @@ fn cli_verify_json_and_trace() {
     let r = &j["results"][0];
     assert_eq!(r["verdict"], "counterexample");
     assert_eq!(r["failure"], "violation:no-enclosure");
-    assert_eq!(r["states"], 1454);
+    let pinned = PINNED
+        .iter()
+        .find(|p| p.0 == "ring3" && p.1 == "paper" && p.3 == 0 && p.4 == "none")
+        .unwrap()
+        .5;
+    assert_eq!(r["states"], pinned);
     let rep = bin().arg("replay").arg(&out_trace).output().unwrap();
     assert_eq!(rep.status.code(), Some(0), "the trace replays identically");
     let said = String::from_utf8_lossy(&rep.stdout);
