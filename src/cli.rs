@@ -15,7 +15,7 @@ use serde_json::json;
 use std::io::Write;
 use std::path::PathBuf;
 
-mod view;
+pub(crate) mod view;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -53,6 +53,9 @@ pub enum Command {
     Render(view::RenderArgs),
     /// Write a self-contained HTML replay viewer of a trace.
     View(view::ViewArgs),
+    /// Explore every schedule (and fault placement) of a small world: prove the invariants
+    /// up to a tick bound, or give the shortest counterexample as a trace.
+    Verify(Box<crate::verify::cli::VerifyArgs>),
 }
 
 #[derive(Args, Debug)]
@@ -369,7 +372,7 @@ macro_rules! with_controller {
 
 /// The controller a run uses: the command line's, else the scenario's, else `paper`;
 /// checked, so a misspelt spec is refused before any work starts.
-fn controller_spec(
+pub(crate) fn controller_spec(
     flag: Option<&str>,
     scenarios: &[(String, &Scenario)],
 ) -> Result<String, String> {
@@ -416,6 +419,7 @@ pub fn main() -> i32 {
         Command::Bench(args) => cmd_bench(&args),
         Command::Render(args) => view::cmd_render(&args),
         Command::View(args) => view::cmd_view(&args),
+        Command::Verify(args) => crate::verify::cli::cmd_verify(&args),
     };
     match result {
         Ok(code) => code,

@@ -18,6 +18,7 @@ pub mod render;
 pub mod scenario;
 pub mod schedule;
 pub mod trace;
+pub mod verify;
 pub mod view;
 pub mod world;
 
