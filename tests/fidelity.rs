@@ -120,9 +120,13 @@ fn a_stuck_bot_leaves_the_work_and_finishes_and_the_run_is_incomplete() {
     let at = s.arena.pos(b.at);
     assert!(at.x < 6, "finished at {at}, inside the corridor");
     assert!(!s.arena.is_loading(b.at), "finished on a loading cell {at}");
-    // Before line 4, the same run ended in the engine's no-progress deadlock; now the bot
-    // decides it is stuck well before that bound.
-    assert!(sim.state.tick < s.bounds.deadlock_ticks + 60);
+    // Without line 4 this run ends in the engine's no-progress deadlock; the bot decides it
+    // is stuck, leaves and finishes before that bound is reached.
+    assert!(
+        sim.state.tick < s.bounds.deadlock_ticks,
+        "{} ticks",
+        sim.state.tick
+    );
 }
 
 #[test]

@@ -92,6 +92,17 @@ impl Options {
         }
     }
 
+    /// How many options differ from `base` (the spec names the nearer base).
+    fn differences(&self, base: Options) -> usize {
+        let flags = self
+            .flags()
+            .iter()
+            .zip(base.flags())
+            .filter(|(a, b)| **a != *b)
+            .count();
+        flags + usize::from(self.stuck != base.stuck)
+    }
+
     /// The flags in [`Options::NAMES`] order.
     pub fn flags(&self) -> [bool; 4] {
         [self.patience, self.give_way, self.step_aside, self.cautious]
@@ -354,7 +365,8 @@ impl Controller for Paper {
     type Memory = PaperMemory;
 
     fn name(&self) -> &'static str {
-        if self.spec().starts_with("paper-literal") {
+        if self.options.differences(Options::LITERAL) < self.options.differences(Options::PRACTICAL)
+        {
             "paper-literal"
         } else {
             "paper"
@@ -376,12 +388,12 @@ impl Controller for Paper {
             }
             d
         };
-        let (p, l) = (diff(Options::PRACTICAL), diff(Options::LITERAL));
-        let (base, d) = if l.len() < p.len() {
-            ("paper-literal", l)
+        let base = self.name();
+        let d = diff(if base == "paper" {
+            Options::PRACTICAL
         } else {
-            ("paper", p)
-        };
+            Options::LITERAL
+        });
         if d.is_empty() {
             base.to_string()
         } else {
@@ -582,18 +594,14 @@ fn leave(view: &View<'_>, mem: &mut PaperMemory, dec: &mut Decision) -> Option<A
             .last()
             .is_some_and(|&n| arena.adjacent(at, n) && view.passable(n) && !view.sees_bot_at(n));
     if !usable {
-        match nav::path_to(arena, view.known_blocks, at, clear, |c| view.sees_bot_at(c)) {
-            Some(p) if !p.is_empty() => {
-                mem.path = p;
-                mem.path_goal = Goal::Leave;
+        if plan_round_bots(view, mem, Goal::Leave, clear) {
+            mem.path_goal = Goal::Leave;
+        } else {
+            if mem.path_goal == Goal::Leave {
+                mem.path.clear();
+                mem.path_goal = Goal::None;
             }
-            _ => {
-                if mem.path_goal == Goal::Leave {
-                    mem.path.clear();
-                    mem.path_goal = Goal::None;
-                }
-                return None;
-            }
+            return None;
         }
     }
     mem.path
@@ -803,17 +811,53 @@ fn step_aside(view: &View<'_>, mem: &mut PaperMemory) -> Option<Action> {
     if out_of_the_way(arena, at) {
         return None;
     }
-    let p = nav::path_to(
-        arena,
+    if !plan_round_bots(view, mem, Goal::Aside, |c| out_of_the_way(arena, c)) {
+        return None;
+    }
+    mem.path_goal = Goal::Aside;
+    let next = *mem.path.last().expect("a planned path has a step");
+    arena.dir_to(at, next).map(Action::Move)
+}
+
+/// Plans a shortest path round the bots in view to a cell satisfying `reached` (rule 1's
+/// "treating that bot as an obstacle"; also the ways aside and out), into `mem.path`.
+/// Returns whether there is one with at least one step; without one, `mem.path` is left as
+/// it was. A search that failed is not repeated while the bot's cell, its map, the goal
+/// and the bots it sees are the same: in a jam a bot asks every activation, and the
+/// answer, a search of everything reachable, cannot have changed.
+fn plan_round_bots(
+    view: &View<'_>,
+    mem: &mut PaperMemory,
+    goal: Goal,
+    reached: impl Fn(CellId) -> bool,
+) -> bool {
+    let (at, known_count, key) = (view.at, view.known_count, goal_key(goal));
+    let again = mem.scratch.failed.as_ref().is_some_and(|(c, k, g, bots)| {
+        *c == at && *k == known_count && *g == key && bots.as_slice() == view.bots_seen
+    });
+    if again {
+        return false;
+    }
+    let mut tmp = std::mem::take(&mut mem.scratch.tmp);
+    let found = nav::path_into(
+        view.arena,
         view.known_blocks,
         at,
-        |c| out_of_the_way(arena, c),
+        reached,
         |c| view.sees_bot_at(c),
-    )?;
-    let next = *p.last()?;
-    mem.path = p;
-    mem.path_goal = Goal::Aside;
-    arena.dir_to(at, next).map(Action::Move)
+        &mut mem.scratch,
+        &mut tmp,
+    ) && !tmp.is_empty();
+    if found {
+        std::mem::swap(&mut mem.path, &mut tmp);
+    } else {
+        let mut bots = mem.scratch.failed.take().map(|f| f.3).unwrap_or_default();
+        bots.clear();
+        bots.extend_from_slice(view.bots_seen);
+        mem.scratch.failed = Some((at, known_count, key, bots));
+    }
+    mem.scratch.tmp = tmp;
+    found
 }
 
 /// One step towards `goal`, planning when needed (rule 1 for bots in the way).
@@ -863,33 +907,10 @@ fn navigate(
         // is not repeated while the bot, its map, its goal and the bots it sees are the same.
         dec.replans += 1;
         dec.tally.bump(tally::RULE1_REROUTES);
-        let key = goal_key(goal);
-        let known_count = view.known_count;
-        let again = mem.scratch.failed.as_ref().is_some_and(|(c, k, g, bots)| {
-            *c == at && *k == known_count && *g == key && bots.as_slice() == view.bots_seen
-        });
-        let mut tmp = std::mem::take(&mut mem.scratch.tmp);
-        let found = !again
-            && nav::path_into(
-                arena,
-                known,
-                at,
-                reached,
-                |c| view.sees_bot_at(c),
-                &mut mem.scratch,
-                &mut tmp,
-            )
-            && !tmp.is_empty();
+        let found = plan_round_bots(view, mem, goal, reached);
         if found {
-            std::mem::swap(&mut mem.path, &mut tmp);
-            next = *mem.path.last().expect("non-empty path");
-        } else if !again {
-            let mut bots = mem.scratch.failed.take().map(|f| f.3).unwrap_or_default();
-            bots.clear();
-            bots.extend_from_slice(view.bots_seen);
-            mem.scratch.failed = Some((at, known_count, key, bots));
+            next = *mem.path.last().expect("a planned path has a step");
         }
-        mem.scratch.tmp = tmp;
         if !found {
             {
                 // No way round. With `step-aside`, a loaded bot standing in the shape steps
