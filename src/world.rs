@@ -227,11 +227,25 @@ impl Arena {
         }
     }
 
-    /// The direction from `a` to an N4-adjacent `b`.
+    /// The direction from `a` to an N4-adjacent `b` (`None` when they are not adjacent).
+    /// Computed from the index difference: planners call this for every cell they visit.
+    #[inline]
     pub fn dir_to(&self, a: CellId, b: CellId) -> Option<Dir> {
-        Dir::ALL.into_iter().find(|&d| self.step(a, d) == Some(b))
+        let w = self.width;
+        if b.checked_add(w) == Some(a) {
+            Some(Dir::Up)
+        } else if a.checked_add(w) == Some(b) {
+            Some(Dir::Down)
+        } else if a.checked_add(1) == Some(b) && b % w != 0 {
+            Some(Dir::Right)
+        } else if b.checked_add(1) == Some(a) && a % w != 0 {
+            Some(Dir::Left)
+        } else {
+            None
+        }
     }
 
+    #[inline]
     pub fn adjacent(&self, a: CellId, b: CellId) -> bool {
         self.dir_to(a, b).is_some()
     }
@@ -436,6 +450,21 @@ mod tests {
         assert_eq!(a.n4(0).collect::<Vec<_>>(), vec![1, 3]);
         assert_eq!(a.n4(4).collect::<Vec<_>>(), vec![1, 5, 3]);
         assert_eq!(a.window(0, 1).collect::<Vec<_>>(), vec![0, 1, 3, 4]);
+    }
+
+    /// `dir_to` is computed from index arithmetic; it must agree with `step` on every pair,
+    /// including the wrap from one row's end to the next row's start.
+    #[test]
+    fn dir_to_agrees_with_step_on_every_pair() {
+        for (w, h) in [(1, 1), (1, 4), (4, 1), (3, 2), (5, 4)] {
+            let a = Arena::new(w, h, vec![Terrain::Free; (w * h) as usize]);
+            for c in 0..a.len() {
+                for b in 0..a.len() {
+                    let by_step = Dir::ALL.into_iter().find(|&d| a.step(c, d) == Some(b));
+                    assert_eq!(a.dir_to(c, b), by_step, "{c} -> {b} on {w}x{h}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -24,12 +24,119 @@ pub struct Scratch {
     g: Vec<u32>,
     parent: Vec<CellId>,
     target: Vec<u32>,
+    closed: Vec<u32>,
     queue: VecDeque<CellId>,
+    /// The open list of the goal-directed search: three stacks for the lowest estimate and
+    /// the two above it (see [`search`]).
+    buckets: [Vec<(CellId, u32)>; 3],
     /// A second path buffer, for searches whose result is kept only if they succeed.
     pub tmp: Vec<CellId>,
     /// A rule-1 search that found no way round: (cell, map size, goal key, seen bots), so
     /// that the same failed search is not repeated while nothing it read has changed.
     pub failed: Option<(CellId, u32, u64, Vec<CellId>)>,
+    /// The same for a plan that ignores bots: (cell, map size, goal key). A bot whose drop
+    /// cell turned out walled in on its map waits for its patience to run out, asking every
+    /// activation; each failed search covers everything it can reach.
+    pub failed_plan: Option<(CellId, u32, u64)>,
+    /// Placement's candidates, kept as blocks become known (see [`Frontier`]).
+    pub frontier: Frontier,
+    /// Placement's candidates by score level, reused.
+    pub levels: [Vec<CellId>; 8],
+}
+
+/// Placement's step 3 kept incrementally: the empty target cells on the map with a known
+/// block neighbour, updated from the sensing window as blocks become known, instead of a
+/// scan of every target cell per placement (which grows with the shape, not with the
+/// bot's surroundings).
+///
+/// A cache, never a decision: it is rebuilt from the map whenever it cannot account for
+/// every known block (a fresh or cloned memory, blocks learnt outside the window), so the
+/// candidates are always exactly those of [`crate::controller::placement::candidates`].
+///
+/// It also remembers candidates proven out of reach. That is permanent: blocks never go
+/// away, so the bot's map only closes, and the bot only ever moves through cells open on
+/// its map, so it never leaves the piece of the map it was in when the proof was made.
+#[derive(Default)]
+pub struct Frontier {
+    /// Known blocks accounted for, and how many.
+    blocks: FixedBitSet,
+    count: u32,
+    /// The candidates, unordered, without repeats; some may since have become known blocks.
+    cells: Vec<CellId>,
+    member: FixedBitSet,
+    /// Candidates a search proved unreachable.
+    dead: FixedBitSet,
+}
+
+impl Frontier {
+    /// Brings the candidates up to date with the map, given that the bot at `at` has just
+    /// sensed the window of radius `r` round it.
+    pub fn sync(
+        &mut self,
+        arena: &Arena,
+        known: &FixedBitSet,
+        known_count: u32,
+        at: CellId,
+        r: u32,
+    ) {
+        let n = arena.len() as usize;
+        if self.blocks.len() == n && self.count == known_count {
+            return;
+        }
+        if self.blocks.len() == n {
+            let mut found = 0;
+            for c in arena.window(at, r) {
+                if known.contains(c as usize) && !self.blocks.put(c as usize) {
+                    found += 1;
+                    for t in arena.n4(c) {
+                        if arena.is_target(t)
+                            && !known.contains(t as usize)
+                            && !self.member.put(t as usize)
+                        {
+                            self.cells.push(t);
+                        }
+                    }
+                }
+            }
+            self.count += found;
+        }
+        if self.blocks.len() != n || self.count != known_count {
+            self.rebuild(arena, known, known_count);
+        }
+        self.cells.retain(|&c| !known.contains(c as usize));
+    }
+
+    fn rebuild(&mut self, arena: &Arena, known: &FixedBitSet, known_count: u32) {
+        let n = arena.len() as usize;
+        self.blocks.clone_from(known);
+        self.count = known_count;
+        self.member = FixedBitSet::with_capacity(n);
+        if self.dead.len() != n {
+            self.dead = FixedBitSet::with_capacity(n);
+        }
+        self.cells.clear();
+        for &c in arena.targets() {
+            if !known.contains(c as usize) && arena.n4(c).any(|t| known.contains(t as usize)) {
+                self.member.insert(c as usize);
+                self.cells.push(c);
+            }
+        }
+    }
+
+    /// The candidates not proven unreachable, unordered.
+    pub fn cells(&self) -> impl Iterator<Item = CellId> + '_ {
+        self.cells
+            .iter()
+            .copied()
+            .filter(|&c| !self.dead.contains(c as usize))
+    }
+
+    /// Records that `cells` cannot be reached from where the bot stands.
+    pub fn bury(&mut self, cells: &[CellId]) {
+        for &c in cells {
+            self.dead.insert(c as usize);
+        }
+    }
 }
 
 impl Clone for Scratch {
@@ -60,27 +167,181 @@ impl Scratch {
             self.g = vec![0; n];
             self.parent = vec![0; n];
             self.target = vec![0; n];
+            self.closed = vec![0; n];
             self.stamp = 0;
         }
         self.stamp = self.stamp.wrapping_add(1);
         if self.stamp == 0 {
             self.seen.fill(0);
             self.target.fill(0);
+            self.closed.fill(0);
             self.stamp = 1;
         }
         self.queue.clear();
+        for b in &mut self.buckets {
+            b.clear();
+        }
     }
 }
 
-/// [`path_to`] on reused buffers: the same path (breadth-first, neighbours in
-/// [`Dir::ALL`](crate::world::Dir::ALL) order), written into `out` **last step first**,
-/// with no allocation once the buffers have grown. Returns whether a goal was reached
-/// (`from` itself counts, with an empty path).
+/// A lower bound on the path length from a cell to a goal, used to direct [`search`]. Every
+/// bound here changes by at most 1 between N4 neighbours (it is *consistent*), which is
+/// what makes the first goal the search settles a nearest one.
+#[derive(Clone, Copy, Debug)]
+pub enum Bound<'a> {
+    /// No information: the search is breadth-first.
+    Zero,
+    /// Manhattan distance to the nearest of these factories, less one (a loading cell is
+    /// an N4 neighbour of a factory, so at least that far away).
+    Factories(&'a [CellId]),
+    /// Manhattan distance to a cell next to this one: to the cell, less one.
+    Beside(CellId),
+    /// Manhattan distance to this box (`x0, y0, x1, y1`, inclusive), 0 inside it.
+    Box(u32, u32, u32, u32),
+}
+
+/// More factories than this and [`Bound::Factories`] costs more to evaluate than it saves.
+pub const MAX_FACTORY_BOUND: usize = 8;
+
+impl Bound<'_> {
+    /// The bound towards the loading cells: from the factories, unless there are many.
+    pub fn loading(arena: &Arena) -> Bound<'_> {
+        if arena.factories().len() <= MAX_FACTORY_BOUND {
+            Bound::Factories(arena.factories())
+        } else {
+            Bound::Zero
+        }
+    }
+
+    /// The box around `cells` (`Zero` for none).
+    pub fn around(arena: &Arena, cells: &[CellId]) -> Bound<'static> {
+        let mut it = cells.iter().map(|&c| arena.pos(c));
+        let Some(p) = it.next() else {
+            return Bound::Zero;
+        };
+        let (mut x0, mut y0, mut x1, mut y1) = (p.x, p.y, p.x, p.y);
+        for p in it {
+            x0 = x0.min(p.x);
+            x1 = x1.max(p.x);
+            y0 = y0.min(p.y);
+            y1 = y1.max(p.y);
+        }
+        Bound::Box(x0, y0, x1, y1)
+    }
+
+    #[inline]
+    fn at(&self, arena: &Arena, c: CellId) -> u32 {
+        let w = arena.width();
+        let (x, y) = (c % w, c / w);
+        match *self {
+            Bound::Zero => 0,
+            Bound::Factories(fs) => fs
+                .iter()
+                .map(|&f| (f % w).abs_diff(x) + (f / w).abs_diff(y))
+                .min()
+                .map_or(0, |m| m.saturating_sub(1)),
+            Bound::Beside(d) => ((d % w).abs_diff(x) + (d / w).abs_diff(y)).saturating_sub(1),
+            Bound::Box(x0, y0, x1, y1) => {
+                x0.saturating_sub(x)
+                    + x.saturating_sub(x1)
+                    + y0.saturating_sub(y)
+                    + y.saturating_sub(y1)
+            }
+        }
+    }
+}
+
+/// Goal-directed shortest-path search (A* with a consistent [`Bound`]) from `from` through
+/// cells open on the map and not `blocked`, settling cells in order of `g + bound`.
+///
+/// With unit steps and a bound that changes by at most 1 per step, a successor's estimate
+/// is the current lowest estimate or one of the two above it, so the open list is three
+/// stacks rather than a heap. Within an estimate the last cell pushed is settled first:
+/// that follows one path deep instead of widening a front of equal estimates, so on open
+/// ground the search visits about as many cells as the path has. Everything is in a fixed
+/// order (neighbours in [`Dir::ALL`](crate::world::Dir::ALL) order, stacks), so the same
+/// inputs give the same path.
+///
+/// Returns the nearest goal (its path length in `s.g`, its path through `s.parent`). With
+/// `all_ties`, every goal at that nearest length is settled and the one with the smallest
+/// index is returned.
+#[allow(clippy::too_many_arguments)]
+fn search(
+    arena: &Arena,
+    known: &FixedBitSet,
+    from: CellId,
+    goal: impl Fn(&Scratch, CellId) -> bool,
+    bound: Bound<'_>,
+    blocked: impl Fn(CellId) -> bool,
+    all_ties: bool,
+    s: &mut Scratch,
+) -> Option<CellId> {
+    s.begin(arena.len() as usize);
+    let stamp = s.stamp;
+    s.seen[from as usize] = stamp;
+    s.g[from as usize] = 0;
+    let f0 = bound.at(arena, from);
+    s.buckets[(f0 % 3) as usize].push((from, 0));
+    let (mut f, mut open_count) = (f0, 1usize);
+    let mut best: Option<(u32, CellId)> = None;
+    while open_count > 0 {
+        let Some((c, gc)) = s.buckets[(f % 3) as usize].pop() else {
+            f += 1;
+            continue;
+        };
+        open_count -= 1;
+        if best.is_some_and(|(bd, _)| f > bd) {
+            break;
+        }
+        let ci = c as usize;
+        if s.closed[ci] == stamp {
+            continue;
+        }
+        s.closed[ci] = stamp;
+        if goal(s, c) {
+            if !all_ties {
+                return Some(c);
+            }
+            if best.is_none_or(|(_, b)| c < b) {
+                best = Some((gc, c));
+            }
+            continue;
+        }
+        let ng = gc + 1;
+        for n in arena.n4(c) {
+            let ni = n as usize;
+            if s.closed[ni] == stamp
+                || (s.seen[ni] == stamp && s.g[ni] <= ng)
+                || !open(arena, known, n)
+                || blocked(n)
+            {
+                continue;
+            }
+            s.seen[ni] = stamp;
+            s.g[ni] = ng;
+            s.parent[ni] = c;
+            let fe = ng + bound.at(arena, n);
+            s.buckets[(fe % 3) as usize].push((n, ng));
+            open_count += 1;
+        }
+    }
+    best.map(|(_, c)| c)
+}
+
+/// A shortest path from `from` to the first cell satisfying `goal`, through cells open on
+/// the map and not `blocked`, written into `out` **last step first** (the next step is
+/// `out.last()`, following it is a `pop`), with no allocation once the buffers have grown.
+/// `bound` must be a lower bound on the distance to the goals that changes by at most 1 per
+/// step ([`Bound`]); it directs the search and decides which of several shortest paths is
+/// found, never its length. Returns whether a goal was reached (`from` itself counts, with
+/// an empty path).
+#[allow(clippy::too_many_arguments)]
 pub fn path_into(
     arena: &Arena,
     known: &FixedBitSet,
     from: CellId,
     goal: impl Fn(CellId) -> bool,
+    bound: Bound<'_>,
     blocked: impl Fn(CellId) -> bool,
     s: &mut Scratch,
     out: &mut Vec<CellId>,
@@ -89,38 +350,21 @@ pub fn path_into(
     if goal(from) {
         return true;
     }
-    s.begin(arena.len() as usize);
-    let stamp = s.stamp;
-    s.seen[from as usize] = stamp;
-    s.queue.push_back(from);
-    while let Some(c) = s.queue.pop_front() {
-        for n in arena.n4(c) {
-            let ni = n as usize;
-            if s.seen[ni] == stamp || !open(arena, known, n) || blocked(n) {
-                continue;
-            }
-            s.seen[ni] = stamp;
-            s.parent[ni] = c;
-            if goal(n) {
-                out.push(n);
-                let mut p = c;
-                while p != from {
-                    out.push(p);
-                    p = s.parent[p as usize];
-                }
-                s.queue.clear();
-                return true;
-            }
-            s.queue.push_back(n);
-        }
+    let Some(end) = search(arena, known, from, |_, c| goal(c), bound, blocked, false, s) else {
+        return false;
+    };
+    let mut p = end;
+    while p != from {
+        out.push(p);
+        p = s.parent[p as usize];
     }
-    false
+    true
 }
 
 /// The cell of `targets` nearest `from` by path length on the map, ties by cell index:
-/// exactly `min_by_key(|c| (distances(..)[c], c))` over the reachable targets, but the
-/// search stops at the distance of the nearest target instead of covering the whole map.
-/// `None` when none is reachable.
+/// exactly `min_by_key(|c| (distances(..)[c], c))` over the reachable targets, found by a
+/// search directed at the box round the targets that stops at the nearest distance instead
+/// of covering the whole map. `None` when none is reachable.
 pub fn closest_of(
     arena: &Arena,
     known: &FixedBitSet,
@@ -134,38 +378,30 @@ pub fn closest_of(
     if targets.contains(&from) {
         return Some(from);
     }
-    s.begin(arena.len() as usize);
-    let stamp = s.stamp;
+    // Marked under the stamp the search is about to take.
+    let n = arena.len() as usize;
+    if s.target.len() != n {
+        s.begin(n);
+    }
+    let next = s.stamp.wrapping_add(1);
+    if next == 0 {
+        s.begin(n);
+        return closest_of(arena, known, from, targets, s);
+    }
     for &t in targets {
-        s.target[t as usize] = stamp;
+        s.target[t as usize] = next;
     }
-    s.seen[from as usize] = stamp;
-    s.g[from as usize] = 0;
-    s.queue.push_back(from);
-    let mut best: Option<(u32, CellId)> = None;
-    while let Some(c) = s.queue.pop_front() {
-        let d = s.g[c as usize] + 1;
-        if best.is_some_and(|(bd, _)| d > bd) {
-            break;
-        }
-        for n in arena.n4(c) {
-            let ni = n as usize;
-            if s.seen[ni] == stamp || !open(arena, known, n) {
-                continue;
-            }
-            s.seen[ni] = stamp;
-            s.g[ni] = d;
-            if s.target[ni] == stamp {
-                best = match best {
-                    Some((bd, b)) if b < n => Some((bd, b)),
-                    _ => Some((d, n)),
-                };
-            }
-            s.queue.push_back(n);
-        }
-    }
-    s.queue.clear();
-    best.map(|(_, c)| c)
+    let bound = Bound::around(arena, targets);
+    search(
+        arena,
+        known,
+        from,
+        |s, c| s.target[c as usize] == s.stamp,
+        bound,
+        |_| false,
+        true,
+        s,
+    )
 }
 
 /// Passable on a bot's map: open terrain with no known block.

@@ -660,6 +660,14 @@ fn learn(view: &View<'_>, mem: &mut PaperMemory) {
     if mem.path.last() == Some(&view.at) {
         mem.path.pop();
     }
+    // Every activation, so that new blocks are found in the window just sensed.
+    mem.scratch.frontier.sync(
+        view.arena,
+        view.known_blocks,
+        view.known_count,
+        view.at,
+        view.radius,
+    );
 }
 
 fn deliver(
@@ -783,6 +791,16 @@ fn deliver(
     Action::Wait
 }
 
+/// What directs the search for a goal's path (which of several shortest paths is taken;
+/// never its length).
+fn bound(arena: &Arena, goal: Goal) -> nav::Bound<'_> {
+    match goal {
+        Goal::Loading => nav::Bound::loading(arena),
+        Goal::Beside(d) => nav::Bound::Beside(d),
+        Goal::Aside | Goal::Leave | Goal::None => nav::Bound::Zero,
+    }
+}
+
 /// A goal as a number, for the failed-search cache.
 fn goal_key(goal: Goal) -> u64 {
     match goal {
@@ -844,6 +862,7 @@ fn plan_round_bots(
         view.known_blocks,
         at,
         reached,
+        bound(view.arena, goal),
         |c| view.sees_bot_at(c),
         &mut mem.scratch,
         &mut tmp,
@@ -887,16 +906,24 @@ fn navigate(
             dec.replans += 1;
         }
         mem.path_goal = goal;
-        let found = nav::path_into(
-            arena,
-            known,
-            at,
-            reached,
-            |_| false,
-            &mut mem.scratch,
-            &mut mem.path,
-        );
+        // Not repeated while the bot, its map and its goal are the same: the answer, a
+        // search of everything reachable, cannot have changed.
+        let key = (at, view.known_count, goal_key(goal));
+        let found = mem.scratch.failed_plan != Some(key)
+            && nav::path_into(
+                arena,
+                known,
+                at,
+                reached,
+                bound(arena, goal),
+                |_| false,
+                &mut mem.scratch,
+                &mut mem.path,
+            );
         if !found || mem.path.is_empty() {
+            if !found {
+                mem.scratch.failed_plan = Some(key);
+            }
             mem.path.clear();
             return Action::Wait;
         }

@@ -142,6 +142,9 @@ pub fn next_position(
 /// among all, the highest score level holding a reachable cell, and its closest cell
 /// ([`nav::closest_of`]). Cells whose every open side is closed on the map are left out
 /// without a search (the usual unreachable candidate: four known block neighbours).
+///
+/// The candidates come from the scratch's [`nav::Frontier`], which the caller has brought
+/// up to date ([`nav::Frontier::sync`]) after sensing.
 pub fn next_position_searched(
     arena: &Arena,
     known: &FixedBitSet,
@@ -157,44 +160,61 @@ pub fn next_position_searched(
             }
         }
     } else {
-        let mut all = candidates(arena, known, excluded);
-        all.retain(|&c| c == from || arena.n4(c).any(|n| nav::open(arena, known, n)));
-        let rem: Vec<CellId> = all
-            .iter()
-            .copied()
-            .filter(|c| remembered.contains(c))
-            .collect();
-        if let Some(c) = best_reachable(arena, known, from, &rem, s) {
-            return Some(c);
+        let mut levels = std::mem::take(&mut s.levels);
+        // Scores 1..=4 in slots 0..=3, the remembered ones in 4..=7.
+        for l in &mut levels {
+            l.clear();
         }
-        if let Some(c) = best_reachable(arena, known, from, &all, s) {
-            return Some(c);
+        for c in s.frontier.cells() {
+            if excluded.contains(&c)
+                || !(c == from || arena.n4(c).any(|n| nav::open(arena, known, n)))
+            {
+                continue;
+            }
+            let score = block_neighbours(arena, known, c) as usize;
+            let slot = if remembered.contains(&c) {
+                3 + score
+            } else {
+                score - 1
+            };
+            levels[slot].push(c);
+        }
+        let found = best_reachable(arena, known, from, &mut levels, 4, s).or_else(|| {
+            // Step 4's fallback: all candidates, remembered ones included.
+            for i in 0..4 {
+                let (lo, hi) = levels.split_at_mut(4);
+                lo[i].extend_from_slice(&hi[i]);
+            }
+            best_reachable(arena, known, from, &mut levels, 0, s)
+        });
+        s.levels = levels;
+        if found.is_some() {
+            return found;
         }
     }
     new_piece(arena, known, &nav::distances(arena, known, from), excluded)
 }
 
-/// Steps 5–6 over the reachable cells of `cands`: the highest score holding a reachable
-/// cell, and the closest cell of that score.
+/// Steps 5–6 over the score levels `levels[first..first + 4]` (score 1 first): the
+/// highest score holding a reachable cell, and the closest cell of that score. A level
+/// found unreachable is remembered as such (see [`nav::Frontier`]).
 fn best_reachable(
     arena: &Arena,
     known: &FixedBitSet,
     from: CellId,
-    cands: &[CellId],
+    levels: &mut [Vec<CellId>; 8],
+    first: usize,
     s: &mut nav::Scratch,
 ) -> Option<CellId> {
-    let mut level: Vec<CellId> = Vec::with_capacity(cands.len());
-    for score in (1..=4).rev() {
-        level.clear();
-        level.extend(
-            cands
-                .iter()
-                .copied()
-                .filter(|&c| block_neighbours(arena, known, c) == score),
-        );
-        if let Some(c) = nav::closest_of(arena, known, from, &level, s) {
+    for slot in (first..first + 4).rev() {
+        let level = &levels[slot];
+        if level.is_empty() {
+            continue;
+        }
+        if let Some(c) = nav::closest_of(arena, known, from, level, s) {
             return Some(c);
         }
+        s.frontier.bury(level);
     }
     None
 }
@@ -402,6 +422,10 @@ mod tests {
                 .map(|_| open[rng.below(open.len() as u64) as usize])
                 .collect();
             let reference = next_position(&a, &known, &nav::distances(&a, &known, from), &rem, &ex);
+            // A fresh cache per world: what it proved unreachable holds only for this bot.
+            s = nav::Scratch::default();
+            let count = known.count_ones(..) as u32;
+            s.frontier.sync(&a, &known, count, from, 2);
             let searched = next_position_searched(&a, &known, from, &rem, &ex, &mut s);
             assert_eq!(searched, reference, "placement from {from} on {w}x{h}");
             let bots: Vec<CellId> = (0..rng.below(4))
@@ -410,11 +434,90 @@ mod tests {
             let goal = |c: CellId| a.is_loading(c);
             let blocked = |c: CellId| bots.contains(&c);
             let p = nav::path_to(&a, &known, from, goal, blocked);
-            let found = nav::path_into(&a, &known, from, goal, blocked, &mut s, &mut out);
+            let found = nav::path_into(
+                &a,
+                &known,
+                from,
+                goal,
+                nav::Bound::loading(&a),
+                blocked,
+                &mut s,
+                &mut out,
+            );
             assert_eq!(p.is_some(), found);
-            assert_eq!(p.unwrap_or_default(), out);
+            // The directed search may take another of the shortest paths: same length, and
+            // a real path on the map round the bots, ending at a goal.
+            let p = p.unwrap_or_default();
+            assert_eq!(p.len(), out.len());
+            let mut prev = from;
+            for &c in out.iter().rev() {
+                assert!(a.adjacent(prev, c) && nav::open(&a, &known, c) && !blocked(c));
+                prev = c;
+            }
+            assert!(out.first().is_none_or(|&g| goal(g)));
             checked += 1;
         }
         assert!(checked > 2500);
+    }
+    /// The frontier kept across activations decides as the reference does at every step of
+    /// a walk: the bot moves through open cells of its map, learns blocks in its window
+    /// (and now and then, as a cloned memory would, starts from an empty cache or learns a
+    /// block outside the window), and every placement matches a fresh distance field's.
+    #[test]
+    fn the_kept_frontier_matches_the_reference_along_a_walk() {
+        use crate::schedule::rng::SplitMix64;
+        let mut rng = SplitMix64(777);
+        let mut compared = 0;
+        for _ in 0..60 {
+            let (w, h) = (6 + rng.below(14) as u32, 6 + rng.below(12) as u32);
+            let mut t = Vec::new();
+            for _ in 0..w * h {
+                t.push(match rng.below(12) {
+                    0 => Terrain::Obstacle,
+                    1..=7 => Terrain::Target,
+                    _ => Terrain::Free,
+                });
+            }
+            t[0] = Terrain::Factory;
+            let a = Arena::new(w, h, t);
+            let mut known = FixedBitSet::with_capacity(a.len() as usize);
+            let mut at = match (0..a.len()).find(|&c| a.is_loading(c)) {
+                Some(c) => c,
+                None => continue,
+            };
+            let mut s = nav::Scratch::default();
+            let mut count = 0u32;
+            let r = 1 + rng.below(2) as u32;
+            for _ in 0..150 {
+                // Blocks appear round the bot (never under it), sometimes far away.
+                for c in a.window(at, r).collect::<Vec<_>>() {
+                    if c != at && a.is_target(c) && rng.below(4) == 0 && !known.put(c as usize) {
+                        count += 1;
+                    }
+                }
+                if rng.below(20) == 0 {
+                    let c = a.targets()[rng.below(a.targets().len() as u64) as usize];
+                    if c != at && !known.put(c as usize) {
+                        count += 1;
+                    }
+                }
+                if rng.below(30) == 0 {
+                    s = nav::Scratch::default();
+                }
+                s.frontier.sync(&a, &known, count, at, r);
+                let rem = remember_after_drop(&a, &known, at);
+                let reference =
+                    next_position(&a, &known, &nav::distances(&a, &known, at), &rem, &[]);
+                let searched = next_position_searched(&a, &known, at, &rem, &[], &mut s);
+                assert_eq!(searched, reference, "placement from {at} on {w}x{h}");
+                compared += 1;
+                let steps: Vec<CellId> = a.n4(at).filter(|&n| nav::open(&a, &known, n)).collect();
+                if steps.is_empty() {
+                    break;
+                }
+                at = steps[rng.below(steps.len() as u64) as usize];
+            }
+        }
+        assert!(compared > 3000, "{compared}");
     }
 }
