@@ -386,7 +386,6 @@ mod tests {
     fn searched_placement_and_paths_match_the_reference() {
         use crate::schedule::rng::SplitMix64;
         let mut rng = SplitMix64(12345);
-        let mut s = nav::Scratch::default();
         let mut out = Vec::new();
         let mut checked = 0;
         for _ in 0..3000 {
@@ -423,7 +422,7 @@ mod tests {
                 .collect();
             let reference = next_position(&a, &known, &nav::distances(&a, &known, from), &rem, &ex);
             // A fresh cache per world: what it proved unreachable holds only for this bot.
-            s = nav::Scratch::default();
+            let mut s = nav::Scratch::default();
             let count = known.count_ones(..) as u32;
             s.frontier.sync(&a, &known, count, from, 2);
             let searched = next_position_searched(&a, &known, from, &rem, &ex, &mut s);
