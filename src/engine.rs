@@ -68,12 +68,39 @@ pub struct Bot<M> {
     /// physics; the controller only reads it.
     pub known: FixedBitSet,
     pub known_count: u32,
+    /// The map's digest for the trace fingerprint: the wrapping sum of [`map_term`] over
+    /// the known cells. Maps only grow, so it is kept as they grow, and a fingerprint costs
+    /// the same on any grid instead of hashing every map that changed.
+    pub known_digest: u64,
     pub feedback: Feedback,
     /// The cell this bot said it waited for in its last activation (its declared intent,
     /// not its plan): the wait-for graph's edge goes to whoever stands there.
     pub waiting_for: Option<CellId>,
     pub stats: BotStats,
     pub mem: M,
+}
+
+/// One cell's term of [`Bot::known_digest`]: SplitMix64's finaliser of the cell index, so
+/// that sums over different sets of cells differ except by a 2^-64 chance. Part of the
+/// trace fingerprint: changing it changes every recorded fingerprint.
+pub fn map_term(c: CellId) -> u64 {
+    let mut z = u64::from(c).wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+impl<M> Bot<M> {
+    /// Puts a block into the bot's map (its count and digest kept with it). Returns whether
+    /// it was new.
+    pub fn learn(&mut self, c: CellId) -> bool {
+        if self.known.put(c as usize) {
+            return false;
+        }
+        self.known_count += 1;
+        self.known_digest = self.known_digest.wrapping_add(map_term(c));
+        true
+    }
 }
 
 /// The end of a run (SPEC §7).
@@ -188,6 +215,7 @@ impl<M> State<M> {
                     blind_until: 0,
                     known: FixedBitSet::with_capacity(n),
                     known_count: 0,
+                    known_digest: 0,
                     feedback: Feedback::None,
                     waiting_for: None,
                     stats: BotStats::default(),
@@ -458,9 +486,7 @@ fn sense<M>(
     }
     for c in world.arena.window(bot.at, radius) {
         if world.has_block(c) {
-            if !bot.known.put(c as usize) {
-                bot.known_count += 1;
-            }
+            bot.learn(c);
         } else if let Some(o) = world.occupant(c) {
             if o != id {
                 seen.push(c);
@@ -517,9 +543,7 @@ fn apply<M>(
             if ok {
                 world.put_block(c);
                 bot.carrying = false;
-                if !bot.known.put(c as usize) {
-                    bot.known_count += 1;
-                }
+                bot.learn(c);
                 bot.stats.drops += 1;
                 Some(EventKind::Drop { at: c })
             } else {

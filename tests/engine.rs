@@ -211,3 +211,25 @@ fn faults_take_effect() {
         u64::from(st.world.placed()) + st.carried() + st.lost
     );
 }
+
+/// The engine keeps each map's digest as the map grows; the fingerprint trusts it, so it
+/// must equal the digest of the map itself at the end of real runs.
+#[test]
+fn kept_map_digests_match_the_maps() {
+    for (name, bots) in [
+        ("pentagram.toml", 16),
+        ("ring.toml", 4),
+        ("corridor.toml", 4),
+    ] {
+        let s = spec(name, bots);
+        let (st, _) = run(&s, Box::new(Shuffle::new(3)), 3);
+        for b in &st.bots {
+            assert!(b.known_count > 0, "{name}: a bot saw nothing");
+            let sum = b.known.ones().fold(0u64, |d, c| {
+                d.wrapping_add(swarmcheck::engine::map_term(c as u32))
+            });
+            assert_eq!(b.known_digest, sum, "{name}");
+            assert_eq!(b.known_count as usize, b.known.count_ones(..), "{name}");
+        }
+    }
+}

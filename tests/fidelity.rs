@@ -45,8 +45,7 @@ fn pocket_state(ctrl: &Paper) -> (Scenario, State<PaperMemory>) {
     for (x, y) in [(1, 1), (2, 1), (3, 1), (1, 2), (1, 3), (2, 3), (3, 3)] {
         let c = a.id(Pos::new(x, y));
         st.world.put_block(c);
-        st.bots[0].known.insert(c as usize);
-        st.bots[0].known_count += 1;
+        st.bots[0].learn(c);
     }
     st.loaded = 8;
     st.bots[0].carrying = true;

@@ -31,6 +31,8 @@ pub struct Scratch {
     buckets: [Vec<(CellId, u32)>; 3],
     /// A second path buffer, for searches whose result is kept only if they succeed.
     pub tmp: Vec<CellId>,
+    /// Candidates for a tie in [`closest_of`].
+    tmp_cells: Vec<CellId>,
     /// A rule-1 search that found no way round: (cell, map size, goal key, seen bots), so
     /// that the same failed search is not repeated while nothing it read has changed.
     pub failed: Option<(CellId, u32, u64, Vec<CellId>)>,
@@ -42,6 +44,9 @@ pub struct Scratch {
     pub frontier: Frontier,
     /// Placement's candidates by score level, reused.
     pub levels: [Vec<CellId>; 8],
+    /// Step 1's centroid cell of the whole target, for the arena it was computed on
+    /// (cells, width, target cells): it depends on nothing else.
+    pub centroid: Option<((u32, u32, usize), Option<CellId>)>,
 }
 
 /// Placement's step 3 kept incrementally: the empty target cells on the map with a known
@@ -115,10 +120,13 @@ impl Frontier {
             self.dead = FixedBitSet::with_capacity(n);
         }
         self.cells.clear();
-        for &c in arena.targets() {
-            if !known.contains(c as usize) && arena.n4(c).any(|t| known.contains(t as usize)) {
-                self.member.insert(c as usize);
-                self.cells.push(c);
+        // From the known blocks, not from every target cell: a fresh map holds none.
+        for b in known.ones() {
+            for t in arena.n4(b as CellId) {
+                if arena.is_target(t) && !known.contains(t as usize) && !self.member.put(t as usize)
+                {
+                    self.cells.push(t);
+                }
             }
         }
     }
@@ -194,6 +202,8 @@ pub enum Bound<'a> {
     /// Manhattan distance to the nearest of these factories, less one (a loading cell is
     /// an N4 neighbour of a factory, so at least that far away).
     Factories(&'a [CellId]),
+    /// Manhattan distance to this cell.
+    Point(CellId),
     /// Manhattan distance to a cell next to this one: to the cell, less one.
     Beside(CellId),
     /// Manhattan distance to this box (`x0, y0, x1, y1`, inclusive), 0 inside it.
@@ -240,6 +250,7 @@ impl Bound<'_> {
                 .map(|&f| (f % w).abs_diff(x) + (f / w).abs_diff(y))
                 .min()
                 .map_or(0, |m| m.saturating_sub(1)),
+            Bound::Point(d) => (d % w).abs_diff(x) + (d / w).abs_diff(y),
             Bound::Beside(d) => ((d % w).abs_diff(x) + (d / w).abs_diff(y)).saturating_sub(1),
             Bound::Box(x0, y0, x1, y1) => {
                 x0.saturating_sub(x)
@@ -252,7 +263,8 @@ impl Bound<'_> {
 }
 
 /// Goal-directed shortest-path search (A* with a consistent [`Bound`]) from `from` through
-/// cells open on the map and not `blocked`, settling cells in order of `g + bound`.
+/// cells open on the map and not `blocked`, settling cells in order of `g + bound`, and
+/// never further than `limit`.
 ///
 /// With unit steps and a bound that changes by at most 1 per step, a successor's estimate
 /// is the current lowest estimate or one of the two above it, so the open list is three
@@ -262,9 +274,7 @@ impl Bound<'_> {
 /// order (neighbours in [`Dir::ALL`](crate::world::Dir::ALL) order, stacks), so the same
 /// inputs give the same path.
 ///
-/// Returns the nearest goal (its path length in `s.g`, its path through `s.parent`). With
-/// `all_ties`, every goal at that nearest length is settled and the one with the smallest
-/// index is returned.
+/// Returns the nearest goal; its path length is in `s.g`, its path through `s.parent`.
 #[allow(clippy::too_many_arguments)]
 fn search(
     arena: &Arena,
@@ -273,7 +283,7 @@ fn search(
     goal: impl Fn(&Scratch, CellId) -> bool,
     bound: Bound<'_>,
     blocked: impl Fn(CellId) -> bool,
-    all_ties: bool,
+    limit: u32,
     s: &mut Scratch,
 ) -> Option<CellId> {
     s.begin(arena.len() as usize);
@@ -281,31 +291,27 @@ fn search(
     s.seen[from as usize] = stamp;
     s.g[from as usize] = 0;
     let f0 = bound.at(arena, from);
+    if f0 > limit {
+        return None;
+    }
     s.buckets[(f0 % 3) as usize].push((from, 0));
     let (mut f, mut open_count) = (f0, 1usize);
-    let mut best: Option<(u32, CellId)> = None;
     while open_count > 0 {
         let Some((c, gc)) = s.buckets[(f % 3) as usize].pop() else {
             f += 1;
             continue;
         };
         open_count -= 1;
-        if best.is_some_and(|(bd, _)| f > bd) {
-            break;
-        }
         let ci = c as usize;
         if s.closed[ci] == stamp {
             continue;
         }
         s.closed[ci] = stamp;
         if goal(s, c) {
-            if !all_ties {
-                return Some(c);
+            for b in &mut s.buckets {
+                b.clear();
             }
-            if best.is_none_or(|(_, b)| c < b) {
-                best = Some((gc, c));
-            }
-            continue;
+            return Some(c);
         }
         let ng = gc + 1;
         for n in arena.n4(c) {
@@ -317,15 +323,18 @@ fn search(
             {
                 continue;
             }
+            let fe = ng + bound.at(arena, n);
+            if fe > limit {
+                continue;
+            }
             s.seen[ni] = stamp;
             s.g[ni] = ng;
             s.parent[ni] = c;
-            let fe = ng + bound.at(arena, n);
             s.buckets[(fe % 3) as usize].push((n, ng));
             open_count += 1;
         }
     }
-    best.map(|(_, c)| c)
+    None
 }
 
 /// A shortest path from `from` to the first cell satisfying `goal`, through cells open on
@@ -350,7 +359,16 @@ pub fn path_into(
     if goal(from) {
         return true;
     }
-    let Some(end) = search(arena, known, from, |_, c| goal(c), bound, blocked, false, s) else {
+    let Some(end) = search(
+        arena,
+        known,
+        from,
+        |_, c| goal(c),
+        bound,
+        blocked,
+        u32::MAX,
+        s,
+    ) else {
         return false;
     };
     let mut p = end;
@@ -362,9 +380,15 @@ pub fn path_into(
 }
 
 /// The cell of `targets` nearest `from` by path length on the map, ties by cell index:
-/// exactly `min_by_key(|c| (distances(..)[c], c))` over the reachable targets, found by a
-/// search directed at the box round the targets that stops at the nearest distance instead
-/// of covering the whole map. `None` when none is reachable.
+/// exactly `min_by_key(|c| (distances(..)[c], c))` over the reachable targets, without a
+/// search of the whole map. `None` when none is reachable.
+///
+/// A search directed at the box round the targets finds the nearest distance `d` and one
+/// target at it. A tie can only be a target with a smaller index within Manhattan distance
+/// `d`; those are tried in index order, each by a search directed at it alone that gives up
+/// beyond `d`, and the first that is `d` away wins. (Settling every cell whose estimate is
+/// `d` instead would cost the whole rectangle between the bot and the targets on open
+/// ground: every cell of every shortest path.)
 pub fn closest_of(
     arena: &Arena,
     known: &FixedBitSet,
@@ -380,28 +404,52 @@ pub fn closest_of(
     }
     // Marked under the stamp the search is about to take.
     let n = arena.len() as usize;
-    if s.target.len() != n {
+    if s.target.len() != n || s.stamp == u32::MAX {
         s.begin(n);
     }
-    let next = s.stamp.wrapping_add(1);
-    if next == 0 {
-        s.begin(n);
-        return closest_of(arena, known, from, targets, s);
-    }
+    let next = s.stamp + 1;
     for &t in targets {
         s.target[t as usize] = next;
     }
-    let bound = Bound::around(arena, targets);
-    search(
+    let first = search(
         arena,
         known,
         from,
         |s, c| s.target[c as usize] == s.stamp,
-        bound,
+        Bound::around(arena, targets),
         |_| false,
-        true,
+        u32::MAX,
         s,
-    )
+    )?;
+    let d = s.g[first as usize];
+    let mut ties = std::mem::take(&mut s.tmp_cells);
+    ties.clear();
+    ties.extend(
+        targets
+            .iter()
+            .copied()
+            .filter(|&t| t < first && arena.manhattan(from, t) <= d),
+    );
+    ties.sort_unstable();
+    let mut best = first;
+    for &t in &ties {
+        let hit = search(
+            arena,
+            known,
+            from,
+            |_, c| c == t,
+            Bound::Point(t),
+            |_| false,
+            d,
+            s,
+        );
+        if hit.is_some() {
+            best = t;
+            break;
+        }
+    }
+    s.tmp_cells = ties;
+    Some(best)
 }
 
 /// Passable on a bot's map: open terrain with no known block.

@@ -29,6 +29,56 @@ pub fn centroid_cell(arena: &Arena, cells: &[CellId]) -> Option<CellId> {
     })
 }
 
+/// [`centroid_cell`] of the whole target, searched outward from the mean in square rings
+/// instead of scoring every target cell: the same cell (the same exact comparison), at a
+/// cost that grows with how far the nearest target cell lies from the mean, not with the
+/// shape's size. Ring `k` holds the cells at Chebyshev distance `k` from the cell `m` that
+/// holds the mean; every cell of ring `k` is more than `k - 1` from the mean along one
+/// axis, so once `(n (k - 1))^2` exceeds the best scaled squared distance found, nothing
+/// further out can win or tie.
+pub fn target_centroid(arena: &Arena) -> Option<CellId> {
+    let cells = arena.targets();
+    let n = cells.len() as i128;
+    if n == 0 {
+        return None;
+    }
+    let (mut sx, mut sy) = (0i128, 0i128);
+    for &c in cells {
+        let p = arena.pos(c);
+        sx += i128::from(p.x);
+        sy += i128::from(p.y);
+    }
+    let (mx, my) = ((sx / n) as i64, (sy / n) as i64);
+    let (w, h) = (i64::from(arena.width()), i64::from(arena.height()));
+    let score = |x: i64, y: i64| {
+        let dx = n * i128::from(x) - sx;
+        let dy = n * i128::from(y) - sy;
+        (dx * dx + dy * dy, y, x)
+    };
+    let mut best: Option<(i128, i64, i64)> = None;
+    for k in 0..=w.max(h) {
+        if k > 0 && best.is_some_and(|(b, _, _)| (n * i128::from(k - 1)).pow(2) > b) {
+            break;
+        }
+        let (x0, x1, y0, y1) = (mx - k, mx + k, my - k, my + k);
+        for y in y0.max(0)..=y1.min(h - 1) {
+            let edge = y == y0 || y == y1;
+            let mut x = x0.max(0);
+            while x <= x1.min(w - 1) {
+                if arena.is_target((y * w + x) as CellId) {
+                    let sc = score(x, y);
+                    if best.is_none_or(|b| sc < b) {
+                        best = Some(sc);
+                    }
+                }
+                // Inside rows only the two ends belong to the ring.
+                x = if edge || x == x1 { x + 1 } else { x1 };
+            }
+        }
+    }
+    best.map(|(_, y, x)| (y * w + x) as CellId)
+}
+
 /// Step 1's condition: the bot knows of no block in the target.
 /// Blocks lie only on target cells, so any known block is in the target.
 pub fn knows_no_block(known: &FixedBitSet) -> bool {
@@ -154,7 +204,16 @@ pub fn next_position_searched(
     s: &mut nav::Scratch,
 ) -> Option<CellId> {
     if knows_no_block(known) {
-        if let Some(c) = centroid_cell(arena, arena.targets()) {
+        let key = (arena.len(), arena.width(), arena.targets().len());
+        let centre = match s.centroid {
+            Some((k, c)) if k == key => c,
+            _ => {
+                let c = target_centroid(arena);
+                s.centroid = Some((key, c));
+                c
+            }
+        };
+        if let Some(c) = centre {
             if !excluded.contains(&c) && nav::closest_of(arena, known, from, &[c], s).is_some() {
                 return Some(c);
             }
@@ -518,5 +577,32 @@ mod tests {
             }
         }
         assert!(compared > 3000, "{compared}");
+    }
+
+    /// The ring search finds exactly the cell the full scan does, on random shapes
+    /// (scattered, in pieces, with the mean outside the shape).
+    #[test]
+    fn ring_search_centroid_matches_the_full_scan() {
+        use crate::schedule::rng::SplitMix64;
+        let mut rng = SplitMix64(99);
+        for i in 0..2000 {
+            let (w, h) = (1 + rng.below(30) as u32, 1 + rng.below(30) as u32);
+            let density = 1 + rng.below(20);
+            let t: Vec<Terrain> = (0..w * h)
+                .map(|_| {
+                    if rng.below(density) == 0 {
+                        Terrain::Target
+                    } else {
+                        Terrain::Free
+                    }
+                })
+                .collect();
+            let a = Arena::new(w, h, t);
+            assert_eq!(
+                target_centroid(&a),
+                centroid_cell(&a, a.targets()),
+                "case {i}"
+            );
+        }
     }
 }

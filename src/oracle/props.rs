@@ -51,6 +51,7 @@ fn state(w: u32, h: u32, cells: &[u8], factories: &[u16], bots: &[u16]) -> State
                 blind_until: 0,
                 known: fixedbitset::FixedBitSet::with_capacity(n),
                 known_count: 0,
+                known_digest: 0,
                 feedback: Feedback::None,
                 waiting_for: None,
                 stats: BotStats::default(),

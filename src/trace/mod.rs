@@ -38,10 +38,11 @@ use std::path::{Path, PathBuf};
 use xxhash_rust::xxh3::xxh3_64;
 
 pub const MAGIC: [u8; 8] = *b"SWMCHK\x00\x01";
-/// Bumped whenever the payload's layout changes; readers refuse both newer and older files
-/// (version 2: controller specs with options, the scenario's controller, rule counters in the
-/// fingerprint).
-pub const FORMAT_VERSION: u32 = 2;
+/// Bumped whenever the payload's layout or the fingerprint changes; readers refuse both
+/// newer and older files (version 2: controller specs with options, the scenario's
+/// controller, rule counters in the fingerprint; version 3: each map in the fingerprint by
+/// its kept digest, [`crate::engine::map_term`], and `paper`'s directed path search).
+pub const FORMAT_VERSION: u32 = 3;
 /// Largest payload a reader accepts, so a hostile length cannot make it allocate gigabytes.
 pub const MAX_PAYLOAD: u64 = 1 << 32;
 
@@ -186,14 +187,14 @@ fn bits_digest(bits: &fixedbitset::FixedBitSet, scratch: &mut Vec<u8>) -> u64 {
     xxh3_64(scratch)
 }
 
-/// Digests of bit sets that only grow during a run (the blocks, and each bot's map), keyed
-/// by their population count: within one run a count names one content, so a digest can
-/// be reused until the count changes. Only a recorder uses it; replay recomputes every
-/// digest, so it checks the recording without trusting this.
+/// The digest of the blocks, a bit set that only grows during a run, keyed by its
+/// population count: within one run a count names one content, so a digest can be reused
+/// until the count changes. Only a recorder uses it; replay recomputes every digest, so it
+/// checks the recording without trusting this. (Each bot's map needs no cache: the engine
+/// keeps its digest as it grows.)
 #[derive(Default)]
 pub struct DigestCache {
     blocks: Option<(u32, u64)>,
-    maps: Vec<Option<(u32, u64)>>,
     scratch: Vec<u8>,
 }
 
@@ -227,8 +228,7 @@ pub fn fingerprint_cached<C: Controller>(
     cache.blocks = Some((placed, blocks));
     buf.extend_from_slice(&blocks.to_le_bytes());
     buf.extend_from_slice(&(st.bots.len() as u64).to_le_bytes());
-    cache.maps.resize(st.bots.len(), None);
-    for (i, b) in st.bots.iter().enumerate() {
+    for b in &st.bots {
         buf.extend_from_slice(&b.at.to_le_bytes());
         buf.push(u8::from(b.carrying));
         let (tag, until) = match b.status {
@@ -242,12 +242,7 @@ pub fn fingerprint_cached<C: Controller>(
         buf.extend_from_slice(&until.to_le_bytes());
         buf.extend_from_slice(&b.blind_until.to_le_bytes());
         buf.extend_from_slice(&b.known_count.to_le_bytes());
-        let map = match cache.maps[i] {
-            Some((n, d)) if n == b.known_count => d,
-            _ => bits_digest(&b.known, &mut cache.scratch),
-        };
-        cache.maps[i] = Some((b.known_count, map));
-        buf.extend_from_slice(&map.to_le_bytes());
+        buf.extend_from_slice(&b.known_digest.to_le_bytes());
         match b.feedback {
             Feedback::None => buf.push(0),
             Feedback::Done => buf.push(1),
