@@ -295,6 +295,7 @@ fn a_stuck_swarm_is_a_failure_exit_1() {
 
 #[test]
 fn a_violation_exits_1_names_itself_and_marks_its_cells() {
+    // Seed 139 cuts off target cells (corpus/README.md).
     let ring = spec("ring.toml");
     let d = tempfile::tempdir().unwrap();
     let c = d.path().to_str().unwrap();
@@ -302,7 +303,7 @@ fn a_violation_exits_1_names_itself_and_marks_its_cells() {
         "run",
         ring.to_str().unwrap(),
         "--seed",
-        "0",
+        "139",
         "--json",
         "--corpus",
         c,
@@ -327,7 +328,7 @@ fn a_violation_exits_1_names_itself_and_marks_its_cells() {
         "run",
         ring.to_str().unwrap(),
         "--seed",
-        "0",
+        "139",
         "--json",
         "--check",
         "full",
@@ -338,7 +339,7 @@ fn a_violation_exits_1_names_itself_and_marks_its_cells() {
         "run",
         ring.to_str().unwrap(),
         "--seed",
-        "0",
+        "139",
         "--render",
         "ascii",
     ]);

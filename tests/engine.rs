@@ -233,3 +233,66 @@ fn kept_map_digests_match_the_maps() {
         }
     }
 }
+
+/// `paper` keeps caches between activations (the candidate frontier, cells proven out of
+/// reach, failed searches, the centroid) outside the hashed memory. They must never
+/// decide: a run whose bots start every activation with empty caches is the same run.
+#[test]
+fn caches_never_decide() {
+    use swarmcheck::controller::paper::PaperMemory;
+    use swarmcheck::controller::{Controller, Decision, View};
+    use swarmcheck::world::{Arena, BotId, CellId};
+    struct Fresh(Paper);
+    impl Controller for Fresh {
+        type Memory = PaperMemory;
+        fn name(&self) -> &'static str {
+            "fresh"
+        }
+        fn init(&self, a: &Arena, id: BotId, at: CellId, seed: u64) -> PaperMemory {
+            self.0.init(a, id, at, seed)
+        }
+        fn decide(&self, v: &View<'_>, m: &mut PaperMemory) -> Decision {
+            m.scratch = Default::default();
+            self.0.decide(v, m)
+        }
+    }
+    for (name, bots, seeds) in [
+        ("pentagram.toml", 16, 0..2),
+        ("ring.toml", 4, 0..6),
+        ("corridor.toml", 4, 0..6),
+        ("fig2.toml", 16, 0..3),
+        ("u-trap.toml", 1, 0..3),
+    ] {
+        let s = spec(name, bots);
+        for seed in seeds {
+            let ctrl = Paper::DEFAULT;
+            let mut a = Sim::new(
+                &ctrl,
+                &s,
+                Box::new(Shuffle::new(seed)),
+                FaultPlan::default(),
+                seed,
+            );
+            let fresh = Fresh(Paper::DEFAULT);
+            let mut b = Sim::new(
+                &fresh,
+                &s,
+                Box::new(Shuffle::new(seed)),
+                FaultPlan::default(),
+                seed,
+            );
+            let (mut ea, mut eb) = (Vec::new(), Vec::new());
+            while a.state.outcome.is_none() || b.state.outcome.is_none() {
+                ea.clear();
+                eb.clear();
+                a.tick(&mut ea);
+                b.tick(&mut eb);
+                assert_eq!(ea, eb, "{name} seed {seed} tick {}", a.state.tick);
+            }
+            assert!(
+                a.state == b.state,
+                "{name} seed {seed}: final states differ"
+            );
+        }
+    }
+}

@@ -243,8 +243,8 @@ fn other_schedules_and_random_faults_run_and_are_reproducible() {
 fn a_failing_trace_shrinks_and_still_fails_the_same_way() {
     let d = tempfile::tempdir().unwrap();
     for name in [
-        "corridor-deadlock-0129cbe96f23df3b.trace",
-        "ring-violation-4a945946fd1969fe.trace",
+        "corridor-deadlock-36f8d5c56f1a258c.trace",
+        "ring-violation-0dc0286fc0500622.trace",
     ] {
         let src = root().join("corpus").join(name);
         let orig = Trace::load(&src).unwrap();
