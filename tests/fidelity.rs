@@ -257,8 +257,8 @@ fn each_option_changes_behaviour_and_the_trace_replays_the_variant() {
     // pentagram, give-way in the corridor, cautious on the ring.
     let runs = [
         ("pentagram.toml", 1, "patience", tally::PATIENCE_REJECTIONS),
-        ("corridor.toml", 7, "give-way", tally::GIVE_WAYS),
-        ("pentagram.toml", 1, "step-aside", tally::STEP_ASIDES),
+        ("corridor.toml", 1, "give-way", tally::GIVE_WAYS),
+        ("pentagram.toml", 3, "step-aside", tally::STEP_ASIDES),
         ("ring.toml", 7, "cautious", tally::CAUTIOUS_REFUSALS),
     ];
     let record = |ctrl: &Paper, s: &Scenario, seed: u64| {

@@ -114,7 +114,7 @@ fn export_has_the_spec_fields_and_the_recorded_events() {
         "pause=3@5:1".parse().unwrap(),
         "blind=4@6:2".parse().unwrap(),
     ]);
-    let t = record(&s, 0, plan);
+    let t = record(&s, 1, plan);
     assert_eq!(t.outcome.name(), "violation");
     let text = jsonl::export(&t);
     let lines: Vec<serde_json::Value> = text

@@ -541,7 +541,7 @@ fn browser_faults_and_a_removed_bot_replay_without_errors() {
             "--fault",
             "remove@30:2",
             "--fault",
-            "crash@50:1",
+            "crash@12:1",
             "--fault",
             "blind=9@5:3",
         ],
