@@ -9,7 +9,8 @@ use crate::oracle::{CheckMode, Oracle};
 use crate::render;
 use crate::scenario::Scenario;
 use crate::schedule;
-use crate::trace::{Recorder, Trace, jsonl, replay, save_to_corpus, write_atomic};
+use crate::trace::spool::Spool;
+use crate::trace::{Trace, jsonl, replay, save_to_corpus, write_atomic};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use serde_json::json;
 use std::io::Write;
@@ -532,7 +533,13 @@ fn run_with<C: Controller>(
     let sched_name = sched.name();
     let mut sim = Sim::new(ctrl, scenario, sched, faults, args.seed);
     sim.oracle = Oracle::new(args.world.check);
-    let mut rec = Recorder::new(ctrl, &sim.state);
+    // The recording goes to temporary files, not memory, so a long run's memory does not
+    // grow with its length; it is written out only if asked for or failing.
+    let mut rec = Some(
+        Spool::new(ctrl, &sim.state)
+            .map_err(|e| format!("cannot open a temporary file for the recording: {e}"))?,
+    );
+    let mut spool_error = None;
     // Pictures go to stdout, unless stdout carries the JSON.
     let mut pictures: Box<dyn Write> = if args.json {
         Box::new(std::io::stderr())
@@ -544,7 +551,12 @@ fn run_with<C: Controller>(
     while sim.state.outcome.is_none() {
         events.clear();
         let order = sim.tick(&mut events).to_vec();
-        rec.tick(ctrl, &order, &events, &sim.state);
+        if let Some(r) = &mut rec {
+            if let Err(e) = r.tick(ctrl, &order, &events, &sim.state) {
+                spool_error = Some(format!("the recording was lost (temporary file: {e})"));
+                rec = None;
+            }
+        }
         let st = &sim.state;
         if let (Some(_), Some(k)) = (args.render, every) {
             if st.tick % k == 0 && st.outcome.is_none() {
@@ -557,23 +569,48 @@ fn run_with<C: Controller>(
         .outcome
         .clone()
         .expect("the loop ends with an outcome");
-    let trace = rec.finish(&sim, scenario, args.seed, sched_name.clone());
     // The outputs were checked before the run; should a write still fail, the outcome is
     // reported all the same, a failing run is still saved where it can be, and the exit
     // status says both.
-    let mut write_errors = Vec::new();
-    if let Some(p) = &args.trace {
-        if let Err(e) = write_atomic(p, &trace.encode()) {
+    let mut write_errors: Vec<String> = spool_error.into_iter().collect();
+    let mut spooled = match rec.map(|r| r.finish(&sim, scenario, args.seed, sched_name.clone())) {
+        Some(Ok(t)) => Some(t),
+        Some(Err(e)) => {
+            write_errors.push(format!("the recording was lost (temporary file: {e})"));
+            None
+        }
+        None => None,
+    };
+    if spooled.is_none() {
+        // Say which outputs that cost.
+        let lost = args.trace.iter().chain(&args.jsonl);
+        for p in lost {
+            write_errors.push(format!(
+                "{}: cannot write: the recording was lost",
+                p.display()
+            ));
+        }
+        if outcome.is_failure() {
+            write_errors.push(format!(
+                "{}: cannot save the failing run: the recording was lost",
+                args.corpus.display()
+            ));
+        }
+    }
+    if let (Some(p), Some(t)) = (&args.trace, &mut spooled) {
+        if let Err(e) = t.save_atomic(p) {
             write_errors.push(format!("{}: cannot write: {e}", p.display()));
         }
     }
-    if let Some(p) = &args.jsonl {
-        if let Err(e) = write_atomic(p, jsonl::export(&trace).as_bytes()) {
+    if let (Some(p), Some(t)) = (&args.jsonl, &mut spooled) {
+        let text = t.load().map(|t| jsonl::export(&t));
+        if let Err(e) = text.and_then(|x| write_atomic(p, x.as_bytes()).map_err(|e| e.to_string()))
+        {
             write_errors.push(format!("{}: cannot write: {e}", p.display()));
         }
     }
-    let saved = if outcome.is_failure() {
-        match save_to_corpus(&trace, &args.corpus) {
+    let saved = match (&mut spooled, outcome.is_failure()) {
+        (Some(t), true) => match t.save_to_corpus(&args.corpus) {
             Ok(p) => Some(p),
             Err(e) => {
                 write_errors.push(format!(
@@ -582,9 +619,8 @@ fn run_with<C: Controller>(
                 ));
                 None
             }
-        }
-    } else {
-        None
+        },
+        _ => None,
     };
     let st = &sim.state;
     if args.render.is_some() {

@@ -214,8 +214,8 @@ fn replay_at_past_the_end_and_a_sealed_but_inconsistent_trace() {
 fn a_write_that_fails_at_the_end_still_reports_the_outcome() {
     let d = tempfile::tempdir().unwrap();
     let ring = spec("ring.toml");
-    // Seed 0 of the ring is a violation; a 1 KiB file-size limit makes both the --trace
-    // and the corpus save fail after the run.
+    // Seed 0 of the ring is a violation; a 1 KiB file-size limit makes the recording (kept
+    // in temporary files), and with it the --trace and the corpus save, fail.
     let out = Command::new("bash")
         .arg("-c")
         .arg("trap '' XFSZ; ulimit -f 1; exec \"$0\" \"$@\"")

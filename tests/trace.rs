@@ -383,3 +383,59 @@ fn json_passed_as_a_trace() {
     let t = record(&s, 0, FaultPlan::default());
     bad_trace(jsonl::export(&t).as_bytes(), "it is JSON");
 }
+
+/// The spooled recorder writes exactly the bytes of the recording kept in memory, for runs
+/// that complete, fail, carry faults and end at the tick limit; its corpus name is the one
+/// `save_to_corpus` gives; and what it loads back is the same trace.
+#[test]
+fn spooled_recording_writes_the_same_bytes_as_in_memory() {
+    use swarmcheck::engine::Sim;
+    use swarmcheck::trace::{Recorder, spool::Spool};
+    let d = tempfile::tempdir().unwrap();
+    let cases = [
+        ("pentagram.toml", 1, FaultPlan::default(), None),
+        ("ring.toml", 3, FaultPlan::default(), None),
+        (
+            "square.toml",
+            2,
+            FaultPlan::new(vec![
+                "crash@12:1".parse().unwrap(),
+                "blind=9@5:3".parse().unwrap(),
+            ]),
+            None,
+        ),
+        ("cross.toml", 4, FaultPlan::default(), Some(40)),
+    ];
+    for (name, seed, faults, max_ticks) in cases {
+        let mut s = Scenario::load(&root().join("specs").join(name)).unwrap();
+        if let Some(m) = max_ticks {
+            s.max_ticks = m;
+        }
+        let ctrl = Paper::DEFAULT;
+        let mut sim = Sim::new(&ctrl, &s, Box::new(Shuffle::new(seed)), faults, seed);
+        let mut mem = Recorder::new(&ctrl, &sim.state);
+        let mut disk = Spool::new(&ctrl, &sim.state).unwrap();
+        let mut events = Vec::new();
+        while sim.state.outcome.is_none() {
+            events.clear();
+            let order = sim.tick(&mut events).to_vec();
+            mem.tick(&ctrl, &order, &events, &sim.state);
+            disk.tick(&ctrl, &order, &events, &sim.state).unwrap();
+        }
+        let sched = "shuffle".to_string();
+        let t = mem.finish(&sim, &s, seed, sched.clone());
+        let mut sp = disk.finish(&sim, &s, seed, sched).unwrap();
+        let mut bytes = Vec::new();
+        sp.write_to(&mut bytes).unwrap();
+        assert_eq!(bytes, t.encode(), "{name}");
+        assert_eq!(sp.ticks(), t.ticks.len() as u64);
+        let saved = sp.save_to_corpus(d.path()).unwrap();
+        assert_eq!(
+            saved,
+            trace::save_to_corpus(&t, d.path()).unwrap(),
+            "{name}"
+        );
+        assert_eq!(std::fs::read(&saved).unwrap(), bytes);
+        assert_eq!(sp.load().unwrap(), t, "{name}");
+    }
+}

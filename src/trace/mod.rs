@@ -24,6 +24,7 @@
 
 pub mod jsonl;
 pub mod replay;
+pub mod spool;
 pub mod validate;
 
 use crate::controller::Controller;
@@ -483,20 +484,9 @@ impl Trace {
     /// A content-addressed file name: `<scenario>-<outcome>-<hash>.trace`, where the hash is
     /// xxh3-64 of the file's bytes, so the same run always gets the same name.
     pub fn file_name(&self, bytes: &[u8]) -> String {
-        let name: String = self
-            .scenario
-            .name
-            .chars()
-            .map(|c| {
-                if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                    c
-                } else {
-                    '_'
-                }
-            })
-            .collect();
         format!(
-            "{name}-{}-{:016x}.trace",
+            "{}-{}-{:016x}.trace",
+            safe_name(&self.scenario.name),
             self.outcome.name(),
             xxh3_64(bytes)
         )
@@ -506,6 +496,20 @@ impl Trace {
     pub fn fingerprints(&self) -> impl Iterator<Item = u64> + '_ {
         std::iter::once(self.initial).chain(self.ticks.iter().map(|t| t.fingerprint))
     }
+}
+
+/// A scenario name as it appears in a corpus file name: anything but ASCII letters, digits,
+/// `-` and `_` becomes `_`.
+pub(crate) fn safe_name(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
 }
 
 /// Writes `bytes` to `path` atomically: a temporary file in the same folder (which must
