@@ -196,7 +196,6 @@ impl Spooled {
             }
         }
         out(w, &self.tail)?;
-        drop(out);
         let sum = h.digest();
         w.write_all(&sum.to_le_bytes())?;
         h.update(&sum.to_le_bytes());
