@@ -23,9 +23,9 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 use swarmcheck::Scenario;
-use swarmcheck::controller::{Builtin, Controller, builtin};
-use swarmcheck::engine::{Outcome, Sim};
+use swarmcheck::engine::Outcome;
 use swarmcheck::fault::FaultPlan;
+use swarmcheck::registry::{DynController, Registry};
 use swarmcheck::schedule::Shuffle;
 
 fn label(o: &Outcome) -> String {
@@ -43,23 +43,15 @@ struct Row {
     rules: BTreeMap<String, u64>,
 }
 
-fn run_row<C: Controller>(ctrl: &C, s: &Scenario, seeds: u64) -> Row {
+fn run_row(ctrl: &dyn DynController, s: &Scenario, seeds: u64) -> Row {
     let mut row = Row::default();
     for seed in 0..seeds {
-        let mut sim = Sim::new(
-            ctrl,
-            s,
-            Box::new(Shuffle::new(seed)),
-            FaultPlan::default(),
-            seed,
-        );
-        let o = sim.run(|_, _| {}).clone();
-        if o == Outcome::Complete {
-            row.makespans.push(sim.state.tick);
+        let run = ctrl.simulate(s, Box::new(Shuffle::new(seed)), FaultPlan::default(), seed);
+        if run.outcome == Outcome::Complete {
+            row.makespans.push(run.ticks);
         }
-        *row.counts.entry(label(&o)).or_insert(0) += 1;
-        let t = sim.state.totals();
-        for (n, v) in ctrl.tally_names().iter().zip(t.tally) {
+        *row.counts.entry(label(&run.outcome)).or_insert(0) += 1;
+        for (n, v) in run.rules {
             *row.rules.entry(n.to_string()).or_insert(0) += v;
         }
     }
@@ -68,10 +60,10 @@ fn run_row<C: Controller>(ctrl: &C, s: &Scenario, seeds: u64) -> Row {
 }
 
 fn run_spec(spec: &str, s: &Scenario, seeds: u64) -> Row {
-    match builtin(spec).unwrap_or_else(|e| panic!("{e}")) {
-        Builtin::Paper(p) => run_row(&p, s, seeds),
-        Builtin::Baseline(b) => run_row(&b, s, seeds),
-    }
+    let ctrl = Registry::builtin()
+        .get(spec)
+        .unwrap_or_else(|e| panic!("{e}"));
+    run_row(ctrl.as_ref(), s, seeds)
 }
 
 fn main() {

@@ -5,7 +5,9 @@
 //! value from a [`schedule`]'s decisions and a [`fault`] plan, asking a [`controller`] what
 //! each bot does; [`render`] draws it and [`cli`] is a thin layer over all of it.
 
+#[cfg(feature = "analysis")]
 pub mod analysis;
+#[cfg(feature = "cli")]
 pub mod cli;
 pub mod controller;
 pub mod engine;
@@ -14,7 +16,9 @@ pub mod explore;
 pub mod fault;
 pub mod limits;
 pub mod oracle;
+pub mod registry;
 pub mod render;
+pub mod report;
 pub mod scenario;
 pub mod schedule;
 pub mod trace;

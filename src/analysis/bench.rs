@@ -14,7 +14,7 @@ use crate::scenario::Scenario;
 use crate::schedule::Shuffle;
 use crate::world::{CellId, Pos};
 use serde::Serialize;
-use std::collections::VecDeque;
+use std::collections::{BTreeMap, VecDeque};
 use std::path::Path;
 use std::time::Instant;
 
@@ -91,6 +91,8 @@ pub struct Row {
     pub bots: u32,
     pub runs: u64,
     pub completed: u64,
+    /// How many runs ended in each outcome, so a row with no completed run says why.
+    pub outcomes: BTreeMap<String, u64>,
     /// `None` when no run completed.
     pub makespan: Option<Spread>,
     pub lower_bound: u64,
@@ -146,13 +148,24 @@ pub fn bench_controller<C: Controller>(
     bots: &[u32],
     seeds: u64,
 ) -> Result<ControllerBench, String> {
+    bench_controller_observed(ctrl, s, bots, seeds, &|| {})
+}
+
+/// [`bench_controller`], telling `progress` after every finished run (for a progress bar).
+pub fn bench_controller_observed<C: Controller>(
+    ctrl: &C,
+    s: &Scenario,
+    bots: &[u32],
+    seeds: u64,
+    progress: &(dyn Fn() + Sync),
+) -> Result<ControllerBench, String> {
     use rayon::prelude::*;
     let mut rows: Vec<Row> = Vec::new();
     for &n in bots {
         let mut sc = s.clone();
         sc.set_bots(n)
             .map_err(|e| format!("{}: --bots {n}: {e}", s.name))?;
-        let results: Vec<(bool, u64, u64, u64)> = (0..seeds)
+        let results: Vec<(&'static str, u64, u64, u64)> = (0..seeds)
             .into_par_iter()
             .map(|seed| {
                 let mut sim = Sim::new(
@@ -164,15 +177,16 @@ pub fn bench_controller<C: Controller>(
                 );
                 let o = sim.run(|_, _| {}).clone();
                 let t = sim.state.totals();
-                (
-                    o == crate::engine::Outcome::Complete,
-                    sim.state.tick,
-                    t.bumps,
-                    t.replans,
-                )
+                progress();
+                (o.name(), sim.state.tick, t.bumps, t.replans)
             })
             .collect();
-        let done: Vec<&(bool, u64, u64, u64)> = results.iter().filter(|r| r.0).collect();
+        let done: Vec<&(&str, u64, u64, u64)> =
+            results.iter().filter(|r| r.0 == "complete").collect();
+        let mut outcomes = BTreeMap::new();
+        for r in &results {
+            *outcomes.entry(r.0.to_string()).or_insert(0) += 1;
+        }
         let blocks = (s.arena.targets().len() as f64) * results.len() as f64;
         let makespan = (!done.is_empty()).then(|| {
             let mut m: Vec<f64> = done.iter().map(|r| r.1 as f64).collect();
@@ -187,6 +201,7 @@ pub fn bench_controller<C: Controller>(
             bots: n,
             runs: results.len() as u64,
             completed: done.len() as u64,
+            outcomes,
             makespan_over_lower_bound: makespan.as_ref().map(|m| m.median / lb.max(1) as f64),
             makespan,
             lower_bound: lb,
@@ -345,5 +360,177 @@ pub fn engine_cost(pentagram: &Scenario, sides: &[u32]) -> EngineCost {
         fast_exponent: fit::power_law(&x, &fast).1,
         full_exponent: fit::power_law(&x, &full).1,
         check_cost,
+    }
+}
+
+/// Everything `bench` reports: per scenario and controller, and the engine's cost. Kept
+/// here rather than in the CLI so the text, the JSON and the charts cannot disagree.
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchReport {
+    /// Per scenario, in the order given.
+    pub scenarios: Vec<ScenarioBench>,
+    /// The engine's cost.
+    pub engine: EngineCost,
+    /// The scenario the engine's cost was taken on (4 bots).
+    #[serde(skip)]
+    pub engine_scenario: String,
+}
+
+impl BenchReport {
+    /// The report as one JSON object: `scenarios` and `engine`.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(
+            &serde_json::json!({"scenarios": self.scenarios, "engine": self.engine}),
+        )
+        .expect("the bench report serializes")
+    }
+
+    /// The report as tables, for people. A row where no run completed says how its runs
+    /// ended instead of leaving a bare `0/N`.
+    pub fn text(&self) -> String {
+        use std::fmt::Write;
+        let f = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.2}"));
+        let mut out = String::new();
+        for sb in &self.scenarios {
+            let _ = writeln!(out, "{} ({} target cells)", sb.scenario, sb.targets);
+            for c in &sb.controllers {
+                let _ = writeln!(
+                    out,
+                    "  {}: serial fraction {}",
+                    c.controller,
+                    f(c.serial_fraction)
+                );
+                let _ = writeln!(
+                    out,
+                    "    bots  done  makespan (median [min..max])  lower bound  /bound  speedup  efficiency  bumps/block  replans/block"
+                );
+                for r in &c.rows {
+                    let m = r.makespan.as_ref().map_or("-".to_string(), |m| {
+                        format!("{:.0} [{}..{}]", m.median, m.min, m.max)
+                    });
+                    let _ = writeln!(
+                        out,
+                        "    {:>4}  {:>2}/{:<2} {:>27}  {:>11}  {:>6}  {:>7}  {:>10}  {:>11.2}  {:>13.2}",
+                        r.bots,
+                        r.completed,
+                        r.runs,
+                        m,
+                        r.lower_bound,
+                        f(r.makespan_over_lower_bound),
+                        f(r.speedup),
+                        f(r.efficiency),
+                        r.bumps_per_block,
+                        r.replans_per_block
+                    );
+                    if r.completed == 0 {
+                        let why: Vec<String> =
+                            r.outcomes.iter().map(|(o, n)| format!("{n} {o}")).collect();
+                        let _ = writeln!(
+                            out,
+                            "          none of {} runs completed: {}",
+                            r.runs,
+                            why.join(", ")
+                        );
+                    }
+                }
+            }
+            for r in &sb.ratios {
+                let _ = writeln!(
+                    out,
+                    "  {} bots: paper/raster {}, paper/random-order {}",
+                    r.bots,
+                    f(r.paper_over_raster),
+                    f(r.paper_over_random_order)
+                );
+            }
+        }
+        let e = &self.engine;
+        let _ = writeln!(
+            out,
+            "engine: {:.0} bot activations per second ({}, 4 bots)",
+            e.activations_per_second, self.engine_scenario
+        );
+        for c in &e.check_cost {
+            let _ = writeln!(
+                out,
+                "  check at side {:>5}: fast {:>10.1} ns, full {:>14.1} ns",
+                c.side, c.fast_ns, c.full_ns
+            );
+        }
+        let _ = writeln!(
+            out,
+            "  fitted exponent in grid side: fast {:.2}, full {:.2}",
+            e.fast_exponent, e.full_exponent
+        );
+        out
+    }
+
+    /// The charts, as (file name, SVG): the makespan against bots per scenario, and the
+    /// per-drop check cost against the grid side.
+    pub fn charts(&self) -> Vec<(String, String)> {
+        use super::svg::{Series, chart};
+        let mut out = Vec::new();
+        for sb in &self.scenarios {
+            let mut series: Vec<Series> = sb
+                .controllers
+                .iter()
+                .map(|c| Series {
+                    name: c.controller.clone(),
+                    points: c
+                        .rows
+                        .iter()
+                        .filter_map(|r| r.makespan.as_ref().map(|m| (f64::from(r.bots), m.median)))
+                        .collect(),
+                    dashed: false,
+                })
+                .collect();
+            if let Some(c) = sb.controllers.first() {
+                series.push(Series {
+                    name: "lower bound".into(),
+                    points: c
+                        .rows
+                        .iter()
+                        .map(|r| (f64::from(r.bots), r.lower_bound as f64))
+                        .collect(),
+                    dashed: true,
+                });
+            }
+            let svg = chart(
+                &format!("{}: makespan against bots", sb.scenario),
+                "bots",
+                "ticks (median)",
+                &series,
+            );
+            out.push((format!("makespan-{}.svg", sb.scenario), svg));
+        }
+        let e = &self.engine;
+        let pts = |f: fn(&CheckCost) -> f64| {
+            e.check_cost
+                .iter()
+                .map(|c| (f64::from(c.side), f(c)))
+                .collect()
+        };
+        let series = vec![
+            Series {
+                name: format!("full (e = {:.2})", e.full_exponent),
+                points: pts(|c| c.full_ns),
+                dashed: false,
+            },
+            Series {
+                name: format!("fast (e = {:.2})", e.fast_exponent),
+                points: pts(|c| c.fast_ns),
+                dashed: false,
+            },
+        ];
+        out.push((
+            "check-cost.svg".into(),
+            chart(
+                "per-drop check cost",
+                "grid side (cells)",
+                "ns per check (median)",
+                &series,
+            ),
+        ));
+        out
     }
 }

@@ -9,7 +9,6 @@
 //! Why a checker of its own rather than stateright 0.31: see `docs/VERIFY.md`.
 
 pub mod checker;
-pub mod cli;
 pub mod model;
 pub mod reduce;
 pub mod report;

@@ -1,19 +1,23 @@
-//! The `verify` subcommand's arguments and driver (kept here so `src/cli.rs` only names it).
+//! `swarmcheck verify`: every schedule (and fault placement) of a small world explored.
 
-use super::{Config, Report, ScheduleSpace};
-use crate::cli::{WorldArgs, controller_spec, load_scenario};
-use crate::controller::{Builtin, Controller, builtin};
+use super::{WorldArgs, controller_spec, load_scenario};
+use crate::registry::Registry;
 use crate::scenario::Scenario;
 use crate::trace::{save_to_corpus, write_atomic};
+use crate::verify::{Config, ScheduleSpace};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
+/// A switch.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum OnOff {
+    /// Enabled.
     On,
+    /// Disabled.
     Off,
 }
 
+/// `verify`'s arguments.
 #[derive(Args, Debug)]
 pub struct VerifyArgs {
     /// Scenario files (.toml or .pbm); keep them tiny.
@@ -67,11 +71,7 @@ pub struct VerifyArgs {
     pub json: bool,
 }
 
-fn verify_with<C: Controller>(ctrl: &C, s: &Scenario, cfg: &Config) -> Report {
-    super::verify(ctrl, s, cfg)
-}
-
-pub fn cmd_verify(args: &VerifyArgs) -> Result<i32, String> {
+pub(super) fn cmd_verify(registry: &Registry, args: &VerifyArgs) -> Result<i32, String> {
     let schedule: ScheduleSpace = args
         .schedule
         .parse()
@@ -86,12 +86,13 @@ pub fn cmd_verify(args: &VerifyArgs) -> Result<i32, String> {
         return Err("--trace-out: names one file, so give one scenario (or use --corpus)".into());
     }
     let mut scenarios = Vec::new();
-    for f in &args.files {
+    for f in &super::distinct_files(&args.files) {
         let s = load_scenario(f, &args.world).map_err(|e| e.to_string())?;
         scenarios.push((f.display().to_string(), s));
     }
     let named: Vec<(String, &Scenario)> = scenarios.iter().map(|(f, s)| (f.clone(), s)).collect();
-    let spec = controller_spec(args.controller.as_deref(), &named)?;
+    let spec = controller_spec(registry, args.controller.as_deref(), &named)?;
+    let ctrl = registry.get(&spec)?;
     let cfg = Config {
         schedule,
         faults: args.faults,
@@ -107,10 +108,7 @@ pub fn cmd_verify(args: &VerifyArgs) -> Result<i32, String> {
     let mut code = 0;
     let mut json = Vec::new();
     for (file, s) in &scenarios {
-        let report = match builtin(&spec)? {
-            Builtin::Paper(p) => verify_with(&p, s, &cfg),
-            Builtin::Baseline(b) => verify_with(&b, s, &cfg),
-        };
+        let report = ctrl.verify(s, &cfg);
         let mut saved = None;
         if let Some(t) = &report.trace {
             let path = match &args.trace_out {
@@ -134,10 +132,7 @@ pub fn cmd_verify(args: &VerifyArgs) -> Result<i32, String> {
             print!("{file}: {}", report.text());
             if let Some(p) = saved {
                 println!("  trace: {p} (swarmcheck replay {p})");
-                println!(
-                    "{}",
-                    crate::cli::view::view_command(std::path::Path::new(&p))
-                );
+                println!("{}", super::view::view_command(std::path::Path::new(&p)));
             }
         }
     }

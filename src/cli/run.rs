@@ -1,0 +1,175 @@
+//! `swarmcheck run`: one scenario, recorded; a failing run is saved to the corpus.
+
+use super::{EXIT_WRITE_FAILED, RenderMode, WorldArgs, check_corpus, check_output};
+use crate::fault::{FaultEvent, FaultPlan};
+use crate::registry::Registry;
+use crate::trace::{jsonl, save_to_corpus, write_atomic};
+use clap::Args;
+use std::io::Write;
+use std::path::PathBuf;
+
+/// `run`'s arguments.
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    /// Scenario file: .toml, or a .pbm shape that gets the default world.
+    pub file: PathBuf,
+    #[command(flatten)]
+    pub world: WorldArgs,
+    /// Seed of the schedule (and of any random choice a controller makes).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Activation order: round-robin (rotating), shuffle (a fresh permutation each tick),
+    /// pct:D (PCT with depth D), lag:P (shuffle, each bot lagging with probability P).
+    #[arg(long, default_value = "shuffle")]
+    pub schedule: String,
+    /// Controller spec: a registered controller, with options for paper and paper-literal
+    /// (e.g. paper:give-way=off,step-aside=off; options: patience, give-way, step-aside,
+    /// cautious, stuck=N). Default: the scenario's `controller`, else paper.
+    #[arg(long)]
+    pub controller: Option<String>,
+    /// Fault event KIND@TICK:BOT (crash, remove, pause=K, blind=K); repeatable.
+    #[arg(long = "fault")]
+    pub faults: Vec<String>,
+    /// Random faults: random:RATE (per bot per tick), drawn from --seed.
+    #[arg(long = "faults")]
+    pub random_faults: Option<String>,
+    /// Draw the grid: at the end, or every K ticks with --every.
+    #[arg(long, value_enum)]
+    pub render: Option<RenderMode>,
+    /// With --render, draw every K ticks as well as at the end.
+    #[arg(long, requires = "render")]
+    pub every: Option<u64>,
+    /// Print the outcome and metrics as one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Record the run into this binary trace file.
+    #[arg(long)]
+    pub trace: Option<PathBuf>,
+    /// Write the run in the JSON Lines form (docs/MODEL.md) to this file.
+    #[arg(long)]
+    pub jsonl: Option<PathBuf>,
+    /// Where failing runs are saved.
+    #[arg(long, default_value = "corpus")]
+    pub corpus: PathBuf,
+}
+
+pub(super) fn cmd_run(registry: &Registry, args: &RunArgs) -> Result<i32, String> {
+    if args.every == Some(0) {
+        return Err("--every 0: draw every K ticks needs K of at least 1".into());
+    }
+    let scenario = super::load_scenario(&args.file, &args.world).map_err(|e| e.to_string())?;
+    crate::limits::check(
+        &format!("{}: this run", args.file.display()),
+        crate::limits::run_bytes(&scenario),
+        args.world.memory_limit()?,
+    )?;
+    if let Some(p) = &args.trace {
+        check_output(p, "--trace")?;
+    }
+    if let Some(p) = &args.jsonl {
+        check_output(p, "--jsonl")?;
+    }
+    check_corpus(&args.corpus)?;
+    let mut events = Vec::new();
+    for f in &args.faults {
+        let e = f
+            .parse::<FaultEvent>()
+            .map_err(|e| format!("--fault: {e}"))?;
+        if e.bot >= scenario.bot_count() {
+            return Err(format!(
+                "--fault {f}: there is no bot {} (the run has {} bots)",
+                e.bot,
+                scenario.bot_count()
+            ));
+        }
+        events.push(e);
+    }
+    if let Some(spec) = &args.random_faults {
+        let ppm = crate::fault::parse_random(spec)?;
+        let horizon = scenario.bounds.livelock_ticks.min(scenario.max_ticks);
+        crate::limits::random_faults(
+            horizon,
+            scenario.bot_count(),
+            ppm,
+            args.world.memory_limit()?,
+        )?;
+        events.extend(
+            crate::fault::random_plan(args.seed, ppm, scenario.bot_count(), horizon).events(),
+        );
+    }
+    let faults = FaultPlan::new(events);
+    let file = args.file.display().to_string();
+    let spec = super::controller_spec(registry, args.controller.as_deref(), &[(file, &scenario)])?;
+    let ctrl = registry.get(&spec)?;
+    let sched = crate::schedule::by_name(&args.schedule, args.seed, scenario.bounds.livelock_ticks)
+        .map_err(|e| format!("--schedule: {e}"))?;
+    // Pictures go to stdout, unless stdout carries the JSON.
+    let mut pictures: Box<dyn Write> = if args.json {
+        Box::new(std::io::stderr())
+    } else {
+        Box::new(std::io::stdout())
+    };
+    let every = args.every.filter(|_| args.render.is_some());
+    let run = ctrl.record_run(
+        &scenario,
+        sched,
+        faults,
+        args.seed,
+        args.world.check,
+        &|t| every.is_some_and(|k| (t + 1) % k == 0),
+        &mut |p| {
+            let _ = writeln!(pictures, "{p}");
+        },
+    );
+    // The outputs were checked before the run; should a write still fail, the outcome is
+    // reported all the same, a failing run is still saved where it can be, and the exit
+    // status says both.
+    let mut write_errors = Vec::new();
+    if let Some(p) = &args.trace {
+        if let Err(e) = write_atomic(p, &run.trace.encode()) {
+            write_errors.push(format!("{}: cannot write: {e}", p.display()));
+        }
+    }
+    if let Some(p) = &args.jsonl {
+        if let Err(e) = write_atomic(p, jsonl::export(&run.trace).as_bytes()) {
+            write_errors.push(format!("{}: cannot write: {e}", p.display()));
+        }
+    }
+    let failed = run.trace.outcome.is_failure();
+    let saved = if failed {
+        match save_to_corpus(&run.trace, &args.corpus) {
+            Ok(p) => Some(p),
+            Err(e) => {
+                write_errors.push(format!(
+                    "{}: cannot save the failing run: {e}",
+                    args.corpus.display()
+                ));
+                None
+            }
+        }
+    } else {
+        None
+    };
+    if args.render.is_some() {
+        let _ = writeln!(pictures, "{}{}", run.picture, crate::render::LEGEND);
+    }
+    if args.json {
+        println!("{}", run.summary);
+    }
+    eprintln!("{}", run.line);
+    if let Some(f) = &run.failure {
+        eprintln!("  {}", f.line());
+    }
+    if let Some(p) = saved {
+        eprintln!("  saved {}", p.display());
+    }
+    let code = if failed { 1 } else { 0 };
+    if write_errors.is_empty() {
+        Ok(code)
+    } else {
+        for e in &write_errors {
+            eprintln!("error: {e}");
+        }
+        Ok(code + EXIT_WRITE_FAILED)
+    }
+}

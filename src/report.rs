@@ -1,0 +1,356 @@
+//! What a run came to, for people and for machines: the failure explanation that `run` and
+//! `replay` share, the marked pictures, and the `run --json` object.
+//!
+//! It lives in the library, not the CLI, so that a run and a replay of its trace cannot
+//! drift apart in how they tell a failure: both build one [`Failure`] from the outcome and
+//! print it, draw it and serialize it the same way.
+//!
+//! **One tick numbering everywhere.** Ticks are numbered from 0; an outcome's `tick` is the
+//! tick in which it happened, a picture labelled `tick T` shows the state after tick `T`
+//! (the viewer's frame `T + 1`), and `ticks` is a count: a run that fails in tick 665 has
+//! run 666 ticks.
+
+use crate::controller::Controller;
+use crate::engine::{Outcome, Sim, State};
+use crate::fault::FaultPlan;
+use crate::oracle::{CheckMode, Oracle};
+use crate::render;
+use crate::scenario::Scenario;
+use crate::schedule::Schedule;
+use crate::trace::{Recorder, Trace};
+use crate::world::{BotId, Pos};
+use serde_json::json;
+
+/// A failing outcome explained: which invariant (for a violation), in which tick, which
+/// bots and which cells. For a deadlock the cells are where the deadlocked bots stand, so
+/// the picture can point at them.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Failure {
+    /// The outcome's name: `violation`, `deadlock` or `livelock`.
+    pub outcome: &'static str,
+    /// The broken invariant (violations only).
+    pub invariant: Option<String>,
+    /// The tick it happened in (0-based; the run stopped at the end of it).
+    pub tick: u64,
+    /// The bots it names.
+    pub bots: Vec<BotId>,
+    /// The cells it names, marked `!` in pictures.
+    pub cells: Vec<Pos>,
+    /// The oracle's one-line account.
+    pub detail: String,
+}
+
+impl Failure {
+    /// The failure of an outcome, or `None` when the outcome is not a failure. `ticks` is
+    /// how many ticks the run lasted (a livelock is tied to its last tick), `bot_at` where a
+    /// bot stands at the end.
+    pub fn of(
+        outcome: &Outcome,
+        ticks: u64,
+        bot_at: impl Fn(BotId) -> Option<Pos>,
+    ) -> Option<Self> {
+        match outcome {
+            Outcome::Violation {
+                invariant,
+                tick,
+                bots,
+                cells,
+                detail,
+            } => Some(Failure {
+                outcome: outcome.name(),
+                invariant: Some(invariant.clone()),
+                tick: *tick,
+                bots: bots.clone(),
+                cells: cells.clone(),
+                detail: detail.clone(),
+            }),
+            Outcome::Deadlock { tick, bots, detail } => Some(Failure {
+                outcome: outcome.name(),
+                invariant: None,
+                tick: *tick,
+                bots: bots.clone(),
+                cells: bots.iter().filter_map(|&b| bot_at(b)).collect(),
+                detail: detail.clone(),
+            }),
+            Outcome::Livelock => Some(Failure {
+                outcome: outcome.name(),
+                invariant: None,
+                tick: ticks.saturating_sub(1),
+                bots: Vec::new(),
+                cells: Vec::new(),
+                detail: "bots kept moving but nobody dropped a block within the livelock bound"
+                    .into(),
+            }),
+            _ => None,
+        }
+    }
+
+    /// The failure of a state's outcome, with the deadlocked bots' cells from the state.
+    pub fn of_state<M>(st: &State<M>) -> Option<Self> {
+        let outcome = st.outcome.as_ref()?;
+        Failure::of(outcome, st.tick, |b| {
+            st.bots
+                .get(b as usize)
+                .map(|bot| st.world.arena.pos(bot.at))
+        })
+    }
+
+    /// The failure a trace recorded, with the deadlocked bots' cells rebuilt from its
+    /// events: no controller needed.
+    pub fn of_trace(trace: &Trace) -> Option<Self> {
+        let n = trace.ticks.len() as u64;
+        let end = crate::view::frame::Frame::at(trace, n);
+        let a = &trace.scenario.arena;
+        Failure::of(&trace.outcome, n, |b| {
+            end.bots.get(b as usize).map(|bot| a.pos(bot.at))
+        })
+    }
+
+    /// One line: `INVARIANT at tick T: DETAIL (bots [..], cells (x,y) ...)` for a
+    /// violation, `deadlock at tick T: DETAIL (bots [..])`, `livelock at tick T: ...`.
+    pub fn line(&self) -> String {
+        let named = match (&self.invariant, self.outcome) {
+            (Some(_), _) => format!(
+                " (bots {:?}, cells {})",
+                self.bots,
+                self.cells
+                    .iter()
+                    .map(|c| c.to_string())
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            ),
+            (None, "deadlock") => format!(" (bots {:?})", self.bots),
+            _ => String::new(),
+        };
+        let what = self.invariant.as_deref().unwrap_or(self.outcome);
+        format!("{what} at tick {}: {}{named}", self.tick, self.detail)
+    }
+
+    /// Adds the failure's fields to a JSON object: `detail` (the [`line`](Self::line)),
+    /// `invariant`, `failed_at_tick`, `offending_bots`, `cells` as `[x, y]` pairs.
+    pub fn add_to(&self, v: &mut serde_json::Value) {
+        v["detail"] = json!(self.line());
+        if let Some(i) = &self.invariant {
+            v["invariant"] = json!(i);
+        }
+        v["failed_at_tick"] = json!(self.tick);
+        v["offending_bots"] = json!(self.bots);
+        v["cells"] = json!(self.cells.iter().map(|c| [c.x, c.y]).collect::<Vec<_>>());
+    }
+}
+
+/// The header of a picture of the state after `ticks` ticks: `tick T`, `T = ticks - 1`
+/// (see the module's note on numbering), or `start` before any tick.
+pub fn picture_label(ticks: u64) -> String {
+    match ticks.checked_sub(1) {
+        Some(t) => format!("tick {t}"),
+        None => "start".into(),
+    }
+}
+
+/// A state's picture with its failure's cells marked, under its label.
+pub fn state_picture<M>(st: &State<M>) -> String {
+    let failure = Failure::of_state(st);
+    let marks = failure.as_ref().map_or(&[][..], |f| &f.cells[..]);
+    let label = picture_label(st.tick);
+    match &st.outcome {
+        Some(o) => format!("{label} ({})\n{}", o.name(), render::ascii(st, marks)),
+        None => format!("{label}\n{}", render::ascii(st, marks)),
+    }
+}
+
+/// The picture of a trace after `ticks` ticks, rebuilt from its recorded events alone (no
+/// controller), under its label; at the end, with the recorded failure's cells marked.
+pub fn trace_picture(trace: &Trace, ticks: u64) -> String {
+    use crate::render::{BotMark, paint};
+    let n = trace.ticks.len() as u64;
+    let f = crate::view::frame::Frame::at(trace, ticks.min(n));
+    let bots: Vec<BotMark> = f
+        .bots
+        .iter()
+        .map(|b| BotMark {
+            at: b.at,
+            carrying: b.carrying,
+            status: b.status,
+        })
+        .collect();
+    let at_end = ticks >= n;
+    let failure = if at_end {
+        Failure::of_trace(trace)
+    } else {
+        None
+    };
+    let marks = failure.as_ref().map_or(&[][..], |f| &f.cells[..]);
+    let grid = paint(&trace.scenario.arena, &f.blocks, &bots, marks);
+    let label = picture_label(f.tick);
+    if at_end {
+        format!("{label} ({})\n{grid}", trace.outcome.name())
+    } else {
+        format!("{label}\n{grid}")
+    }
+}
+
+/// The controller's named counters as a JSON object, in the controller's order.
+fn rule_counts(names: &[&str], tally: &[u64]) -> serde_json::Value {
+    let m: serde_json::Map<String, serde_json::Value> = names
+        .iter()
+        .zip(tally)
+        .map(|(n, &v)| (n.to_string(), json!(v)))
+        .collect();
+    serde_json::Value::Object(m)
+}
+
+/// The `run --json` object: outcome and metrics, no wall-clock figures, so two runs of the
+/// same inputs print the same bytes.
+pub fn summary_json<M>(
+    controller: &str,
+    tally_names: &[&str],
+    schedule: &str,
+    seed: u64,
+    scenario: &Scenario,
+    st: &State<M>,
+) -> serde_json::Value {
+    let t = st.totals();
+    let bots: Vec<_> = st
+        .bots
+        .iter()
+        .enumerate()
+        .map(|(i, b)| {
+            let p = st.world.arena.pos(b.at);
+            json!({
+                "id": i,
+                "status": b.status.name(),
+                "at": [p.x, p.y],
+                "carrying": b.carrying,
+                "activations": b.stats.activations,
+                "moves": b.stats.moves,
+                "bumps": b.stats.bumps,
+                "loads": b.stats.loads,
+                "drops": b.stats.drops,
+                "replans": b.stats.replans,
+                "waits": b.stats.waits,
+            })
+        })
+        .collect();
+    let mut v = json!({
+        "scenario": scenario.name,
+        "controller": controller,
+        "schedule": schedule,
+        "seed": seed,
+        "bot_count": st.bots.len(),
+        "radius": st.radius,
+        "targets": scenario.arena.targets().len(),
+        "outcome": st.outcome.as_ref().map_or("none", |o| o.name()),
+        "ticks": st.tick,
+        "placed": st.world.placed(),
+        "moves": t.moves,
+        "bumps": t.bumps,
+        "loads": t.loads,
+        "replans": t.replans,
+        "waits": t.waits,
+        "activations": t.activations,
+        "lost": st.lost,
+        "carried": st.carried(),
+        "rules": rule_counts(tally_names, &t.tally),
+        "bots": bots,
+    });
+    if let Some(f) = Failure::of_state(st) {
+        f.add_to(&mut v);
+    }
+    v
+}
+
+/// A recorded run and everything `run` reports about it.
+#[derive(Clone, Debug)]
+pub struct RunRecord {
+    /// The recording.
+    pub trace: Trace,
+    /// The `--json` object ([`summary_json`]).
+    pub summary: serde_json::Value,
+    /// The final picture, failure cells marked ([`state_picture`]).
+    pub picture: String,
+    /// The one-line human summary: outcome, ticks, placed, moves, bumps, loads, replans.
+    pub line: String,
+    /// The failure, if the run failed.
+    pub failure: Option<Failure>,
+}
+
+/// Runs and records a scenario to its end. `on_tick` sees the state after every tick
+/// (with the picture a `--every` frame shows), so pictures stream as the run goes.
+pub fn record_run<'a, C: Controller>(
+    ctrl: &'a C,
+    scenario: &Scenario,
+    schedule: Box<dyn Schedule + 'a>,
+    faults: FaultPlan,
+    seed: u64,
+    check: CheckMode,
+    mut on_tick: impl FnMut(&State<C::Memory>),
+) -> RunRecord {
+    let sched_name = schedule.name();
+    let mut sim = Sim::new(ctrl, scenario, schedule, faults, seed);
+    sim.oracle = Oracle::new(check);
+    let mut rec = Recorder::new(ctrl, &sim.state);
+    let mut events = Vec::new();
+    while sim.state.outcome.is_none() {
+        events.clear();
+        let order = sim.tick(&mut events).to_vec();
+        rec.tick(ctrl, &order, &events, &sim.state);
+        on_tick(&sim.state);
+    }
+    let trace = rec.finish(&sim, scenario, seed, sched_name.clone());
+    let st = &sim.state;
+    let summary = summary_json(
+        &ctrl.spec(),
+        ctrl.tally_names(),
+        &sched_name,
+        seed,
+        scenario,
+        st,
+    );
+    let t = st.totals();
+    let line = format!(
+        "{}: {} after {} ticks; placed {}/{}, moves {}, bumps {}, loads {}, replans {}",
+        scenario.name,
+        st.outcome.as_ref().map_or("none", |o| o.name()),
+        st.tick,
+        st.world.placed(),
+        scenario.arena.targets().len(),
+        t.moves,
+        t.bumps,
+        t.loads,
+        t.replans
+    );
+    RunRecord {
+        picture: state_picture(st),
+        failure: Failure::of_state(st),
+        trace,
+        summary,
+        line,
+    }
+}
+
+/// The verdict `replay --json` prints: identical or where it diverged, the outcome, and
+/// the recorded failure explained the way `run --json` explains it.
+pub fn replay_json(
+    trace: &Trace,
+    report: &crate::trace::replay::ReplayReport,
+) -> serde_json::Value {
+    let outcome = report.outcome.as_ref().map_or("none", |o| o.name());
+    let mut v = match &report.divergence {
+        None => json!({"identical": true, "ticks": report.ticks, "outcome": outcome}),
+        Some(d) => json!({
+            "identical": false,
+            "ticks": report.ticks,
+            "diverged_at": d.tick,
+            "what": d.what,
+            "grid_diff": d.grid_diff(),
+            "event_diff": d.event_diff(),
+        }),
+    };
+    if report.divergence.is_none() {
+        if let Some(f) = Failure::of_trace(trace) {
+            f.add_to(&mut v);
+        }
+    }
+    v
+}
