@@ -438,3 +438,127 @@ fn the_controller_comes_from_the_flag_else_the_scenario_and_bad_specs_exit_2() {
         "{err}"
     );
 }
+
+/// The grid lines of a picture: after its `tick T` header, up to the legend.
+fn grid_of(text: &str) -> (String, Vec<String>) {
+    let mut lines = text.lines();
+    let header = lines.next().unwrap_or_default().to_string();
+    let grid = lines
+        .take_while(|l| !l.starts_with("legend"))
+        .map(str::to_string)
+        .collect();
+    (header, grid)
+}
+
+#[test]
+fn replay_explains_a_corpus_violation_as_run_does() {
+    let trace =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/ring-violation-4a945946fd1969fe.trace");
+    let t = trace.to_str().unwrap();
+    // The run that recorded it (corpus/README.md).
+    let d = tempfile::tempdir().unwrap();
+    let ran = run(&[
+        "run",
+        spec("ring.toml").to_str().unwrap(),
+        "--seed",
+        "0",
+        "--json",
+        "--corpus",
+        d.path().to_str().unwrap(),
+    ]);
+    let r: serde_json::Value = serde_json::from_slice(&ran.stdout).unwrap();
+    let replayed = run(&["replay", t, "--json"]);
+    assert_eq!(replayed.status.code(), Some(0));
+    let p: serde_json::Value = serde_json::from_slice(&replayed.stdout).unwrap();
+    assert_eq!(p["identical"], true);
+    for key in [
+        "outcome",
+        "ticks",
+        "invariant",
+        "failed_at_tick",
+        "offending_bots",
+        "cells",
+        "detail",
+    ] {
+        assert!(!p[key].is_null(), "replay --json lacks {key}: {p}");
+        assert_eq!(p[key], r[key], "{key}: replay and run disagree");
+    }
+    assert_eq!(p["invariant"], "no-unreachable-hole");
+    let tick = p["failed_at_tick"].as_u64().unwrap();
+    assert_eq!(p["ticks"].as_u64().unwrap(), tick + 1);
+
+    // The text names the invariant, the tick, the bots and the cells.
+    let text = String::from_utf8(run(&["replay", t]).stdout).unwrap();
+    assert!(
+        text.contains(&format!("no-unreachable-hole at tick {tick}:")),
+        "{text}"
+    );
+    assert!(
+        text.contains("bots [2]") && text.contains("cells (9,12)"),
+        "{text}"
+    );
+
+    // The picture marks every named cell, and its tick is the text's.
+    let pic = String::from_utf8(run(&["replay", t, "--render", "ascii"]).stdout).unwrap();
+    let (header, grid) = grid_of(&pic);
+    assert_eq!(header, format!("tick {tick} (violation)"), "{pic}");
+    let cells = p["cells"].as_array().unwrap();
+    for c in cells {
+        let (x, y) = (
+            c[0].as_u64().unwrap() as usize,
+            c[1].as_u64().unwrap() as usize,
+        );
+        assert_eq!(grid[y].as_bytes()[x], b'!', "({x},{y}) not marked:\n{pic}");
+    }
+    let marked: usize = grid.iter().map(|l| l.matches('!').count()).sum();
+    assert_eq!(
+        marked,
+        cells.len(),
+        "only the named cells are marked:\n{pic}"
+    );
+    // And `run --render` draws the same picture under the same header.
+    let rpic = String::from_utf8(
+        run(&[
+            "run",
+            spec("ring.toml").to_str().unwrap(),
+            "--seed",
+            "0",
+            "--render",
+            "ascii",
+            "--corpus",
+            d.path().to_str().unwrap(),
+        ])
+        .stdout,
+    )
+    .unwrap();
+    assert_eq!(grid_of(&rpic), (header, grid));
+    // `--at T` draws the state after tick T, labelled T.
+    let at = run(&["replay", t, "--render", "ascii", "--at", "100"]);
+    assert!(
+        String::from_utf8(at.stdout)
+            .unwrap()
+            .starts_with("tick 100\n")
+    );
+}
+
+#[test]
+fn replay_of_a_deadlock_marks_the_deadlocked_bots() {
+    let trace = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("corpus/corridor-deadlock-0129cbe96f23df3b.trace");
+    let out = run(&["replay", trace.to_str().unwrap(), "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["outcome"], "deadlock");
+    assert_eq!(v["failed_at_tick"], 207);
+    assert_eq!(v["offending_bots"], serde_json::json!([0, 1]));
+    assert_eq!(v["cells"].as_array().unwrap().len(), 2);
+    let pic = run(&["replay", trace.to_str().unwrap(), "--render", "ascii"]);
+    let (header, grid) = grid_of(&String::from_utf8(pic.stdout).unwrap());
+    assert_eq!(header, "tick 207 (deadlock)");
+    for c in v["cells"].as_array().unwrap() {
+        let (x, y) = (
+            c[0].as_u64().unwrap() as usize,
+            c[1].as_u64().unwrap() as usize,
+        );
+        assert_eq!(grid[y].as_bytes()[x], b'!');
+    }
+}
