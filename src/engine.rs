@@ -7,6 +7,7 @@
 //!
 //! Within a tick, actions take effect at once (SPEC §3): a bot later in the order sees the
 //! effect of an earlier one, so two bots can never share a cell or swap.
+#![allow(missing_docs)] // docs: written on the speed branch
 
 use crate::controller::{Action, Controller, Feedback, View};
 use crate::fault::{FaultEvent, FaultKind, FaultPlan};

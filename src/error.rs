@@ -5,14 +5,18 @@
 use std::fmt;
 
 #[derive(Clone, Debug, PartialEq, Eq)]
+/// Bad input: what was wrong and where, one line when displayed (exit status 2).
 pub struct InputError {
+    /// The file (or flag) the input came from.
     pub file: String,
     /// 1-based line and column, when the problem has a place in a text file.
     pub at: Option<(usize, usize)>,
+    /// What is wrong.
     pub msg: String,
 }
 
 impl InputError {
+    /// An error about a whole file, with no position.
     pub fn new(file: impl Into<String>, msg: impl Into<String>) -> Self {
         InputError {
             file: file.into(),
@@ -20,6 +24,7 @@ impl InputError {
             msg: one_line(msg.into()),
         }
     }
+    /// An error at `line:col` (1-based) of a file.
     pub fn at(file: impl Into<String>, line: usize, col: usize, msg: impl Into<String>) -> Self {
         InputError {
             file: file.into(),

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+/// What a fault does to a bot.
 pub enum FaultKind {
     /// Stops for good where it is, keeping its block and its cell.
     Crash,
@@ -31,9 +32,13 @@ impl FaultKind {
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+/// One fault: `kind` strikes `bot` at the start of `tick`.
 pub struct FaultEvent {
+    /// The tick it strikes at the start of.
     pub tick: u64,
+    /// The bot it strikes.
     pub bot: BotId,
+    /// What it does.
     pub kind: FaultKind,
 }
 
@@ -84,14 +89,17 @@ pub struct FaultPlan {
 }
 
 impl FaultPlan {
+    /// A plan of these events, sorted by (tick, bot, kind).
     pub fn new(mut events: Vec<FaultEvent>) -> Self {
         events.sort();
         events.dedup();
         FaultPlan { events }
     }
+    /// The events, sorted.
     pub fn events(&self) -> &[FaultEvent] {
         &self.events
     }
+    /// Whether there are none.
     pub fn is_empty(&self) -> bool {
         self.events.is_empty()
     }

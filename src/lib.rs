@@ -1,9 +1,55 @@
 //! swarmcheck: a deterministic testbed for swarm-construction controllers.
 //!
-//! See `ARCHITECTURE.md` for how the modules map to the concepts of `SPEC.md`. The short
+//! See `ARCHITECTURE.md` for how the modules map to the concepts of `docs/MODEL.md`. The short
 //! version: [`scenario`] loads a [`world`]; the [`engine`] steps a plain [`engine::State`]
 //! value from a [`schedule`]'s decisions and a [`fault`] plan, asking a [`controller`] what
-//! each bot does; [`render`] draws it and [`cli`] is a thin layer over all of it.
+//! each bot does; the [`oracle`] judges every action; [`trace`] records a run so that it
+//! replays bit for bit; [`report`] explains how it ended; [`registry`] names controllers
+//! for the command line, and `cli` (feature `cli`, the default) is a thin layer over all of
+//! it. With `default-features = false` the library builds without clap, indicatif and faer.
+//!
+//! Load a scenario, run it, and read the oracle's verdict:
+//!
+//! ```
+//! use swarmcheck::fault::FaultPlan;
+//! use swarmcheck::schedule::Shuffle;
+//! use swarmcheck::{Outcome, Paper, Scenario, Sim};
+//!
+//! let path = concat!(env!("CARGO_MANIFEST_DIR"), "/specs/ring.toml");
+//! let scenario = Scenario::load(std::path::Path::new(path)).unwrap();
+//! let seed = 0;
+//! let mut sim = Sim::new(&Paper::DEFAULT, &scenario, Box::new(Shuffle::new(seed)), FaultPlan::default(), seed);
+//! let outcome = sim.run(|_state, _events| {}).clone();
+//! // Closing the ring cuts off empty target cells (corpus/README.md): the oracle says which.
+//! let Outcome::Violation { invariant, tick, .. } = &outcome else { panic!("{outcome:?}") };
+//! assert_eq!(invariant, "no-unreachable-hole");
+//! assert_eq!(sim.state.tick, tick + 1, "the run stops in the tick of the violation");
+//! let failure = swarmcheck::report::Failure::of_state(&sim.state).unwrap();
+//! assert!(failure.line().starts_with("no-unreachable-hole at tick 665:"));
+//! ```
+//!
+//! Record a run, write it, read it back and replay it tick by tick:
+//!
+//! ```
+//! use swarmcheck::fault::FaultPlan;
+//! use swarmcheck::oracle::CheckMode;
+//! use swarmcheck::schedule::Shuffle;
+//! use swarmcheck::trace::{self, Trace, replay};
+//! use swarmcheck::{Paper, Scenario};
+//!
+//! let path = concat!(env!("CARGO_MANIFEST_DIR"), "/specs/square.toml");
+//! let scenario = Scenario::load(std::path::Path::new(path)).unwrap();
+//! let (_end, recorded) = trace::record(
+//!     &Paper::DEFAULT, &scenario, Box::new(Shuffle::new(7)), FaultPlan::default(), 7, CheckMode::Fast,
+//! );
+//! let bytes = recorded.encode();
+//! let (back, _engine_version) = Trace::decode(&bytes).unwrap();
+//! let report = replay::replay(&Paper::DEFAULT, &back, |_state| {});
+//! assert!(report.divergence.is_none());
+//! assert_eq!(report.ticks, back.ticks.len() as u64);
+//! ```
+
+#![warn(missing_docs)]
 
 #[cfg(feature = "analysis")]
 pub mod analysis;

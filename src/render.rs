@@ -13,8 +13,11 @@ pub const LEGEND: &str = "legend: # block  o empty target  F factory  X obstacle
 /// What a picture shows of one bot.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct BotMark {
+    /// Its cell.
     pub at: CellId,
+    /// Whether it carries a block (`B`).
     pub carrying: bool,
+    /// Crashed bots are drawn `c`; removed ones not at all.
     pub status: Status,
 }
 

@@ -80,34 +80,47 @@ pub fn stand_distances(s: &Scenario) -> Vec<u64> {
 /// The makespan of a set of runs: median and spread, over the completed ones.
 #[derive(Clone, Debug, Serialize)]
 pub struct Spread {
+    /// Median over the completed runs (the mean of the middle two for an even count).
     pub median: f64,
+    /// Shortest completed run.
     pub min: u64,
+    /// Longest completed run.
     pub max: u64,
 }
 
 /// One (controller, bot count) cell of the bench.
 #[derive(Clone, Debug, Serialize)]
 pub struct Row {
+    /// Bot count.
     pub bots: u32,
+    /// Runs (seeds) at this bot count.
     pub runs: u64,
+    /// Of those, how many completed the shape.
     pub completed: u64,
     /// How many runs ended in each outcome, so a row with no completed run says why.
     pub outcomes: BTreeMap<String, u64>,
     /// `None` when no run completed.
     pub makespan: Option<Spread>,
+    /// The makespan lower bound at this bot count ([`lower_bound`]).
     pub lower_bound: u64,
+    /// Median makespan over the lower bound: how far from the best any controller could do.
     pub makespan_over_lower_bound: Option<f64>,
     /// `T(1) / T(n)`, medians.
     pub speedup: Option<f64>,
     /// `speedup / n`.
     pub efficiency: Option<f64>,
+    /// Bumps per target cell, over all runs: how much the bots get in each other's way.
     pub bumps_per_block: f64,
+    /// Replans per target cell, over all runs.
     pub replans_per_block: f64,
 }
 
 #[derive(Clone, Debug, Serialize)]
+/// One controller's bench on one scenario: a row per bot count.
 pub struct ControllerBench {
+    /// The controller's family name, as the ratios look it up.
     pub controller: String,
+    /// One row per bot count, in the order given.
     pub rows: Vec<Row>,
     /// Amdahl's `s` from `T(n) = T(1)·(s + (1 − s)/n)` fitted by least squares (faer) over
     /// the bot counts with completed runs; `None` with fewer than two.
@@ -118,16 +131,24 @@ pub struct ControllerBench {
 /// paper's placement is faster).
 #[derive(Clone, Debug, Serialize)]
 pub struct Ratio {
+    /// Bot count.
     pub bots: u32,
+    /// `paper` over `raster`; `None` unless both completed some run.
     pub paper_over_raster: Option<f64>,
+    /// `paper` over `random-order`; `None` unless both completed some run.
     pub paper_over_random_order: Option<f64>,
 }
 
 #[derive(Clone, Debug, Serialize)]
+/// One scenario's bench: every controller, and the ratios between them.
 pub struct ScenarioBench {
+    /// The scenario's name.
     pub scenario: String,
+    /// Its target cells (blocks to place).
     pub targets: u64,
+    /// Per controller, in the order given.
     pub controllers: Vec<ControllerBench>,
+    /// Per bot count.
     pub ratios: Vec<Ratio>,
 }
 
@@ -287,20 +308,27 @@ pub fn check_world(side: u32) -> (State<crate::controller::paper::PaperMemory>, 
 }
 
 #[derive(Clone, Debug, Serialize)]
+/// The cost of judging one drop on a grid of one side.
 pub struct CheckCost {
+    /// Grid side in cells.
     pub side: u32,
+    /// Nanoseconds per check on the fast path (median).
     pub fast_ns: f64,
+    /// Nanoseconds per full search (median).
     pub full_ns: f64,
 }
 
 #[derive(Clone, Debug, Serialize)]
+/// What the engine and the oracle cost, measured in this process (timings, so not deterministic).
 pub struct EngineCost {
     /// Bot activations per second in single-threaded runs of the pentagram with 4 bots
     /// (median of 5 runs).
     pub activations_per_second: f64,
+    /// Per grid side.
     pub check_cost: Vec<CheckCost>,
     /// Fitted exponent `e` of `cost = c·side^e` (least squares on logarithms, faer).
     pub fast_exponent: f64,
+    /// Fitted exponent of the full check's cost in the side.
     pub full_exponent: f64,
 }
 
@@ -318,6 +346,7 @@ fn time_ns(reps: u32, mut f: impl FnMut()) -> f64 {
     median(&mut v)
 }
 
+/// Measures the engine on `pentagram` (activations per second) and the per-drop check on square worlds of each side.
 pub fn engine_cost(pentagram: &Scenario, sides: &[u32]) -> EngineCost {
     let mut rates: Vec<f64> = (0..5)
         .map(|seed| {

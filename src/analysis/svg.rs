@@ -3,8 +3,11 @@
 
 use std::fmt::Write;
 
+/// One line of a chart.
 pub struct Series {
+    /// Its legend entry.
     pub name: String,
+    /// Its points, (x, y), in drawing order.
     pub points: Vec<(f64, f64)>,
     /// Drawn dashed (used for bounds).
     pub dashed: bool,

@@ -19,6 +19,7 @@ pub struct CheckArgs {
     #[arg(required = true)]
     pub files: Vec<PathBuf>,
     #[command(flatten)]
+    /// Overrides of the scenarios' settings.
     pub world: WorldArgs,
     /// Seeds, half-open: A..B runs A, A+1, ..., B-1.
     #[arg(long, default_value = "0..100")]
@@ -50,8 +51,8 @@ pub struct CheckArgs {
     /// Write the runs as JUnit XML (one test case per run).
     #[arg(long)]
     pub junit: Option<PathBuf>,
-    /// Journal finished runs here (default: campaign-<hash of the settings>.journal in
-    /// --corpus). A journal left by a killed campaign is resumed.
+    /// Journal finished runs here (default: campaign-HASH.journal in --corpus, HASH a
+    /// digest of the settings). A journal left by a killed campaign is resumed.
     #[arg(long, conflicts_with = "resume")]
     pub journal: Option<PathBuf>,
     /// Resume the campaign of this journal (which must exist and match the settings).

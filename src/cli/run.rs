@@ -14,6 +14,7 @@ pub struct RunArgs {
     /// Scenario file: .toml, or a .pbm shape that gets the default world.
     pub file: PathBuf,
     #[command(flatten)]
+    /// Overrides of the scenario's settings.
     pub world: WorldArgs,
     /// Seed of the schedule (and of any random choice a controller makes).
     #[arg(long, default_value_t = 0)]

@@ -24,6 +24,7 @@ pub struct VerifyArgs {
     #[arg(required = true)]
     pub files: Vec<PathBuf>,
     #[command(flatten)]
+    /// Overrides of the scenarios' settings.
     pub world: WorldArgs,
     /// Controller (as for `run`). Default: the scenario's `controller`, else paper.
     #[arg(long)]

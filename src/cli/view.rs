@@ -6,7 +6,9 @@ use clap::Args;
 use std::path::{Path, PathBuf};
 
 #[derive(Args, Debug)]
+/// `render`'s arguments.
 pub struct RenderArgs {
+    /// The trace to draw (any controller's: no re-run).
     pub trace: PathBuf,
     /// Write the frame as SVG to this file.
     #[arg(long, required = true)]
@@ -17,7 +19,9 @@ pub struct RenderArgs {
 }
 
 #[derive(Args, Debug)]
+/// `view`'s arguments.
 pub struct ViewArgs {
+    /// The trace to view (any controller's: no re-run).
     pub trace: PathBuf,
     /// Where to write the page (default: the trace's file name with `.html`, in the
     /// current folder).

@@ -21,7 +21,9 @@ pub use paper::{Baseline, Paper};
 /// The controllers this crate ships, as parsed from a spec (see [`builtin`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Builtin {
+    /// `paper` or `paper-literal`, with options.
     Paper(Paper),
+    /// `raster` or `random-order`.
     Baseline(Baseline),
 }
 
@@ -48,11 +50,13 @@ pub fn builtin(spec: &str) -> Result<Builtin, String> {
 /// One action per activation (SPEC §3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Action {
+    /// Step one cell; fails (a bump) if the cell is taken.
     Move(Dir),
     /// Take a block from an adjacent factory.
     Load,
     /// Put the carried block into an N4-adjacent target cell.
     Drop(CellId),
+    /// Do nothing this activation (with [`Decision::wants`], a declared wait).
     Wait,
     /// The bot believes the work is done and stops for good.
     Finish,
@@ -62,7 +66,9 @@ pub enum Action {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Feedback {
     #[default]
+    /// No previous action (the bot's first activation, or after a fault).
     None,
+    /// The previous action took effect.
     Done,
     /// The move or drop into this cell failed: the cell was taken.
     Bumped(CellId),
@@ -71,6 +77,7 @@ pub enum Feedback {
 /// Everything a bot knows when it decides: the static arena, the blocks it has seen, the
 /// bots it sees right now, and its own body.
 pub struct View<'a> {
+    /// The static arena: terrain, targets, factories, loading cells.
     pub arena: &'a Arena,
     /// Blocks this bot has seen (never wrong, maybe incomplete).
     pub known_blocks: &'a FixedBitSet,
@@ -78,16 +85,59 @@ pub struct View<'a> {
     pub known_count: u32,
     /// Cells of the other bots within sensing range this tick (empty while blind).
     pub bots_seen: &'a [CellId],
+    /// This bot's id.
     pub id: BotId,
+    /// The cell this bot stands on.
     pub at: CellId,
+    /// Whether it carries a block.
     pub carrying: bool,
+    /// What became of its previous action.
     pub feedback: Feedback,
     /// Sensing radius: the window around `at` that is exact right now.
     pub radius: u32,
+    /// The current tick, from 0.
     pub tick: u64,
 }
 
-impl View<'_> {
+impl<'a> View<'a> {
+    /// A view of bot `id` standing on `at` with the map `known_blocks`, empty-handed, at
+    /// tick 0, seeing no other bot, with radius 1 and no feedback: for testing a
+    /// controller's `decide` without an engine. Change the rest with struct update syntax.
+    ///
+    /// ```
+    /// use fixedbitset::FixedBitSet;
+    /// use swarmcheck::controller::{Action, Controller, View};
+    /// use swarmcheck::Scenario;
+    /// let path = concat!(env!("CARGO_MANIFEST_DIR"), "/specs/square.toml");
+    /// let s = Scenario::load(std::path::Path::new(path)).unwrap();
+    /// let map = FixedBitSet::with_capacity(s.arena.len() as usize);
+    /// let start = s.arena.id(s.starts[0]);
+    /// let view = View { carrying: false, ..View::new(&s.arena, &map, 0, start) };
+    /// let paper = swarmcheck::Paper::DEFAULT;
+    /// let mut mem = paper.init(&s.arena, 0, start, 0);
+    /// // A bot that starts next to a factory, empty-handed, loads.
+    /// assert_eq!(paper.decide(&view, &mut mem).action, Action::Load);
+    /// ```
+    pub fn new(arena: &'a Arena, known_blocks: &'a FixedBitSet, id: BotId, at: CellId) -> Self {
+        let known_count = arena
+            .targets()
+            .iter()
+            .filter(|&&c| known_blocks.contains(c as usize))
+            .count() as u32;
+        View {
+            arena,
+            known_blocks,
+            known_count,
+            bots_seen: &[],
+            id,
+            at,
+            carrying: false,
+            feedback: Feedback::None,
+            radius: 1,
+            tick: 0,
+        }
+    }
+
     /// Passable on this bot's map: open terrain and no known block.
     #[inline]
     pub fn passable(&self, c: CellId) -> bool {
@@ -97,6 +147,7 @@ impl View<'_> {
     pub fn known_complete(&self) -> bool {
         self.known_count as usize == self.arena.targets().len()
     }
+    /// Whether this bot sees another bot on `c` this tick.
     pub fn sees_bot_at(&self, c: CellId) -> bool {
         self.bots_seen.contains(&c)
     }
@@ -123,6 +174,7 @@ impl Tally {
 /// What the controller decided, with what it cost, for the metrics.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Decision {
+    /// What the bot does.
     pub action: Action,
     /// Path plans computed in this activation beyond the first plan towards a goal.
     pub replans: u32,
@@ -148,6 +200,7 @@ impl Decision {
 /// A bot's decision procedure. Implementations must be deterministic functions of the view
 /// and memory: no clocks, no global state, no iteration over hash containers.
 pub trait Controller: Sync {
+    /// A bot's memory. The bounds let the engine clone, compare, hash and serialize whole run states (for fingerprints, verification and traces).
     type Memory: Clone + Debug + PartialEq + Eq + Hash + Serialize + DeserializeOwned + Send + Sync;
 
     /// A stable name of the controller's family.

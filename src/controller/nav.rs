@@ -1,8 +1,9 @@
 //! Path search and local topology on a bot's own map. Everything here reads only a
-//! [`View`]-like pair (arena + known blocks), never the global world.
+//! [`View`](super::View)-like pair (arena + known blocks), never the global world.
 //!
 //! Breadth-first search visits neighbours in [`Dir::ALL`](crate::world::Dir::ALL) order, so
 //! of several shortest paths the same one is always found.
+#![allow(missing_docs)] // docs: written on the speed branch
 
 use crate::world::{Arena, CellId};
 use fixedbitset::FixedBitSet;

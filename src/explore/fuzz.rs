@@ -19,23 +19,31 @@ use std::path::Path;
 /// A fuzzer's input, structured by `arbitrary`.
 #[derive(Arbitrary, Clone, Debug)]
 pub struct Input {
+    /// Grid width, folded into a small range.
     pub width: u8,
+    /// Grid height, folded into a small range.
     pub height: u8,
     /// Two bits a cell: 0–1 free, 2 target, 3 obstacle (so shapes have holes, pieces and
     /// walls).
     pub cells: Vec<u8>,
+    /// Bot count, folded into a small range.
     pub bots: u8,
+    /// Sensing radius, folded into a small range.
     pub radius: u8,
     /// (tick, bot, kind, length).
     pub faults: Vec<(u16, u8, u8, u8)>,
+    /// Bytes that drive the schedule ([`crate::schedule::Bytes`]).
     pub schedule: Vec<u8>,
 }
 
 /// One generated run.
 #[derive(Clone, Debug)]
 pub struct Case {
+    /// The scenario built from the input.
     pub scenario: Scenario,
+    /// The schedule's bytes.
     pub schedule: Vec<u8>,
+    /// The faults the input asks for.
     pub faults: FaultPlan,
 }
 

@@ -17,30 +17,42 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 use xxhash_rust::xxh3::xxh3_64;
 
+/// The `format` field of a journal header.
 pub const JOURNAL_FORMAT: &str = "swarmcheck-journal";
 /// Finished runs keyed by (scenario index, seed).
 pub type Finished = BTreeMap<(usize, u64), RunResult>;
 /// Finished runs between syncs to disk, and the longest time between them.
 pub const SYNC_EVERY: usize = 64;
+/// How long finished runs may wait in the journal before they are synced to disk.
 pub const SYNC_AFTER: Duration = Duration::from_secs(1);
 
 /// The journal's first line: everything that decides a campaign's results.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Header {
+    /// [`JOURNAL_FORMAT`].
     pub format: String,
+    /// The journal format's version.
     pub version: u32,
+    /// The controller spec.
     pub controller: String,
+    /// The schedule's name.
     pub schedule: String,
+    /// The fault settings, as [`Campaign::faults_label`] writes them.
     pub faults: String,
+    /// How drops are judged.
     pub check: crate::oracle::CheckMode,
+    /// The scenario files with a digest of each, so a changed file is noticed.
     pub scenarios: Vec<String>,
     /// xxh3-64 (hex) of each scenario's bincode encoding, after command-line overrides.
     pub digests: Vec<String>,
+    /// The seed range, half-open.
     pub seeds: [u64; 2],
+    /// The shard, as [`Campaign::shard_label`] writes it.
     pub shard: String,
 }
 
 impl Header {
+    /// The header of a campaign: everything that decides which runs it has and what they do.
     pub fn new(controller: &str, c: &Campaign) -> Header {
         Header {
             format: JOURNAL_FORMAT.into(),
@@ -78,6 +90,7 @@ impl Header {
 /// An open journal, appending.
 pub struct Journal {
     file: File,
+    /// Where the journal is.
     pub path: PathBuf,
     unsynced: usize,
     last_sync: Instant,
@@ -180,6 +193,7 @@ impl Journal {
         Ok(())
     }
 
+    /// Syncs what was written to disk.
     pub fn sync(&mut self) -> std::io::Result<()> {
         self.file.sync_data()?;
         self.unsynced = 0;

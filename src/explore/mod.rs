@@ -28,11 +28,13 @@ pub struct Campaign {
     pub seeds: std::ops::Range<u64>,
     /// `(i, n)`: run only the seeds whose offset from the start is `i − 1` modulo `n`.
     pub shard: (u64, u64),
+    /// The schedule's name (`shuffle`, `pct:3`, ...), instantiated per run from its seed.
     pub schedule: String,
     /// Fault events given one by one, for every run.
     pub faults: Vec<FaultEvent>,
     /// Random faults per bot per tick, in parts per million, drawn from each run's seed.
     pub random_faults_ppm: u64,
+    /// How drops are judged.
     pub check: CheckMode,
     /// Where failing runs are saved.
     pub corpus: PathBuf,
@@ -102,15 +104,23 @@ impl Campaign {
 /// One run's line in a report.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct RunResult {
+    /// The scenario file, as given.
     pub scenario: String,
+    /// The run's seed.
     pub seed: u64,
+    /// The outcome's name.
     pub outcome: String,
     #[serde(skip_serializing_if = "Option::is_none", default)]
+    /// The broken invariant, for a violation.
     pub invariant: Option<String>,
+    /// Ticks run.
     pub ticks: u64,
+    /// Blocks placed.
     pub placed: u64,
+    /// Target cells.
     pub targets: u64,
     #[serde(skip_serializing_if = "Option::is_none", default)]
+    /// The oracle's account of a failure.
     pub detail: Option<String>,
     /// The saved trace's file name, for failing runs.
     #[serde(skip_serializing_if = "Option::is_none", default)]
@@ -122,6 +132,7 @@ pub struct RunResult {
 }
 
 impl RunResult {
+    /// Whether the run failed (violation, deadlock, livelock).
     pub fn failed(&self) -> bool {
         matches!(self.outcome.as_str(), "violation" | "deadlock" | "livelock")
     }
@@ -137,19 +148,29 @@ impl RunResult {
 /// A campaign's report: its settings and one line per run, in (scenario, seed) order.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Report {
+    /// [`REPORT_FORMAT`].
     pub format: String,
+    /// The report format's version.
     pub version: u32,
+    /// The controller spec.
     pub controller: String,
+    /// The schedule's name.
     pub schedule: String,
+    /// The fault settings.
     pub faults: String,
+    /// How drops were judged.
     pub check: CheckMode,
+    /// The scenario files.
     pub scenarios: Vec<String>,
+    /// The seed range, half-open.
     pub seeds: [u64; 2],
     /// `I/N`, or `all` for a whole or merged campaign.
     pub shard: String,
+    /// Every run, in (scenario, seed) order.
     pub runs: Vec<RunResult>,
 }
 
+/// The `format` field of a campaign report.
 pub const REPORT_FORMAT: &str = "swarmcheck-report";
 
 impl Report {
@@ -165,6 +186,7 @@ impl Report {
         m
     }
 
+    /// How many runs failed.
     pub fn failures(&self) -> usize {
         self.runs.iter().filter(|r| r.failed()).count()
     }
@@ -257,6 +279,7 @@ impl Report {
         s
     }
 
+    /// Reads a report written by [`Report::to_json`], refusing other formats and versions.
     pub fn from_json(text: &str) -> Result<Report, String> {
         let r: Report =
             serde_json::from_str(text).map_err(|e| format!("not a swarmcheck report: {e}"))?;
@@ -428,6 +451,7 @@ pub fn run_one<C: Controller>(
 /// stopped), and why it stopped early, if it did.
 #[derive(Debug)]
 pub struct CampaignRun {
+    /// The report of every finished run.
     pub report: Report,
     /// Runs taken from the journal rather than run again.
     pub resumed: usize,

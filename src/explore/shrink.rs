@@ -40,16 +40,22 @@ pub fn failure_kind(o: &Outcome) -> Option<String> {
 /// How big a failing run is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Size {
+    /// Ticks.
     pub ticks: u64,
+    /// Bot activations.
     pub activations: u64,
     /// Ticks whose order is not the round-robin one.
     pub decisions: u64,
+    /// Fault events.
     pub faults: u64,
+    /// Bots.
     pub bots: u64,
+    /// Target cells.
     pub targets: u64,
 }
 
 impl Size {
+    /// The size of a trace.
     pub fn of(t: &Trace) -> Size {
         let mut rr = Vec::new();
         let mut decisions = 0;
@@ -85,9 +91,13 @@ impl std::fmt::Display for Size {
     }
 }
 
+/// What shrinking came to.
 pub struct Shrunk {
+    /// The shrunk trace (an ordinary trace: replay it).
     pub trace: Trace,
+    /// The size of the input trace.
     pub before: Size,
+    /// The size of the shrunk trace.
     pub after: Size,
     /// Candidate runs tried.
     pub runs: u64,

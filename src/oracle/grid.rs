@@ -17,10 +17,12 @@ use petgraph::visit::{
 /// A read-only view of a world's free space.
 #[derive(Clone, Copy)]
 pub struct Grid<'a> {
+    /// The world whose free space is walked.
     pub world: &'a World,
 }
 
 impl<'a> Grid<'a> {
+    /// The free space of `world`, borrowed.
     pub fn new(world: &'a World) -> Self {
         Grid { world }
     }

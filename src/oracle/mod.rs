@@ -43,11 +43,13 @@ impl std::str::FromStr for CheckMode {
 /// Counts of what the oracle did, for tests and benchmarks (not part of the run state).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct OracleStats {
+    /// Drops judged.
     pub drops: u64,
     /// Drops the local test proved safe.
     pub fast_accepts: u64,
     /// Full reachability searches run.
     pub full_checks: u64,
+    /// Actions judged.
     pub actions: u64,
 }
 
@@ -57,15 +59,20 @@ pub struct Finding {
     /// The SPEC §7 name: `no-enclosure`, `no-unreachable-hole`, `no-shared-cells`,
     /// `bots-on-passable`, `blocks-on-target`, `conservation`.
     pub invariant: &'static str,
+    /// The bots it names.
     pub bots: Vec<BotId>,
+    /// The cells it names.
     pub cells: Vec<CellId>,
+    /// One line: what is wrong.
     pub detail: String,
 }
 
 /// The judge of one run.
 #[derive(Clone, Debug, Default)]
 pub struct Oracle {
+    /// How drops are judged.
     pub mode: CheckMode,
+    /// What it did (instrumentation, not run state).
     pub stats: OracleStats,
     /// A full check has passed, so the fast path may reason from a sound world.
     verified: bool,
@@ -214,6 +221,7 @@ pub fn full_check<M>(st: &State<M>, blame: Option<(BotId, CellId)>) -> Option<Fi
 }
 
 impl Oracle {
+    /// A judge with no findings yet.
     pub fn new(mode: CheckMode) -> Self {
         Oracle {
             mode,

@@ -95,12 +95,17 @@ impl Bounds {
 /// A complete, self-contained scenario: everything the engine needs to start a run.
 #[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct Scenario {
+    /// A name for reports and corpus files (the file stem unless the file names one).
     pub name: String,
+    /// The grid's terrain.
     pub arena: Arena,
     /// Start cell of each bot; its length is the bot count.
     pub starts: Vec<Pos>,
+    /// Sensing radius (Chebyshev).
     pub radius: u32,
+    /// Tick limit: a run still going after it times out.
     pub max_ticks: u64,
+    /// The deadlock, livelock and cycle bounds.
     pub bounds: Bounds,
     /// The controller the scenario asks for (a spec such as `paper:give-way=off`), used when
     /// the command line names none. Not checked here: the controllers are the CLI's to know.
@@ -117,6 +122,7 @@ impl Scenario {
         8 * (w + h) * arena.targets().len() as u64 + 1024
     }
 
+    /// How many bots.
     pub fn bot_count(&self) -> u32 {
         self.starts.len() as u32
     }

@@ -6,15 +6,20 @@
 /// A parsed bitmap: `bits[y * width + x]` is true for a target cell.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Bitmap {
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
+    /// Pixels, row-major, `true` for 1.
     pub bits: Vec<bool>,
 }
 
 /// Where a PBM went wrong: a byte offset into the file, and the message.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct PbmError {
+    /// Byte offset in the file, to turn into a line and column.
     pub offset: usize,
+    /// What is wrong.
     pub msg: String,
 }
 

@@ -9,6 +9,7 @@
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+/// Which cells a polygon covers.
 pub enum Fill {
     /// Inside when the winding number is not zero: a self-intersecting star is solid.
     NonZero,

@@ -9,12 +9,14 @@ use super::{RoundRobin, Schedule};
 use crate::world::BotId;
 
 #[derive(Clone, Debug)]
+/// A schedule driven by bytes (the fuzz targets'): each tick's order is drawn from them, round-robin when they run out.
 pub struct Bytes {
     data: Vec<u8>,
     at: usize,
 }
 
 impl Bytes {
+    /// A schedule over `data`.
     pub fn new(data: Vec<u8>) -> Self {
         Bytes { data, at: 0 }
     }

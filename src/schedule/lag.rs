@@ -9,6 +9,7 @@ use crate::world::BotId;
 pub const PPM: u64 = 1_000_000;
 
 #[derive(Clone, Debug)]
+/// Shuffle, with each bot missing a tick with a fixed probability.
 pub struct Lag {
     seed: u64,
     ppm: u64,

@@ -13,6 +13,7 @@ use super::rng::Rng;
 use crate::world::BotId;
 
 #[derive(Clone, Debug)]
+/// PCT: random priorities with a few priority-change points, for bugs of small depth.
 pub struct Pct {
     seed: u64,
     depth: u32,

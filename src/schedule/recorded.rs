@@ -5,11 +5,13 @@ use super::{RoundRobin, Schedule};
 use crate::world::BotId;
 
 #[derive(Clone, Debug)]
+/// Plays back recorded orders (a trace's).
 pub struct Recorded {
     orders: Vec<Vec<BotId>>,
 }
 
 impl Recorded {
+    /// Plays `orders`, one per tick.
     pub fn new(orders: Vec<Vec<BotId>>) -> Self {
         Recorded { orders }
     }

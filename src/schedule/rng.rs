@@ -14,6 +14,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
 
 #[derive(Clone, Debug)]
+/// The project's one random stream: ChaCha8, seeded per use, the same on every machine.
 pub struct Rng(ChaCha8Rng);
 
 /// SplitMix64's output function for state `x` (after its increment).
@@ -38,6 +39,7 @@ fn below(mut next: impl FnMut() -> u64, n: u64) -> u64 {
 }
 
 impl Rng {
+    /// A stream from a seed.
     pub fn new(seed: u64) -> Self {
         let mut key = [0u8; 32];
         let mut s = seed;
@@ -54,6 +56,7 @@ impl Rng {
         splitmix64(&mut s)
     }
 
+    /// The next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
         self.0.next_u64()
     }
@@ -81,6 +84,7 @@ impl Rng {
 pub struct SplitMix64(pub u64);
 
 impl SplitMix64 {
+    /// The next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
         splitmix64(&mut self.0)
     }

@@ -5,6 +5,7 @@ use super::Schedule;
 use crate::world::BotId;
 
 #[derive(Clone, Copy, Debug, Default)]
+/// Everyone every tick, in id order, the first bot rotating.
 pub struct RoundRobin;
 
 impl Schedule for RoundRobin {

@@ -5,12 +5,14 @@ use super::rng::Rng;
 use crate::world::BotId;
 
 #[derive(Clone, Debug)]
+/// A fresh uniform permutation every tick.
 pub struct Shuffle {
     seed: u64,
     rng: Rng,
 }
 
 impl Shuffle {
+    /// A shuffle drawn from `seed`.
     pub fn new(seed: u64) -> Self {
         Shuffle {
             seed,

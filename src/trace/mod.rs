@@ -37,6 +37,7 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use xxhash_rust::xxh3::xxh3_64;
 
+/// The first bytes of every trace file.
 pub const MAGIC: [u8; 8] = *b"SWMCHK\x00\x01";
 /// Bumped whenever the payload's layout changes; readers refuse both newer and older files
 /// (version 2: controller specs with options, the scenario's controller, rule counters in the
@@ -68,12 +69,15 @@ pub struct Ticks {
 }
 
 impl Ticks {
+    /// Ticks recorded.
     pub fn len(&self) -> usize {
         self.fingerprints.len()
     }
+    /// Whether no tick is recorded.
     pub fn is_empty(&self) -> bool {
         self.fingerprints.is_empty()
     }
+    /// Appends one tick.
     pub fn push(&mut self, order: &[BotId], events: &[Event], fingerprint: u64) {
         self.orders.extend_from_slice(order);
         self.order_ends.push(self.orders.len() as u32);
@@ -85,6 +89,7 @@ impl Ticks {
         let start = if t == 0 { 0 } else { ends[t - 1] as usize };
         start..ends[t] as usize
     }
+    /// Tick `t`, if recorded.
     pub fn get(&self, t: usize) -> Option<TickRef<'_>> {
         (t < self.len()).then(|| TickRef {
             order: &self.orders[Self::range(&self.order_ends, t)],
@@ -92,6 +97,7 @@ impl Ticks {
             fingerprint: self.fingerprints[t],
         })
     }
+    /// Every tick, in order.
     pub fn iter(&self) -> impl Iterator<Item = TickRef<'_>> + '_ {
         (0..self.len()).map(|t| self.get(t).expect("in range"))
     }
@@ -111,6 +117,7 @@ impl Ticks {
         let r = Self::range(&self.order_ends, t);
         &mut self.orders[r]
     }
+    /// Tick `t`'s fingerprint, to change (tests of divergence).
     pub fn fingerprint_mut(&mut self, t: usize) -> &mut u64 {
         &mut self.fingerprints[t]
     }
@@ -131,16 +138,23 @@ impl Ticks {
 /// A recorded run.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Trace {
+    /// The whole scenario.
     pub scenario: Scenario,
+    /// The controller's spec, as the registry parses it back.
     pub controller: String,
+    /// The run's seed.
     pub seed: u64,
     /// How the schedule was made (for people; replay uses the recorded orders).
     pub schedule: String,
+    /// How drops were judged.
     pub check: CheckMode,
+    /// The fault plan.
     pub faults: FaultPlan,
     /// Fingerprint of the state at tick 0, before anything happened.
     pub initial: u64,
+    /// Every tick: order, events, fingerprint.
     pub ticks: Ticks,
+    /// How the run ended.
     pub outcome: Outcome,
 }
 
@@ -283,6 +297,7 @@ pub fn fingerprint_cached<C: Controller>(
 
 /// Records the ticks of a run as they happen.
 pub struct Recorder {
+    /// The ticks recorded so far.
     pub ticks: Ticks,
     initial: u64,
     buf: Vec<u8>,
@@ -290,6 +305,7 @@ pub struct Recorder {
 }
 
 impl Recorder {
+    /// Starts recording from the initial state.
     pub fn new<C: Controller>(ctrl: &C, start: &State<C::Memory>) -> Self {
         let mut buf = Vec::new();
         let mut cache = DigestCache::default();
@@ -302,6 +318,7 @@ impl Recorder {
         }
     }
 
+    /// Records one tick.
     pub fn tick<C: Controller>(
         &mut self,
         ctrl: &C,
@@ -361,11 +378,22 @@ pub fn record<'a, C: Controller>(
 /// Why bytes are not a trace. Each renders as one line.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum DecodeError {
+    /// Not a trace file at all.
     NotATrace(String),
+    /// Written by a newer swarmcheck.
     NewerFormat(u32),
+    /// Written by an older swarmcheck whose format this one no longer reads.
     OlderFormat(u32),
-    Truncated { need: u64, have: u64 },
+    /// The file ends early.
+    Truncated {
+        /// Bytes the content needs.
+        need: u64,
+        /// Bytes there are.
+        have: u64,
+    },
+    /// The checksum does not match: the file is damaged.
     Checksum,
+    /// The checksum is right but the content is inconsistent.
     Corrupt(String),
 }
 

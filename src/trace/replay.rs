@@ -13,13 +13,16 @@ use similar::TextDiff;
 pub struct Divergence {
     /// The tick (`None`: the initial state already differs).
     pub tick: Option<u64>,
+    /// What differs.
     pub what: String,
     /// The grid as recorded (rebuilt from the recorded events) and as re-run.
     pub expected: String,
+    /// The re-run grid.
     pub actual: String,
     /// That tick's decision and events, as recorded and as re-run (empty when the
     /// divergence is not about one tick's events).
     pub expected_events: String,
+    /// The tick's decision and events as re-run.
     pub actual_events: String,
 }
 
@@ -49,10 +52,13 @@ pub fn unified(a: &str, b: &str, ha: &str, hb: &str) -> String {
 }
 
 #[derive(Clone, Debug, PartialEq, Eq)]
+/// What a replay found.
 pub struct ReplayReport {
     /// Ticks re-run.
     pub ticks: u64,
+    /// The re-run's outcome.
     pub outcome: Option<Outcome>,
+    /// Where it departed from the recording, if it did.
     pub divergence: Option<Divergence>,
 }
 
@@ -156,10 +162,13 @@ pub fn replay<C: Controller>(
 /// The first difference between two traces.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct FirstDifference {
+    /// The first tick that differs.
     pub tick: u64,
     /// `decisions` (the orders differ), `events`, `state` (fingerprints), or `length`.
     pub kind: &'static str,
+    /// A diff of the grids after that tick.
     pub grids: String,
+    /// A diff of the events around it.
     pub events: String,
 }
 

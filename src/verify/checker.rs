@@ -41,14 +41,17 @@ type IdMap<K, V> = HashMap<K, V, BuildHasherDefault<IdHasher>>;
 /// What the search keeps per distinct state: how it was first (or most shortly) reached.
 #[derive(Clone, Copy, Debug)]
 pub struct Rec {
+    /// The state this one was first reached from.
     pub parent: u32,
     /// Index of the decision in the parent's canonical successor list.
     pub decision: u32,
+    /// Ticks from the start.
     pub depth: u32,
     /// Index of this state's core in the core graph (`u32::MAX` for terminal states).
     pub core: u32,
 }
 
+/// The parent of the start state.
 pub const NO_PARENT: u32 = u32::MAX;
 
 /// What a failure is.
@@ -63,36 +66,54 @@ pub enum FailureKind {
 
 /// The raw result of a search.
 pub struct Search {
+    /// Every state found, by index.
     pub recs: Vec<Rec>,
+    /// The first failing state and how it failed.
     pub failure: Option<(u32, FailureKind)>,
+    /// Transitions explored.
     pub transitions: u64,
+    /// The deepest state's depth.
     pub max_depth: u32,
+    /// How often each kind of terminal state was reached.
     pub terminals: BTreeMap<String, u64>,
+    /// Target cells filled in some reachable state.
     pub covered: FixedBitSet,
+    /// Whether a complete state is reachable.
     pub complete_reached: bool,
+    /// Whether the search stopped at the state limit.
     pub hit_state_limit: bool,
     /// Edges of the core graph (between non-terminal states whose cores differ).
     pub core_edges: Vec<(u32, u32)>,
+    /// States in the core graph (for livelock cycles).
     pub cores: u32,
     /// A representative state index for each core.
     pub core_rep: Vec<u32>,
     /// Core digest to core index.
     pub core_of: HashMap<u64, u32>,
+    /// Every state's key, when asked for (tests of the reductions).
     pub keys: Option<Vec<u128>>,
     /// With `collect_keys` in an unreduced search: the reached states' keys under bot
     /// symmetry, sorted (what a symmetry-reduced search must reach exactly).
     pub sym_keys: Option<Vec<u128>>,
     /// Bytes held by the visited set, the records and the core graph at the end.
     pub stored_bytes: u64,
+    /// The largest frontier held at once.
     pub peak_frontier: usize,
 }
 
+/// How to search.
 pub struct Params {
+    /// The successor space.
     pub space: Space,
+    /// Reduce by bot symmetry.
     pub symmetric: bool,
+    /// Depth-first instead of breadth-first.
     pub dfs: bool,
+    /// Threads per breadth-first level.
     pub threads: usize,
+    /// Stop after this many states.
     pub max_states: u64,
+    /// Keep every state's key.
     pub collect_keys: bool,
 }
 

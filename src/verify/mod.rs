@@ -24,14 +24,21 @@ pub use report::{Report, Verdict};
 /// and tick bound).
 #[derive(Clone, Debug)]
 pub struct Config {
+    /// The orders a tick may have.
     pub schedule: ScheduleSpace,
     /// Fault events to place, at most.
     pub faults: u32,
+    /// Reduce by bot symmetry (where the controller is identity-free).
     pub symmetry: bool,
+    /// Partial-order reduction within a tick.
     pub por: bool,
+    /// Depth-first search.
     pub dfs: bool,
+    /// Threads per breadth-first level.
     pub threads: usize,
+    /// Stop (inconclusive) after this many states.
     pub max_states: u64,
+    /// How drops are judged.
     pub check: CheckMode,
     /// The seed of the controllers' memories (their random streams).
     pub seed: u64,

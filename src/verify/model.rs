@@ -64,7 +64,9 @@ pub const FAULT_KINDS: [FaultKind; 4] = [
 /// A state with the fault budget left.
 #[derive(Clone, Debug)]
 pub struct Node<M> {
+    /// The run state.
     pub state: State<M>,
+    /// Fault events still to place.
     pub faults_left: u32,
 }
 
@@ -74,13 +76,16 @@ pub struct Decision {
     /// Fault events of this tick (bot, kind), in the order a [`crate::fault::FaultPlan`]
     /// applies them (by bot, then kind).
     pub faults: Vec<(BotId, FaultKind)>,
+    /// The tick's activation order.
     pub order: Vec<BotId>,
 }
 
 /// The 128-bit key of a state and the 64-bit digest of its core.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct Key {
+    /// The key of the whole state.
     pub full: u128,
+    /// The key of the state without counters, for the core graph.
     pub core: u64,
 }
 
@@ -306,16 +311,22 @@ pub fn orders(
 
 /// One successor: the decision, the state after it and what happened.
 pub struct Succ<M> {
+    /// The decision taken.
     pub decision: Decision,
+    /// The state it leads to.
     pub node: Node<M>,
+    /// The tick's events.
     pub events: Vec<Event>,
 }
 
 /// Options of the successor function.
 #[derive(Clone, Copy, Debug)]
 pub struct Space {
+    /// The orders a tick may have.
     pub schedule: ScheduleSpace,
+    /// Partial-order reduction.
     pub por: bool,
+    /// How drops are judged.
     pub check: CheckMode,
 }
 

@@ -39,6 +39,7 @@ pub struct Regions {
 }
 
 impl Regions {
+    /// The bots of `active` whose actions this tick are independent of each other.
     pub fn new<M>(st: &State<M>, active: &[BotId]) -> Self {
         let a = &st.world.arena;
         let n = a.len() as usize;

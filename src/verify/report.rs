@@ -14,6 +14,7 @@ use serde_json::json;
 use std::collections::BTreeMap;
 
 #[derive(Clone, Debug, PartialEq, Eq)]
+/// What the exploration proved.
 pub enum Verdict {
     /// Every reachable state within the bound keeps every invariant and none is stuck.
     Holds,
@@ -24,6 +25,7 @@ pub enum Verdict {
 }
 
 impl Verdict {
+    /// The verdict's name, as JSON and text print it.
     pub fn name(&self) -> &'static str {
         match self {
             Verdict::Holds => "holds",
@@ -44,16 +46,24 @@ pub struct Livelock {
 }
 
 #[derive(Clone, Debug)]
+/// Everything a verification found.
 pub struct Report {
+    /// The scenario's name.
     pub scenario: String,
+    /// The controller spec.
     pub controller: String,
+    /// The settings.
     pub config: Config,
+    /// Whether symmetry reduction was applied.
     pub symmetric: bool,
+    /// The tick bound.
     pub max_ticks: u64,
+    /// The verdict.
     pub verdict: Verdict,
     /// What failed: an outcome class (`violation:no-enclosure`, `deadlock`, `livelock`) or
     /// `stuck` (a reachable state in which no decision changes anything).
     pub failure: Option<String>,
+    /// The counterexample, as an ordinary trace.
     pub trace: Option<Trace>,
     /// The first possible livelock as a trace: the shortest way into the cycle, then the
     /// cycle repeated until the engine's own bounds end the run.
@@ -61,22 +71,34 @@ pub struct Report {
     /// Ticks to the failure (the trace may go on: a stuck state is followed until the
     /// engine's own bounds end the run).
     pub failure_depth: Option<u32>,
+    /// Distinct states.
     pub states: u64,
+    /// Transitions.
     pub transitions: u64,
+    /// The deepest state's depth.
     pub max_depth: u32,
     /// Whether some state at the tick bound was reached (a *holds* is then bounded by it;
     /// otherwise every reachable state was explored).
     pub bounded: bool,
+    /// How often each kind of terminal state was reached.
     pub terminals: BTreeMap<String, u64>,
     /// Per target cell, whether some reached state fills it.
     pub coverage: Vec<(Pos, bool)>,
+    /// Whether a complete state is reachable.
     pub complete_reached: bool,
+    /// Possible livelock cycles.
     pub livelocks: Vec<Livelock>,
+    /// Wall-clock seconds (not part of the verdict).
     pub seconds: f64,
+    /// Memory per state.
     pub bytes_per_state: f64,
+    /// The largest frontier.
     pub peak_frontier: usize,
+    /// Every state's key, when asked for.
     pub keys: Option<Vec<u128>>,
+    /// Every symmetry-reduced key, when asked for.
     pub sym_keys: Option<Vec<u128>>,
+    /// What the user should know about the settings.
     pub notes: Vec<String>,
 }
 
@@ -89,6 +111,7 @@ impl Report {
         }
     }
 
+    /// Exploration speed.
     pub fn states_per_second(&self) -> f64 {
         self.states as f64 / self.seconds.max(1e-9)
     }
@@ -99,6 +122,7 @@ impl Report {
         self.verdict == Verdict::Holds && !self.complete_reached
     }
 
+    /// The report as JSON.
     pub fn to_json(&self) -> serde_json::Value {
         let cov: Vec<_> = self
             .coverage
@@ -141,6 +165,7 @@ impl Report {
         })
     }
 
+    /// The report as text.
     pub fn text(&self) -> String {
         use std::fmt::Write;
         let mut s = String::new();

@@ -19,8 +19,11 @@ use fixedbitset::FixedBitSet;
 /// One bot at a frame, as the recorded events left it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct BotFrame {
+    /// Its cell.
     pub at: CellId,
+    /// Whether it carries a block.
     pub carrying: bool,
+    /// Active, crashed, removed, paused.
     pub status: Status,
     /// The tick and cell of this bot's last recorded bump, if any.
     pub last_bump: Option<(u64, CellId)>,
@@ -31,10 +34,15 @@ pub struct BotFrame {
 pub struct Frame {
     /// Ticks applied: this is frame `tick`.
     pub tick: u64,
+    /// Blocks placed.
     pub blocks: FixedBitSet,
+    /// Per bot.
     pub bots: Vec<BotFrame>,
+    /// Blocks placed so far.
     pub placed: u64,
+    /// Blocks loaded so far.
     pub loaded: u64,
+    /// Blocks lost with removed bots.
     pub lost: u64,
 }
 
@@ -182,13 +190,19 @@ pub fn ahead(trace: &Trace, from: u64, bots: usize, horizon: u64) -> Vec<Ahead> 
 /// outcome's tick; `None` for outcomes without one).
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Failure {
+    /// The outcome's tick.
     pub tick: Option<u64>,
+    /// Cells to highlight.
     pub cells: Vec<CellId>,
+    /// Bots to highlight.
     pub bots: Vec<BotId>,
+    /// Whether it is a deadlock (wait-for arrows are drawn).
     pub deadlock: bool,
+    /// One line for the page.
     pub label: String,
 }
 
+/// What a trace's failure names.
 pub fn failure(trace: &Trace) -> Failure {
     let a = &trace.scenario.arena;
     match &trace.outcome {
@@ -230,8 +244,11 @@ pub fn failure(trace: &Trace) -> Failure {
 /// N4-adjacent members of the deadlock, drawn both ways.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct WaitArrow {
+    /// The waiting bot.
     pub from: BotId,
+    /// The bot it waits for.
     pub to: BotId,
+    /// Whether the recording shows it (a bump).
     pub known: bool,
 }
 

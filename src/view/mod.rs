@@ -25,10 +25,13 @@ pub mod code {
     /// Moves: 0..=3 by direction (+x, +y, -x, -y); loads: 4..=7, the factory in that
     /// direction; drops: 8..=11, the dropped cell in that direction.
     pub const MOVE: u64 = 0;
+    /// Event code of a load in the page's tick stream.
     pub const LOAD: u64 = 4;
+    /// Event code of a drop in the page's tick stream.
     pub const DROP: u64 = 8;
     /// Then the bumped cell.
     pub const BUMP: u64 = 12;
+    /// Event code of a finish in the page's tick stream.
     pub const FINISH: u64 = 13;
     /// Then a byte (0 crash, 1 remove, 2 pause, 3 blind) and, for pause and blind, ticks.
     pub const FAULT: u64 = 14;
