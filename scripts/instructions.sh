@@ -8,8 +8,10 @@
 #     scripts/instructions.sh [SIDES...]        (default: 12 24 48 96 192)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build --release --quiet --bin swarmcheck --example power_fit
-bin=target/release/swarmcheck
+# The profiling profile: release code with line tables, so callgrind_annotate can name
+# the hot lines.
+cargo build --profile profiling --quiet --bin swarmcheck --example power_fit
+bin=target/profiling/swarmcheck
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
@@ -40,5 +42,5 @@ for n in "${sides[@]}"; do
     echo "square side $n, 16 bots, 5000 ticks at most: $per per activation ($acts activations)"
     pairs+=("$n" "$per")
 done
-read -r c e < <(target/release/examples/power_fit "${pairs[@]}")
+read -r c e < <(target/profiling/examples/power_fit "${pairs[@]}")
 echo "fit: instructions per activation = $c * side^$e"

@@ -86,8 +86,13 @@ pub trait DynController: Send + Sync {
         draw: &dyn Fn(u64) -> bool,
         on_picture: &mut dyn FnMut(String),
     ) -> ReplayReport;
-    /// Shrinks a failing trace ([`crate::explore::shrink::shrink`]).
-    fn shrink(&self, trace: &Trace, budget: u64) -> Result<crate::explore::shrink::Shrunk, String>;
+    /// Shrinks a failing trace ([`crate::explore::shrink::shrink_observed`]).
+    fn shrink(
+        &self,
+        trace: &Trace,
+        budget: u64,
+        progress: &dyn Fn(u64),
+    ) -> Result<crate::explore::shrink::Shrunk, String>;
     /// Benchmarks on one scenario ([`crate::analysis::bench::bench_controller`]).
     #[cfg(feature = "analysis")]
     fn bench(
@@ -170,8 +175,13 @@ impl<C: Controller + Send> DynController for Erased<C> {
             }
         })
     }
-    fn shrink(&self, trace: &Trace, budget: u64) -> Result<crate::explore::shrink::Shrunk, String> {
-        crate::explore::shrink::shrink(&self.0, trace, budget)
+    fn shrink(
+        &self,
+        trace: &Trace,
+        budget: u64,
+        progress: &dyn Fn(u64),
+    ) -> Result<crate::explore::shrink::Shrunk, String> {
+        crate::explore::shrink::shrink_observed(&self.0, trace, budget, progress)
     }
     #[cfg(feature = "analysis")]
     fn bench(

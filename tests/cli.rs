@@ -562,3 +562,214 @@ fn replay_of_a_deadlock_marks_the_deadlocked_bots() {
         assert_eq!(grid[y].as_bytes()[x], b'!');
     }
 }
+
+#[test]
+fn every_argument_has_help_and_the_choices_are_listed() {
+    fn walk(cmd: &clap::Command, path: &str, missing: &mut Vec<String>) {
+        for a in cmd.get_arguments() {
+            let id = a.get_id().as_str();
+            if id == "help" || id == "version" {
+                continue;
+            }
+            if a.get_help().is_none() && a.get_long_help().is_none() {
+                missing.push(format!("{path} {id}"));
+            }
+        }
+        for s in cmd.get_subcommands() {
+            walk(s, &format!("{path} {}", s.get_name()), missing);
+        }
+    }
+    let cmd = swarmcheck::cli::command(&swarmcheck::registry::Registry::builtin());
+    let mut missing = Vec::new();
+    walk(&cmd, "swarmcheck", &mut missing);
+    assert!(missing.is_empty(), "arguments without help: {missing:?}");
+    for sub in ["run", "check"] {
+        let help = String::from_utf8(run(&[sub, "--help"]).stdout).unwrap();
+        for want in [
+            "paper-literal",
+            "random-order",
+            "round-robin",
+            "pct:D",
+            "full:",
+        ] {
+            assert!(help.contains(want), "{sub} --help lacks {want}:\n{help}");
+        }
+    }
+}
+
+#[test]
+fn completions_and_man_page() {
+    for shell in ["bash", "zsh", "fish", "elvish", "powershell"] {
+        let out = run(&["completions", shell]);
+        assert_eq!(out.status.code(), Some(0), "{shell}");
+        let text = String::from_utf8(out.stdout).unwrap();
+        assert!(
+            text.contains("swarmcheck") && text.contains("replay"),
+            "{shell}"
+        );
+    }
+    let out = run(&["completions", "tcsh"]);
+    assert_eq!(out.status.code(), Some(2));
+    let man = String::from_utf8(run(&["man"]).stdout).unwrap();
+    assert!(man.contains(".TH swarmcheck 1"), "{man}");
+    assert!(man.contains("replay"), "the subcommands are listed");
+}
+
+#[test]
+fn export_needs_no_format_flag_and_keeps_the_old_form() {
+    let t = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("corpus/tiny7-42-violation-975c9e9dbc6f2074.trace");
+    let t = t.to_str().unwrap();
+    let plain = run(&["export", t]);
+    let old = run(&["export", t, "--jsonl"]);
+    assert_eq!(plain.status.code(), Some(0));
+    assert!(!plain.stdout.is_empty());
+    assert_eq!(plain.stdout, old.stdout);
+}
+
+#[test]
+fn a_scenario_given_twice_is_run_once_and_said_so() {
+    let d = tempfile::tempdir().unwrap();
+    let sq = spec("square.toml");
+    let s = sq.to_str().unwrap();
+    let c = d.path().join("c");
+    let out = run(&[
+        "check",
+        s,
+        s,
+        "--seeds",
+        "0..3",
+        "--corpus",
+        c.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("3 runs, 0 failed"), "{text}");
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("given more than once"), "{err}");
+}
+
+#[test]
+fn shrink_says_when_its_budget_ended_it() {
+    // 618 candidate runs shrink this one to the end of the search.
+    let t =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/ring3-violation-0530215633c09dae.trace");
+    let d = tempfile::tempdir().unwrap();
+    let o = d.path().join("s.trace");
+    let out = run(&[
+        "shrink",
+        t.to_str().unwrap(),
+        "--budget",
+        "5",
+        "-o",
+        o.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("stopped by the budget (5 runs)"), "{text}");
+    let out = run(&["shrink", t.to_str().unwrap(), "-o", o.to_str().unwrap()]);
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("ran to its end within the budget"), "{text}");
+}
+
+#[test]
+fn bench_says_why_nothing_completed() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(
+        &d,
+        "short.toml",
+        format!("max_ticks = 3\n{SHAPE}").as_bytes(),
+    );
+    let out = run(&[
+        "bench",
+        f.to_str().unwrap(),
+        "--bots",
+        "1,2",
+        "--seeds",
+        "0..2",
+        "--controller",
+        "paper",
+        "--sides",
+        "8,16",
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("none of 2 runs completed: 2 timeout"),
+        "{text}"
+    );
+}
+
+/// Without --corpus a failing run goes to ./corpus, except where ./corpus is committed to
+/// git: then to target/corpus, and the committed corpus is left alone.
+#[test]
+fn failing_runs_never_land_in_a_committed_corpus_unasked() {
+    let ring = spec("ring.toml");
+    let r = ring.to_str().unwrap();
+    // Not a checkout: ./corpus.
+    let d = tempfile::tempdir().unwrap();
+    let out = bin()
+        .args(["run", r])
+        .current_dir(d.path())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(
+        std::fs::read_dir(d.path().join("corpus")).unwrap().count(),
+        1
+    );
+    // A checkout with a committed corpus/.
+    let g = tempfile::tempdir().unwrap();
+    let git = |args: &[&str]| {
+        let s = Command::new("git")
+            .args(["-c", "user.name=t", "-c", "user.email=t@t"])
+            .args(args)
+            .current_dir(g.path())
+            .output()
+            .expect("git on PATH");
+        assert!(s.status.success(), "git {args:?}");
+    };
+    git(&["init", "-q"]);
+    std::fs::create_dir(g.path().join("corpus")).unwrap();
+    std::fs::write(g.path().join("corpus/README.md"), "kept\n").unwrap();
+    git(&["add", "corpus"]);
+    git(&["commit", "-qm", "corpus"]);
+    let out = bin()
+        .args(["run", r])
+        .current_dir(g.path())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("saved target/corpus/ring-violation-"), "{err}");
+    assert_eq!(
+        std::fs::read_dir(g.path().join("corpus")).unwrap().count(),
+        1
+    );
+    // Asked for explicitly, it goes there.
+    let out = bin()
+        .args(["run", r, "--corpus", "corpus"])
+        .current_dir(g.path())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(
+        std::fs::read_dir(g.path().join("corpus")).unwrap().count(),
+        2
+    );
+}

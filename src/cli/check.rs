@@ -42,9 +42,10 @@ pub struct CheckArgs {
     /// Run only shard I of N (seeds whose offset from A is I-1 modulo N).
     #[arg(long, default_value = "1/1")]
     pub shard: String,
-    /// Where failing runs are saved.
-    #[arg(long, default_value = "corpus")]
-    pub corpus: PathBuf,
+    /// Where failing runs are saved. Default: ./corpus, unless ./corpus holds files committed
+    /// to git (a checkout's corpus, which its tests replay): then target/corpus.
+    #[arg(long)]
+    pub corpus: Option<PathBuf>,
     /// Write the report (settings, every run, summary) as JSON.
     #[arg(long)]
     pub json_report: Option<PathBuf>,
@@ -61,6 +62,7 @@ pub struct CheckArgs {
 }
 
 pub(super) fn cmd_check(registry: &Registry, args: &CheckArgs) -> Result<i32, String> {
+    let corpus = super::corpus_dir(args.corpus.as_deref());
     use crate::explore::journal::{Header, Journal};
     use crate::explore::{Campaign, parse_seeds, parse_shard};
     let seeds = parse_seeds(&args.seeds)?;
@@ -106,7 +108,7 @@ pub(super) fn cmd_check(registry: &Registry, args: &CheckArgs) -> Result<i32, St
         faults: fixed,
         random_faults_ppm,
         check: args.world.check,
-        corpus: args.corpus.clone(),
+        corpus: corpus.clone(),
     };
     // `--jobs 0`, like no `--jobs`, means one thread per core.
     let jobs = match args.jobs {
@@ -135,11 +137,11 @@ pub(super) fn cmd_check(registry: &Registry, args: &CheckArgs) -> Result<i32, St
     if let Some(p) = &args.junit {
         check_output(p, "--junit")?;
     }
-    check_corpus(&args.corpus)?;
+    check_corpus(&corpus)?;
     let header = Header::new(&controller, &campaign);
     let journal_path = match (&args.resume, &args.journal) {
         (Some(p), _) | (None, Some(p)) => p.clone(),
-        (None, None) => args.corpus.join(header.file_name()),
+        (None, None) => corpus.join(header.file_name()),
     };
     if args.resume.is_none() {
         check_output(&journal_path, "--journal")?;
@@ -161,14 +163,14 @@ pub(super) fn cmd_check(registry: &Registry, args: &CheckArgs) -> Result<i32, St
         report.runs.len(),
         fails,
         if fails > 0 {
-            format!("; traces in {}", args.corpus.display())
+            format!("; traces in {}", corpus.display())
         } else {
             String::new()
         }
     );
     for r in report.runs.iter().filter(|r| r.failed()) {
         if let Some(name) = &r.trace {
-            println!("{}", view::view_command(&args.corpus.join(name)));
+            println!("{}", view::view_command(&corpus.join(name)));
         }
     }
     let fresh = report.runs.len() - run.resumed;

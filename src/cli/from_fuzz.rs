@@ -16,16 +16,18 @@ pub struct FromFuzzArgs {
     /// Where to write the trace (default: into --corpus under its content name).
     #[arg(short = 'o', long = "output")]
     pub output: Option<PathBuf>,
-    /// Where the trace is saved without -o.
-    #[arg(long, default_value = "corpus")]
-    pub corpus: PathBuf,
+    /// Where failing runs are saved. Default: ./corpus, unless ./corpus holds files committed
+    /// to git (a checkout's corpus, which its tests replay): then target/corpus.
+    #[arg(long)]
+    pub corpus: Option<PathBuf>,
 }
 
 pub(super) fn cmd_from_fuzz(args: &FromFuzzArgs) -> Result<i32, String> {
+    let corpus = super::corpus_dir(args.corpus.as_deref());
     use crate::explore::fuzz::{Input, check_case, run_case};
     match &args.output {
         Some(p) => check_output(p, "-o")?,
-        None => check_corpus(&args.corpus)?,
+        None => check_corpus(&corpus)?,
     }
     let name = args.file.display().to_string();
     let bytes = std::fs::read(&args.file).map_err(|e| format!("{name}: cannot read: {e}"))?;
@@ -41,8 +43,8 @@ pub(super) fn cmd_from_fuzz(args: &FromFuzzArgs) -> Result<i32, String> {
                 .map_err(|e| format!("{}: cannot write: {e}", p.display()))?;
             p.clone()
         }
-        None => save_to_corpus(&trace, &args.corpus)
-            .map_err(|e| format!("{}: cannot save: {e}", args.corpus.display()))?,
+        None => save_to_corpus(&trace, &corpus)
+            .map_err(|e| format!("{}: cannot save: {e}", corpus.display()))?,
     };
     println!(
         "{}: {} after {} ticks; wrote {}",

@@ -82,6 +82,19 @@ pub enum Command {
     /// Explore every schedule (and fault placement) of a small world: prove the invariants
     /// up to a tick bound, or give the shortest counterexample as a trace.
     Verify(Box<VerifyArgs>),
+    /// Print a shell completion script on stdout (e.g. `swarmcheck completions bash >
+    /// ~/.local/share/bash-completion/completions/swarmcheck`).
+    Completions(CompletionsArgs),
+    /// Print the man page (roff) on stdout (e.g. `swarmcheck man > swarmcheck.1`).
+    Man,
+}
+
+/// `completions`' arguments.
+#[derive(Args, Debug)]
+pub struct CompletionsArgs {
+    /// The shell to complete for.
+    #[arg(value_enum)]
+    pub shell: clap_complete::Shell,
 }
 
 /// How pictures are drawn.
@@ -192,6 +205,16 @@ where
         Command::Render(args) => view::cmd_render(&args),
         Command::View(args) => view::cmd_view(&args),
         Command::Verify(args) => verify::cmd_verify(registry, &args),
+        Command::Completions(args) => {
+            let mut cmd = command(registry);
+            let name = cmd.get_name().to_string();
+            clap_complete::generate(args.shell, &mut cmd, name, &mut std::io::stdout());
+            Ok(0)
+        }
+        Command::Man => clap_mangen::Man::new(command(registry))
+            .render(&mut std::io::stdout())
+            .map(|()| 0)
+            .map_err(|e| format!("cannot write the man page: {e}")),
     };
     match result {
         Ok(code) => code,
@@ -426,6 +449,11 @@ impl Progress {
     pub(crate) fn set_position(&self, pos: u64) {
         self.bar.set_position(pos);
     }
+    /// Sets the bar to `pos`.
+    pub(crate) fn set(&self, pos: u64) {
+        self.bar.set_position(pos);
+        self.reveal();
+    }
     /// One more unit done.
     pub(crate) fn inc(&self) {
         self.bar.inc(1);
@@ -466,4 +494,28 @@ pub(crate) fn distinct_files(files: &[PathBuf]) -> Vec<PathBuf> {
         out.push(f.clone());
     }
     out
+}
+
+/// Where failing runs are saved: `--corpus DIR` when given, else `./corpus` — unless
+/// `./corpus` holds files committed to git. That is a checkout's own corpus, which its tests
+/// replay and whose files are reviewed one by one (corpus/README.md), so a casual run there
+/// must not add to it: failing runs then go to `target/corpus` (created if missing), and
+/// `--corpus corpus` adds to the committed one deliberately.
+pub(crate) fn corpus_dir(flag: Option<&Path>) -> PathBuf {
+    if let Some(dir) = flag {
+        return dir.to_path_buf();
+    }
+    let default = PathBuf::from("corpus");
+    let committed = default.is_dir()
+        && std::process::Command::new("git")
+            .args(["ls-files", "--", "corpus"])
+            .stderr(std::process::Stdio::null())
+            .output()
+            .is_ok_and(|o| o.status.success() && !o.stdout.is_empty());
+    if !committed {
+        return default;
+    }
+    let fallback = PathBuf::from("target").join("corpus");
+    let _ = std::fs::create_dir_all(&fallback);
+    fallback
 }

@@ -49,12 +49,14 @@ pub struct RunArgs {
     /// Write the run in the JSON Lines form (docs/MODEL.md) to this file.
     #[arg(long)]
     pub jsonl: Option<PathBuf>,
-    /// Where failing runs are saved.
-    #[arg(long, default_value = "corpus")]
-    pub corpus: PathBuf,
+    /// Where failing runs are saved. Default: ./corpus, unless ./corpus holds files committed
+    /// to git (a checkout's corpus, which its tests replay): then target/corpus.
+    #[arg(long)]
+    pub corpus: Option<PathBuf>,
 }
 
 pub(super) fn cmd_run(registry: &Registry, args: &RunArgs) -> Result<i32, String> {
+    let corpus = super::corpus_dir(args.corpus.as_deref());
     if args.every == Some(0) {
         return Err("--every 0: draw every K ticks needs K of at least 1".into());
     }
@@ -70,7 +72,7 @@ pub(super) fn cmd_run(registry: &Registry, args: &RunArgs) -> Result<i32, String
     if let Some(p) = &args.jsonl {
         check_output(p, "--jsonl")?;
     }
-    check_corpus(&args.corpus)?;
+    check_corpus(&corpus)?;
     let mut events = Vec::new();
     for f in &args.faults {
         let e = f
@@ -111,17 +113,22 @@ pub(super) fn cmd_run(registry: &Registry, args: &RunArgs) -> Result<i32, String
         Box::new(std::io::stdout())
     };
     let every = args.every.filter(|_| args.render.is_some());
+    let bar = super::Progress::new(scenario.max_ticks, "ticks");
     let run = ctrl.record_run(
         &scenario,
         sched,
         faults,
         args.seed,
         args.world.check,
-        &|t| every.is_some_and(|k| (t + 1) % k == 0),
+        &|t| {
+            bar.set(t + 1);
+            every.is_some_and(|k| (t + 1) % k == 0)
+        },
         &mut |p| {
             let _ = writeln!(pictures, "{p}");
         },
     );
+    bar.finish();
     // The outputs were checked before the run; should a write still fail, the outcome is
     // reported all the same, a failing run is still saved where it can be, and the exit
     // status says both.
@@ -138,12 +145,12 @@ pub(super) fn cmd_run(registry: &Registry, args: &RunArgs) -> Result<i32, String
     }
     let failed = run.trace.outcome.is_failure();
     let saved = if failed {
-        match save_to_corpus(&run.trace, &args.corpus) {
+        match save_to_corpus(&run.trace, &corpus) {
             Ok(p) => Some(p),
             Err(e) => {
                 write_errors.push(format!(
                     "{}: cannot save the failing run: {e}",
-                    args.corpus.display()
+                    corpus.display()
                 ));
                 None
             }

@@ -64,15 +64,17 @@ pub struct VerifyArgs {
     /// until the run ends) as a trace here (one FILE only).
     #[arg(long)]
     pub livelock_trace: Option<PathBuf>,
-    /// Where counterexample traces are saved without --trace-out.
-    #[arg(long, default_value = "corpus")]
-    pub corpus: PathBuf,
+    /// Where failing runs are saved. Default: ./corpus, unless ./corpus holds files committed
+    /// to git (a checkout's corpus, which its tests replay): then target/corpus.
+    #[arg(long)]
+    pub corpus: Option<PathBuf>,
     /// Print the reports as one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
 }
 
 pub(super) fn cmd_verify(registry: &Registry, args: &VerifyArgs) -> Result<i32, String> {
+    let corpus = super::corpus_dir(args.corpus.as_deref());
     let schedule: ScheduleSpace = args
         .schedule
         .parse()
@@ -114,7 +116,7 @@ pub(super) fn cmd_verify(registry: &Registry, args: &VerifyArgs) -> Result<i32, 
         if let Some(t) = &report.trace {
             let path = match &args.trace_out {
                 Some(p) => write_atomic(p, &t.encode()).map(|()| p.clone()),
-                None => save_to_corpus(t, &args.corpus),
+                None => save_to_corpus(t, &corpus),
             }
             .map_err(|e| format!("{file}: cannot write the counterexample trace: {e}"))?;
             saved = Some(path.display().to_string());

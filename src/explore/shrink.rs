@@ -101,6 +101,9 @@ pub struct Shrunk {
     pub after: Size,
     /// Candidate runs tried.
     pub runs: u64,
+    /// Whether the budget ran out, so that some candidate went untried: the result is
+    /// smaller, but not known to be 1-minimal.
+    pub budget_spent: bool,
 }
 
 /// Per tick: `Some(order)` to play, `None` for round-robin.
@@ -127,6 +130,8 @@ struct Shrinker<'a, C: Controller> {
     best: Trace,
     runs: u64,
     budget: u64,
+    budget_spent: bool,
+    progress: &'a dyn Fn(u64),
 }
 
 impl<C: Controller> Shrinker<'_, C> {
@@ -139,9 +144,11 @@ impl<C: Controller> Shrinker<'_, C> {
         faults: Vec<FaultEvent>,
     ) -> bool {
         if self.runs >= self.budget {
+            self.budget_spent = true;
             return false;
         }
         self.runs += 1;
+        (self.progress)(self.runs);
         let seed = self.best.seed;
         let (_, mut t) = trace::record(
             self.ctrl,
@@ -214,6 +221,16 @@ pub fn ddmin<T: Clone>(mut items: Vec<T>, mut fails: impl FnMut(&[T]) -> bool) -
 
 /// Shrinks a failing trace with at most `budget` candidate runs.
 pub fn shrink<C: Controller>(ctrl: &C, t: &Trace, budget: u64) -> Result<Shrunk, String> {
+    shrink_observed(ctrl, t, budget, &|_| {})
+}
+
+/// [`shrink`], telling `progress` the number of candidate runs so far after each one.
+pub fn shrink_observed<C: Controller>(
+    ctrl: &C,
+    t: &Trace,
+    budget: u64,
+    progress: &dyn Fn(u64),
+) -> Result<Shrunk, String> {
     let kind = failure_kind(&t.outcome)
         .ok_or_else(|| format!("the trace did not fail (outcome {})", t.outcome.name()))?;
     let before = Size::of(t);
@@ -223,6 +240,8 @@ pub fn shrink<C: Controller>(ctrl: &C, t: &Trace, budget: u64) -> Result<Shrunk,
         best: t.clone(),
         runs: 0,
         budget,
+        budget_spent: false,
+        progress,
     };
     // Start from a re-run, so that every later comparison is with what this engine does.
     let orders = s.orders();
@@ -334,5 +353,6 @@ pub fn shrink<C: Controller>(ctrl: &C, t: &Trace, budget: u64) -> Result<Shrunk,
         before,
         after,
         runs: s.runs,
+        budget_spent: s.budget_spent,
     })
 }
