@@ -39,7 +39,9 @@ pub struct CheckArgs {
     /// Worker threads (default, and 0: one per core). Results do not depend on it.
     #[arg(long)]
     pub jobs: Option<usize>,
-    /// Run only shard I of N (seeds whose offset from A is I-1 modulo N).
+    /// Run only shard I of N (seeds whose offset from A is I-1 modulo N); `auto` reads I and
+    /// N from a Slurm array, a Kubernetes Indexed Job or a CI matrix (README, "Beyond one
+    /// machine").
     #[arg(long, default_value = "1/1")]
     pub shard: String,
     /// Where failing runs are saved. Default: ./corpus, unless ./corpus holds files committed
@@ -66,7 +68,11 @@ pub(super) fn cmd_check(registry: &Registry, args: &CheckArgs) -> Result<i32, St
     use crate::explore::journal::{Header, Journal};
     use crate::explore::{Campaign, parse_seeds, parse_shard};
     let seeds = parse_seeds(&args.seeds)?;
-    let shard = parse_shard(&args.shard)?;
+    let shard = if args.shard == "auto" {
+        crate::explore::shard_from_env(|k| std::env::var(k).ok())?
+    } else {
+        parse_shard(&args.shard)?
+    };
     let mut scenarios = Vec::new();
     for f in &super::distinct_files(&args.files) {
         let s = load_scenario(f, &args.world).map_err(|e| e.to_string())?;

@@ -575,9 +575,137 @@ pub fn parse_shard(s: &str) -> Result<(u64, u64), String> {
     }
 }
 
+/// The environment variables `--shard auto` reads, in the order it tries them: a pair is
+/// used when its index is set. Indices are as each system numbers them; the result is
+/// [`parse_shard`]'s `(I, N)` with `I` from 1.
+///
+/// | system | index | count |
+/// |---|---|---|
+/// | any (CI matrix, scripts) | `SWARMCHECK_SHARD_INDEX` (from 1) | `SWARMCHECK_SHARD_COUNT` |
+/// | Slurm array job | `SLURM_ARRAY_TASK_ID` (less `SLURM_ARRAY_TASK_MIN`, default 0) | `SLURM_ARRAY_TASK_COUNT` |
+/// | Kubernetes Indexed Job | `JOB_COMPLETION_INDEX` (from 0) | `SWARMCHECK_SHARD_COUNT` (set it to `.spec.completions`) |
+/// | GitLab CI `parallel:` | `CI_NODE_INDEX` (from 1) | `CI_NODE_TOTAL` |
+pub const SHARD_ENV: &[(&str, &str)] = &[
+    ("SWARMCHECK_SHARD_INDEX", "SWARMCHECK_SHARD_COUNT"),
+    ("SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_COUNT"),
+    ("JOB_COMPLETION_INDEX", "SWARMCHECK_SHARD_COUNT"),
+    ("CI_NODE_INDEX", "CI_NODE_TOTAL"),
+];
+
+/// The shard of this process from its environment (`--shard auto`; see [`SHARD_ENV`]).
+/// `get` reads a variable, so tests need not touch the process's environment.
+pub fn shard_from_env(get: impl Fn(&str) -> Option<String>) -> Result<(u64, u64), String> {
+    let num = |k: &str| -> Result<Option<u64>, String> {
+        match get(k) {
+            None => Ok(None),
+            Some(v) => v
+                .trim()
+                .parse::<u64>()
+                .map(Some)
+                .map_err(|_| format!("--shard auto: {k}={v:?} is not a whole number")),
+        }
+    };
+    for &(index, count) in SHARD_ENV {
+        let Some(i) = num(index)? else { continue };
+        let n = num(count)?.ok_or_else(|| {
+            format!("--shard auto: {index} is set but {count} (the number of shards) is not")
+        })?;
+        let from_one = match index {
+            "SWARMCHECK_SHARD_INDEX" | "CI_NODE_INDEX" => i,
+            "SLURM_ARRAY_TASK_ID" => {
+                let min = num("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
+                i.checked_sub(min).ok_or_else(|| {
+                    format!(
+                        "--shard auto: SLURM_ARRAY_TASK_ID={i} is below SLURM_ARRAY_TASK_MIN={min}"
+                    )
+                })? + 1
+            }
+            _ => i + 1,
+        };
+        if n == 0 || from_one == 0 || from_one > n {
+            return Err(format!(
+                "--shard auto: {index}={i} and {count}={n} do not name a shard (shard {from_one} of {n})"
+            ));
+        }
+        return Ok((from_one, n));
+    }
+    let names: Vec<&str> = SHARD_ENV.iter().map(|(i, _)| *i).collect();
+    Err(format!(
+        "--shard auto: no shard index in the environment (looked for {})",
+        names.join(", ")
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn shards_from_each_system() {
+        let env = |pairs: &'static [(&'static str, &'static str)]| {
+            move |k: &str| {
+                pairs
+                    .iter()
+                    .find(|(n, _)| *n == k)
+                    .map(|(_, v)| v.to_string())
+            }
+        };
+        assert_eq!(
+            shard_from_env(env(&[
+                ("SWARMCHECK_SHARD_INDEX", "2"),
+                ("SWARMCHECK_SHARD_COUNT", "4")
+            ])),
+            Ok((2, 4))
+        );
+        assert_eq!(
+            shard_from_env(env(&[
+                ("SLURM_ARRAY_TASK_ID", "0"),
+                ("SLURM_ARRAY_TASK_COUNT", "4")
+            ])),
+            Ok((1, 4))
+        );
+        assert_eq!(
+            shard_from_env(env(&[
+                ("SLURM_ARRAY_TASK_ID", "7"),
+                ("SLURM_ARRAY_TASK_MIN", "4"),
+                ("SLURM_ARRAY_TASK_COUNT", "4")
+            ])),
+            Ok((4, 4))
+        );
+        assert_eq!(
+            shard_from_env(env(&[
+                ("JOB_COMPLETION_INDEX", "3"),
+                ("SWARMCHECK_SHARD_COUNT", "4")
+            ])),
+            Ok((4, 4))
+        );
+        assert_eq!(
+            shard_from_env(env(&[("CI_NODE_INDEX", "1"), ("CI_NODE_TOTAL", "3")])),
+            Ok((1, 3))
+        );
+        assert!(
+            shard_from_env(env(&[
+                ("JOB_COMPLETION_INDEX", "4"),
+                ("SWARMCHECK_SHARD_COUNT", "4")
+            ]))
+            .is_err()
+        );
+        assert!(
+            shard_from_env(env(&[("JOB_COMPLETION_INDEX", "1")]))
+                .unwrap_err()
+                .contains("SWARMCHECK_SHARD_COUNT")
+        );
+        assert!(
+            shard_from_env(env(&[("CI_NODE_INDEX", "x"), ("CI_NODE_TOTAL", "3")]))
+                .unwrap_err()
+                .contains("\"x\"")
+        );
+        assert!(
+            shard_from_env(env(&[]))
+                .unwrap_err()
+                .contains("no shard index")
+        );
+    }
 
     #[test]
     fn shards_partition_the_seeds() {
