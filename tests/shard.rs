@@ -42,11 +42,14 @@ fn check(dir: &Path, shard: &str, env: &[(&str, String)], report: &str) -> Vec<u
     std::fs::read(dir.join(report)).unwrap()
 }
 
+/// The variables an engine sets for shard `k` (from 0) of 4.
+type ShardEnv = fn(u64) -> Vec<(&'static str, String)>;
+
 #[test]
 fn four_shards_from_the_environment_merge_to_the_whole_campaign() {
     let d = tempfile::tempdir().unwrap();
     let whole = check(d.path(), "1/1", &[], "whole.json");
-    let systems: [(&str, fn(u64) -> Vec<(&'static str, String)>); 3] = [
+    let systems: [(&str, ShardEnv); 3] = [
         ("slurm", |k| {
             // `sbatch --array=1-4`: ids from 1.
             vec![

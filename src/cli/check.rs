@@ -121,16 +121,8 @@ pub(super) fn cmd_check(registry: &Registry, args: &CheckArgs) -> Result<i32, St
         Some(n) if n > 0 => n,
         _ => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
-    // Memory: the runs in flight, and the report's line per run.
-    let total = u128::from(campaign.shard_len()) * campaign.scenarios.len() as u128;
-    let per_run = campaign
-        .scenarios
-        .iter()
-        .map(|(_, s)| crate::limits::run_bytes(s))
-        .max()
-        .unwrap_or(0);
-    let need = per_run * jobs.min(usize::try_from(total).unwrap_or(usize::MAX)) as u128
-        + total * u128::from(crate::limits::REPORT_BYTES_PER_RUN);
+    let total = campaign.total_runs();
+    let need = campaign.memory_bytes(jobs);
     crate::limits::check(
         &format!("this campaign ({total} runs on {jobs} threads)"),
         need,

@@ -41,6 +41,68 @@ pub struct Campaign {
 }
 
 impl Campaign {
+    /// A campaign of every scenario over `seeds`: the whole campaign (no shard), the
+    /// `shuffle` schedule, no faults, fast checks, failing runs saved to `corpus`. The
+    /// schedule is checked by [`Campaign::with_schedule`], before any run.
+    ///
+    /// ```
+    /// use swarmcheck::explore::{Campaign, run_campaign};
+    /// let path = concat!(env!("CARGO_MANIFEST_DIR"), "/specs/square.toml");
+    /// let s = swarmcheck::Scenario::load(std::path::Path::new(path)).unwrap();
+    /// let corpus = tempfile::tempdir().unwrap();
+    /// let c = Campaign::new(vec![("square".into(), s)], 0..4, corpus.path())
+    ///     .with_schedule("round-robin")
+    ///     .unwrap();
+    /// let report = run_campaign(&swarmcheck::Paper::DEFAULT, &c, 1, &|| {}).unwrap();
+    /// assert_eq!(report.runs.len(), 4);
+    /// assert_eq!(report.schedule, "round-robin");
+    /// assert!(report.runs.iter().all(|r| r.outcome == "complete"));
+    /// assert!(Campaign::new(vec![], 0..1, ".").with_schedule("sideways").is_err());
+    /// ```
+    pub fn new(
+        scenarios: Vec<(String, Scenario)>,
+        seeds: std::ops::Range<u64>,
+        corpus: impl Into<PathBuf>,
+    ) -> Campaign {
+        Campaign {
+            scenarios,
+            seeds,
+            shard: (1, 1),
+            schedule: "shuffle".into(),
+            faults: Vec::new(),
+            random_faults_ppm: 0,
+            check: CheckMode::Fast,
+            corpus: corpus.into(),
+        }
+    }
+
+    /// The same campaign with another schedule (`round-robin`, `shuffle`, `pct:D`,
+    /// `lag:P`), or why that is not one.
+    pub fn with_schedule(mut self, schedule: &str) -> Result<Campaign, String> {
+        schedule::by_name(schedule, 0, 1)?;
+        self.schedule = schedule.to_string();
+        Ok(self)
+    }
+
+    /// The memory the campaign is expected to need on `jobs` threads: the runs in flight
+    /// and the report's line per run (see [`crate::limits`]).
+    pub fn memory_bytes(&self, jobs: usize) -> u128 {
+        let total = self.total_runs();
+        let per_run = self
+            .scenarios
+            .iter()
+            .map(|(_, s)| crate::limits::run_bytes(s))
+            .max()
+            .unwrap_or(0);
+        per_run * jobs.min(usize::try_from(total).unwrap_or(usize::MAX)) as u128
+            + total * u128::from(crate::limits::REPORT_BYTES_PER_RUN)
+    }
+
+    /// How many runs this shard of the campaign has.
+    pub fn total_runs(&self) -> u128 {
+        u128::from(self.shard_len()) * self.scenarios.len() as u128
+    }
+
     /// The seeds of this shard, ascending, streamed (a range of 2^64 seeds costs nothing
     /// until it runs).
     pub fn shard_seeds(&self) -> impl Iterator<Item = u64> + Clone + use<> {
