@@ -28,17 +28,81 @@ pub struct Campaign {
     pub seeds: std::ops::Range<u64>,
     /// `(i, n)`: run only the seeds whose offset from the start is `i − 1` modulo `n`.
     pub shard: (u64, u64),
+    /// The schedule's name (`shuffle`, `pct:3`, ...), instantiated per run from its seed.
     pub schedule: String,
     /// Fault events given one by one, for every run.
     pub faults: Vec<FaultEvent>,
     /// Random faults per bot per tick, in parts per million, drawn from each run's seed.
     pub random_faults_ppm: u64,
+    /// How drops are judged.
     pub check: CheckMode,
     /// Where failing runs are saved.
     pub corpus: PathBuf,
 }
 
 impl Campaign {
+    /// A campaign of every scenario over `seeds`: the whole campaign (no shard), the
+    /// `shuffle` schedule, no faults, fast checks, failing runs saved to `corpus`. The
+    /// schedule is checked by [`Campaign::with_schedule`], before any run.
+    ///
+    /// ```
+    /// use swarmcheck::explore::{Campaign, run_campaign};
+    /// let path = concat!(env!("CARGO_MANIFEST_DIR"), "/specs/square.toml");
+    /// let s = swarmcheck::Scenario::load(std::path::Path::new(path)).unwrap();
+    /// let corpus = tempfile::tempdir().unwrap();
+    /// let c = Campaign::new(vec![("square".into(), s)], 0..4, corpus.path())
+    ///     .with_schedule("round-robin")
+    ///     .unwrap();
+    /// let report = run_campaign(&swarmcheck::Paper::DEFAULT, &c, 1, &|| {}).unwrap();
+    /// assert_eq!(report.runs.len(), 4);
+    /// assert_eq!(report.schedule, "round-robin");
+    /// assert!(report.runs.iter().all(|r| r.outcome == "complete"));
+    /// assert!(Campaign::new(vec![], 0..1, ".").with_schedule("sideways").is_err());
+    /// ```
+    pub fn new(
+        scenarios: Vec<(String, Scenario)>,
+        seeds: std::ops::Range<u64>,
+        corpus: impl Into<PathBuf>,
+    ) -> Campaign {
+        Campaign {
+            scenarios,
+            seeds,
+            shard: (1, 1),
+            schedule: "shuffle".into(),
+            faults: Vec::new(),
+            random_faults_ppm: 0,
+            check: CheckMode::Fast,
+            corpus: corpus.into(),
+        }
+    }
+
+    /// The same campaign with another schedule (`round-robin`, `shuffle`, `pct:D`,
+    /// `lag:P`), or why that is not one.
+    pub fn with_schedule(mut self, schedule: &str) -> Result<Campaign, String> {
+        schedule::by_name(schedule, 0, 1)?;
+        self.schedule = schedule.to_string();
+        Ok(self)
+    }
+
+    /// The memory the campaign is expected to need on `jobs` threads: the runs in flight
+    /// and the report's line per run (see [`crate::limits`]).
+    pub fn memory_bytes(&self, jobs: usize) -> u128 {
+        let total = self.total_runs();
+        let per_run = self
+            .scenarios
+            .iter()
+            .map(|(_, s)| crate::limits::run_bytes(s))
+            .max()
+            .unwrap_or(0);
+        per_run * jobs.min(usize::try_from(total).unwrap_or(usize::MAX)) as u128
+            + total * u128::from(crate::limits::REPORT_BYTES_PER_RUN)
+    }
+
+    /// How many runs this shard of the campaign has.
+    pub fn total_runs(&self) -> u128 {
+        u128::from(self.shard_len()) * self.scenarios.len() as u128
+    }
+
     /// The seeds of this shard, ascending, streamed (a range of 2^64 seeds costs nothing
     /// until it runs).
     pub fn shard_seeds(&self) -> impl Iterator<Item = u64> + Clone + use<> {
@@ -102,15 +166,23 @@ impl Campaign {
 /// One run's line in a report.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct RunResult {
+    /// The scenario file, as given.
     pub scenario: String,
+    /// The run's seed.
     pub seed: u64,
+    /// The outcome's name.
     pub outcome: String,
     #[serde(skip_serializing_if = "Option::is_none", default)]
+    /// The broken invariant, for a violation.
     pub invariant: Option<String>,
+    /// Ticks run.
     pub ticks: u64,
+    /// Blocks placed.
     pub placed: u64,
+    /// Target cells.
     pub targets: u64,
     #[serde(skip_serializing_if = "Option::is_none", default)]
+    /// The oracle's account of a failure.
     pub detail: Option<String>,
     /// The saved trace's file name, for failing runs.
     #[serde(skip_serializing_if = "Option::is_none", default)]
@@ -122,6 +194,7 @@ pub struct RunResult {
 }
 
 impl RunResult {
+    /// Whether the run failed (violation, deadlock, livelock).
     pub fn failed(&self) -> bool {
         matches!(self.outcome.as_str(), "violation" | "deadlock" | "livelock")
     }
@@ -137,19 +210,29 @@ impl RunResult {
 /// A campaign's report: its settings and one line per run, in (scenario, seed) order.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Report {
+    /// [`REPORT_FORMAT`].
     pub format: String,
+    /// The report format's version.
     pub version: u32,
+    /// The controller spec.
     pub controller: String,
+    /// The schedule's name.
     pub schedule: String,
+    /// The fault settings.
     pub faults: String,
+    /// How drops were judged.
     pub check: CheckMode,
+    /// The scenario files.
     pub scenarios: Vec<String>,
+    /// The seed range, half-open.
     pub seeds: [u64; 2],
     /// `I/N`, or `all` for a whole or merged campaign.
     pub shard: String,
+    /// Every run, in (scenario, seed) order.
     pub runs: Vec<RunResult>,
 }
 
+/// The `format` field of a campaign report.
 pub const REPORT_FORMAT: &str = "swarmcheck-report";
 
 impl Report {
@@ -165,6 +248,7 @@ impl Report {
         m
     }
 
+    /// How many runs failed.
     pub fn failures(&self) -> usize {
         self.runs.iter().filter(|r| r.failed()).count()
     }
@@ -257,6 +341,7 @@ impl Report {
         s
     }
 
+    /// Reads a report written by [`Report::to_json`], refusing other formats and versions.
     pub fn from_json(text: &str) -> Result<Report, String> {
         let r: Report =
             serde_json::from_str(text).map_err(|e| format!("not a swarmcheck report: {e}"))?;
@@ -428,6 +513,7 @@ pub fn run_one<C: Controller>(
 /// stopped), and why it stopped early, if it did.
 #[derive(Debug)]
 pub struct CampaignRun {
+    /// The report of every finished run.
     pub report: Report,
     /// Runs taken from the journal rather than run again.
     pub resumed: usize,
@@ -551,9 +637,137 @@ pub fn parse_shard(s: &str) -> Result<(u64, u64), String> {
     }
 }
 
+/// The environment variables `--shard auto` reads, in the order it tries them: a pair is
+/// used when its index is set. Indices are as each system numbers them; the result is
+/// [`parse_shard`]'s `(I, N)` with `I` from 1.
+///
+/// | system | index | count |
+/// |---|---|---|
+/// | any (CI matrix, scripts) | `SWARMCHECK_SHARD_INDEX` (from 1) | `SWARMCHECK_SHARD_COUNT` |
+/// | Slurm array job | `SLURM_ARRAY_TASK_ID` (less `SLURM_ARRAY_TASK_MIN`, default 0) | `SLURM_ARRAY_TASK_COUNT` |
+/// | Kubernetes Indexed Job | `JOB_COMPLETION_INDEX` (from 0) | `SWARMCHECK_SHARD_COUNT` (set it to `.spec.completions`) |
+/// | GitLab CI `parallel:` | `CI_NODE_INDEX` (from 1) | `CI_NODE_TOTAL` |
+pub const SHARD_ENV: &[(&str, &str)] = &[
+    ("SWARMCHECK_SHARD_INDEX", "SWARMCHECK_SHARD_COUNT"),
+    ("SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_COUNT"),
+    ("JOB_COMPLETION_INDEX", "SWARMCHECK_SHARD_COUNT"),
+    ("CI_NODE_INDEX", "CI_NODE_TOTAL"),
+];
+
+/// The shard of this process from its environment (`--shard auto`; see [`SHARD_ENV`]).
+/// `get` reads a variable, so tests need not touch the process's environment.
+pub fn shard_from_env(get: impl Fn(&str) -> Option<String>) -> Result<(u64, u64), String> {
+    let num = |k: &str| -> Result<Option<u64>, String> {
+        match get(k) {
+            None => Ok(None),
+            Some(v) => v
+                .trim()
+                .parse::<u64>()
+                .map(Some)
+                .map_err(|_| format!("--shard auto: {k}={v:?} is not a whole number")),
+        }
+    };
+    for &(index, count) in SHARD_ENV {
+        let Some(i) = num(index)? else { continue };
+        let n = num(count)?.ok_or_else(|| {
+            format!("--shard auto: {index} is set but {count} (the number of shards) is not")
+        })?;
+        let from_one = match index {
+            "SWARMCHECK_SHARD_INDEX" | "CI_NODE_INDEX" => i,
+            "SLURM_ARRAY_TASK_ID" => {
+                let min = num("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
+                i.checked_sub(min).ok_or_else(|| {
+                    format!(
+                        "--shard auto: SLURM_ARRAY_TASK_ID={i} is below SLURM_ARRAY_TASK_MIN={min}"
+                    )
+                })? + 1
+            }
+            _ => i + 1,
+        };
+        if n == 0 || from_one == 0 || from_one > n {
+            return Err(format!(
+                "--shard auto: {index}={i} and {count}={n} do not name a shard (shard {from_one} of {n})"
+            ));
+        }
+        return Ok((from_one, n));
+    }
+    let names: Vec<&str> = SHARD_ENV.iter().map(|(i, _)| *i).collect();
+    Err(format!(
+        "--shard auto: no shard index in the environment (looked for {})",
+        names.join(", ")
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn shards_from_each_system() {
+        let env = |pairs: &'static [(&'static str, &'static str)]| {
+            move |k: &str| {
+                pairs
+                    .iter()
+                    .find(|(n, _)| *n == k)
+                    .map(|(_, v)| v.to_string())
+            }
+        };
+        assert_eq!(
+            shard_from_env(env(&[
+                ("SWARMCHECK_SHARD_INDEX", "2"),
+                ("SWARMCHECK_SHARD_COUNT", "4")
+            ])),
+            Ok((2, 4))
+        );
+        assert_eq!(
+            shard_from_env(env(&[
+                ("SLURM_ARRAY_TASK_ID", "0"),
+                ("SLURM_ARRAY_TASK_COUNT", "4")
+            ])),
+            Ok((1, 4))
+        );
+        assert_eq!(
+            shard_from_env(env(&[
+                ("SLURM_ARRAY_TASK_ID", "7"),
+                ("SLURM_ARRAY_TASK_MIN", "4"),
+                ("SLURM_ARRAY_TASK_COUNT", "4")
+            ])),
+            Ok((4, 4))
+        );
+        assert_eq!(
+            shard_from_env(env(&[
+                ("JOB_COMPLETION_INDEX", "3"),
+                ("SWARMCHECK_SHARD_COUNT", "4")
+            ])),
+            Ok((4, 4))
+        );
+        assert_eq!(
+            shard_from_env(env(&[("CI_NODE_INDEX", "1"), ("CI_NODE_TOTAL", "3")])),
+            Ok((1, 3))
+        );
+        assert!(
+            shard_from_env(env(&[
+                ("JOB_COMPLETION_INDEX", "4"),
+                ("SWARMCHECK_SHARD_COUNT", "4")
+            ]))
+            .is_err()
+        );
+        assert!(
+            shard_from_env(env(&[("JOB_COMPLETION_INDEX", "1")]))
+                .unwrap_err()
+                .contains("SWARMCHECK_SHARD_COUNT")
+        );
+        assert!(
+            shard_from_env(env(&[("CI_NODE_INDEX", "x"), ("CI_NODE_TOTAL", "3")]))
+                .unwrap_err()
+                .contains("\"x\"")
+        );
+        assert!(
+            shard_from_env(env(&[]))
+                .unwrap_err()
+                .contains("no shard index")
+        );
+    }
 
     #[test]
     fn shards_partition_the_seeds() {

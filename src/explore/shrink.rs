@@ -40,16 +40,22 @@ pub fn failure_kind(o: &Outcome) -> Option<String> {
 /// How big a failing run is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Size {
+    /// Ticks.
     pub ticks: u64,
+    /// Bot activations.
     pub activations: u64,
     /// Ticks whose order is not the round-robin one.
     pub decisions: u64,
+    /// Fault events.
     pub faults: u64,
+    /// Bots.
     pub bots: u64,
+    /// Target cells.
     pub targets: u64,
 }
 
 impl Size {
+    /// The size of a trace.
     pub fn of(t: &Trace) -> Size {
         let mut rr = Vec::new();
         let mut decisions = 0;
@@ -85,12 +91,19 @@ impl std::fmt::Display for Size {
     }
 }
 
+/// What shrinking came to.
 pub struct Shrunk {
+    /// The shrunk trace (an ordinary trace: replay it).
     pub trace: Trace,
+    /// The size of the input trace.
     pub before: Size,
+    /// The size of the shrunk trace.
     pub after: Size,
     /// Candidate runs tried.
     pub runs: u64,
+    /// Whether the budget ran out, so that some candidate went untried: the result is
+    /// smaller, but not known to be 1-minimal.
+    pub budget_spent: bool,
 }
 
 /// Per tick: `Some(order)` to play, `None` for round-robin.
@@ -117,6 +130,8 @@ struct Shrinker<'a, C: Controller> {
     best: Trace,
     runs: u64,
     budget: u64,
+    budget_spent: bool,
+    progress: &'a dyn Fn(u64),
 }
 
 impl<C: Controller> Shrinker<'_, C> {
@@ -129,9 +144,11 @@ impl<C: Controller> Shrinker<'_, C> {
         faults: Vec<FaultEvent>,
     ) -> bool {
         if self.runs >= self.budget {
+            self.budget_spent = true;
             return false;
         }
         self.runs += 1;
+        (self.progress)(self.runs);
         let seed = self.best.seed;
         let (_, mut t) = trace::record(
             self.ctrl,
@@ -204,6 +221,16 @@ pub fn ddmin<T: Clone>(mut items: Vec<T>, mut fails: impl FnMut(&[T]) -> bool) -
 
 /// Shrinks a failing trace with at most `budget` candidate runs.
 pub fn shrink<C: Controller>(ctrl: &C, t: &Trace, budget: u64) -> Result<Shrunk, String> {
+    shrink_observed(ctrl, t, budget, &|_| {})
+}
+
+/// [`shrink`], telling `progress` the number of candidate runs so far after each one.
+pub fn shrink_observed<C: Controller>(
+    ctrl: &C,
+    t: &Trace,
+    budget: u64,
+    progress: &dyn Fn(u64),
+) -> Result<Shrunk, String> {
     let kind = failure_kind(&t.outcome)
         .ok_or_else(|| format!("the trace did not fail (outcome {})", t.outcome.name()))?;
     let before = Size::of(t);
@@ -213,6 +240,8 @@ pub fn shrink<C: Controller>(ctrl: &C, t: &Trace, budget: u64) -> Result<Shrunk,
         best: t.clone(),
         runs: 0,
         budget,
+        budget_spent: false,
+        progress,
     };
     // Start from a re-run, so that every later comparison is with what this engine does.
     let orders = s.orders();
@@ -324,5 +353,6 @@ pub fn shrink<C: Controller>(ctrl: &C, t: &Trace, budget: u64) -> Result<Shrunk,
         before,
         after,
         runs: s.runs,
+        budget_spent: s.budget_spent,
     })
 }
