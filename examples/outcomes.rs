@@ -71,6 +71,7 @@ fn run_spec(spec: &str, s: &Scenario, seeds: u64) -> Row {
     match builtin(spec).unwrap_or_else(|e| panic!("{e}")) {
         Builtin::Paper(p) => run_row(&p, s, seeds),
         Builtin::Baseline(b) => run_row(&b, s, seeds),
+        Builtin::Safe(c) => run_row(&c, s, seeds),
     }
 }
 

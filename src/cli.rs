@@ -365,6 +365,10 @@ macro_rules! with_controller {
                 let $c = &b;
                 $body
             }
+            Ok(crate::controller::Builtin::Safe(s)) => {
+                let $c = &s;
+                $body
+            }
             Err(e) => Err(e),
         }
     };

@@ -8,6 +8,7 @@
 pub mod nav;
 pub mod paper;
 pub mod placement;
+pub mod safe;
 
 use crate::world::{Arena, BotId, CellId, Dir};
 use fixedbitset::FixedBitSet;
@@ -17,17 +18,18 @@ use std::fmt::Debug;
 use std::hash::Hash;
 
 pub use paper::{Baseline, Paper};
+pub use safe::Safe;
 
 /// The controllers this crate ships, as parsed from a spec (see [`builtin`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Builtin {
     Paper(Paper),
     Baseline(Baseline),
+    Safe(Safe),
 }
 
 /// The specs [`builtin`] takes, for messages.
-pub const BUILTIN_SPECS: &str =
-    "paper, paper-literal (either with options, e.g. paper:give-way=off), raster or random-order";
+pub const BUILTIN_SPECS: &str = "paper, paper-literal (either with options, e.g. paper:give-way=off), raster, random-order or safe";
 
 /// Parses a controller spec as recorded in traces and given on the command line.
 pub fn builtin(spec: &str) -> Result<Builtin, String> {
@@ -39,6 +41,7 @@ pub fn builtin(spec: &str) -> Result<Builtin, String> {
     match spec {
         "raster" => Ok(Builtin::Baseline(Baseline::Raster)),
         "random-order" => Ok(Builtin::Baseline(Baseline::RandomOrder)),
+        "safe" => Ok(Builtin::Safe(Safe)),
         other => Err(format!(
             "unknown controller {other:?}: expected {BUILTIN_SPECS}"
         )),

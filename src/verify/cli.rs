@@ -110,6 +110,7 @@ pub fn cmd_verify(args: &VerifyArgs) -> Result<i32, String> {
         let report = match builtin(&spec)? {
             Builtin::Paper(p) => verify_with(&p, s, &cfg),
             Builtin::Baseline(b) => verify_with(&b, s, &cfg),
+            Builtin::Safe(c) => verify_with(&c, s, &cfg),
         };
         let mut saved = None;
         if let Some(t) = &report.trace {

@@ -1,0 +1,612 @@
+//! `safe`: a controller that never walls a bot in and never cuts an empty target cell off,
+//! under every schedule and every fault, and still finishes. The argument is docs/SAFE.md;
+//! in short:
+//!
+//! - Every bot computes the same static [`Plan`] at `init` from the arena alone: the
+//!   exterior `E` (never filled, always joined to a loading cell), the holes of the
+//!   finished shape (never entered), and a spanning forest `T` of the targets rooted at `E`.
+//! - **Drop rule**: a bot fills a target cell only when its own map shows every `T`-child
+//!   of that cell filled. Maps are never wrong and blocks never go, so a filled cell's
+//!   whole subtree is filled, and every empty target keeps a path of empty targets up `T`
+//!   to `E`. Bots stand only on `E` and empty targets, so they stay joined to a loading
+//!   cell. Nothing here depends on timing, on which bots are where, or on faults.
+//! - Liveness is traffic: rule-1 detours round seen bots, loaded bots yielding to the way
+//!   out after a few waits (a coin flip breaks symmetric stand-offs), bots with nothing to
+//!   drop waiting off the shape, and a bot that can do nothing for long giving up and
+//!   parking, so that a run whose remaining work a crashed bot blocks ends `incomplete`.
+
+pub mod plan;
+
+use super::nav;
+use super::{Action, Controller, Decision, Feedback, View};
+use crate::schedule::rng::{Rng, SplitMix64};
+use crate::world::{Arena, BotId, CellId};
+use fixedbitset::FixedBitSet;
+use plan::{Plan, Zone};
+use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
+use std::sync::Arc;
+
+/// Waits in a row with a bot on the next step, and no detour, after which a loaded bot
+/// yields: it walks back to a roomy cell and holds there. In a one-cell passage the bots
+/// heading in are loaded and the bots heading out empty, so the way out has priority, and a
+/// queue of loaded bots unwinds from its back at about one step per activation.
+pub const LOADED_PATIENCE: u32 = 3;
+
+/// The same for an empty bot, which then yields only on a coin flip: two empty bots
+/// meeting head-on (on their ways to different factories) are rare, and the coin settles
+/// them.
+pub const EMPTY_PATIENCE: u32 = 16;
+
+/// The longest a bot holds still after stepping aside or finding nothing to drop.
+pub const HOLD_MAX: u64 = 6;
+
+/// The `safe` controller. It has no options.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Safe;
+
+/// Slots of `safe`'s counters ([`Controller::tally_names`]).
+pub mod tally {
+    /// A drop cell chosen (nearest droppable cell on the map).
+    pub const CHOICES: usize = 0;
+    /// A choice passed over the nearest empty target because a child of it was not yet
+    /// known filled: the drop rule deferring a cell.
+    pub const CHILD_WAITS: usize = 1;
+    /// The chosen cell was found filled, or with a bot on it, and given up.
+    pub const RENEWALS: usize = 2;
+    /// Nothing droppable known: the bot waited off the shape.
+    pub const NOTHING_TO_DROP: usize = 3;
+    /// Rule 1: a detour planned round the bots in view.
+    pub const REROUTES: usize = 4;
+    /// A loaded (or, later, an empty) bot with no detour walked back to a roomy cell.
+    pub const YIELDS: usize = 5;
+    /// A blocked bot with nowhere roomy to go stepped to a free neighbour.
+    pub const SIDESTEPS: usize = 6;
+    /// A bot that could do nothing for long gave up and went to park.
+    pub const GIVE_UPS: usize = 7;
+    /// A bot that started in a hole of the finished shape walked out of it.
+    pub const ESCAPES: usize = 8;
+    /// A bot finished on a parking cell.
+    pub const PARKED: usize = 9;
+    /// A bot finished where it stood (no parking cell reachable, or the work is done).
+    pub const FINISHED_IN_PLACE: usize = 10;
+    /// A loaded bot waited at the mouth of a one-cell passage with bots in it.
+    pub const MOUTH_WAITS: usize = 11;
+    pub const NAMES: [&str; 12] = [
+        "choices",
+        "child_waits",
+        "renewals",
+        "nothing_to_drop",
+        "reroutes",
+        "yields",
+        "sidesteps",
+        "give_ups",
+        "escapes",
+        "parked",
+        "finished_in_place",
+        "mouth_waits",
+    ];
+}
+
+/// The shared plan in a memory. Every bot's plan is the same function of the arena, so it
+/// is no part of a bot's state: equality, hashing and serde ignore it, and a memory read
+/// back without it builds it again on its next activation.
+#[derive(Clone, Default)]
+pub struct PlanRef(Option<Arc<Plan>>);
+
+impl PartialEq for PlanRef {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+impl Eq for PlanRef {}
+impl std::hash::Hash for PlanRef {
+    fn hash<H: std::hash::Hasher>(&self, _: &mut H) {}
+}
+impl std::fmt::Debug for PlanRef {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Plan")
+    }
+}
+
+impl PlanRef {
+    fn get(&mut self, arena: &Arena) -> Arc<Plan> {
+        match &self.0 {
+            Some(p) if p.fits(arena) => p.clone(),
+            _ => {
+                let p = Arc::new(Plan::new(arena));
+                self.0 = Some(p.clone());
+                p
+            }
+        }
+    }
+}
+
+/// What the bot is doing.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Mode {
+    #[default]
+    Work,
+    /// Walking back to a roomy cell to let others pass (a yield), then holding.
+    Yield,
+    /// Given up (or done): walking to a parking cell to finish there.
+    Leave,
+}
+
+/// Where a stored path leads.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Goal {
+    #[default]
+    None,
+    Loading,
+    Beside(CellId),
+    Roomy,
+    Park,
+    OutOfHole,
+}
+
+/// One bot's memory beyond its map.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct SafeMemory {
+    #[serde(skip)]
+    pub plan: PlanRef,
+    pub mode: Mode,
+    /// The chosen drop cell.
+    pub drop_at: Option<CellId>,
+    /// Remaining steps, last step first.
+    pub path: Vec<CellId>,
+    pub goal: Goal,
+    /// Drop cells given up since the last drop (a bot on them, a bump).
+    pub rejected: Vec<CellId>,
+    pub last: Option<Action>,
+    /// Waits in a row with a bot on the next step.
+    pub waits: u32,
+    /// Activations to hold still.
+    pub hold: u32,
+    /// Activations in a row without a successful move, load or drop.
+    pub stalls: u32,
+    /// Activations since the last successful load or drop.
+    pub idle: u32,
+    /// The map's block count at the last activation.
+    pub known: u32,
+    /// Activations spent in [`Mode::Leave`] without reaching a parking cell.
+    pub leaving: u32,
+    /// A stream seeded by the run's seed and the start cell (not the bot's id), for the
+    /// coin flips that break symmetric stand-offs.
+    pub rng: SplitMix64,
+    #[serde(skip)]
+    pub scratch: nav::Scratch,
+}
+
+/// The bounds of giving up, from the grid size alone (the bot cannot read the run's
+/// bounds). `stall`: activations in a row without any success, well below the engine's
+/// no-progress bound `2·(w + h) + 64` ticks even when a bot acts in only 70 % of the ticks;
+/// `idle`: activations without a load or drop, so that every bot gives up (and the run ends
+/// `incomplete`) well before the livelock bound `4·w·h + 256` ticks.
+fn limits(arena: &Arena) -> (u32, u32) {
+    let (w, h) = (arena.width(), arena.height());
+    let stall = w + h + 16;
+    let idle = w.saturating_mul(h).saturating_mul(3) / 2 + 32;
+    (stall, idle)
+}
+
+impl Controller for Safe {
+    type Memory = SafeMemory;
+
+    fn name(&self) -> &'static str {
+        "safe"
+    }
+
+    fn tally_names(&self) -> &'static [&'static str] {
+        &tally::NAMES
+    }
+
+    /// `decide` never reads [`View::id`] and the memory's stream is seeded by the start
+    /// cell, so renaming bots together with their memories renames every successor.
+    fn identity_free(&self) -> bool {
+        true
+    }
+
+    fn init(&self, arena: &Arena, _id: BotId, start: CellId, seed: u64) -> SafeMemory {
+        let mut m = SafeMemory {
+            rng: SplitMix64(Rng::derive(seed, 0x3000 + u64::from(start))),
+            ..SafeMemory::default()
+        };
+        m.plan.get(arena);
+        m
+    }
+
+    fn decide(&self, view: &View<'_>, mem: &mut SafeMemory) -> Decision {
+        let plan = mem.plan.get(view.arena);
+        let mut dec = Decision::new(Action::Wait);
+        learn(view, mem, &plan);
+        let (stall, idle) = limits(view.arena);
+        let action = if view.known_complete() {
+            // The map is never wrong: the work is done (the run ends this tick).
+            dec.tally.bump(tally::FINISHED_IN_PLACE);
+            Action::Finish
+        } else {
+            if mem.mode != Mode::Leave && (mem.stalls >= stall || mem.idle >= idle) {
+                mem.mode = Mode::Leave;
+                mem.path.clear();
+                mem.goal = Goal::None;
+                mem.leaving = 0;
+                dec.tally.bump(tally::GIVE_UPS);
+            }
+            work(view, mem, &plan, &mut dec, stall)
+        };
+        if !matches!(action, Action::Move(_) | Action::Load | Action::Drop(_)) {
+            mem.stalls += 1;
+        }
+        mem.last = Some(action);
+        dec.action = action;
+        dec
+    }
+}
+
+/// Takes in what the last action did.
+fn learn(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan) {
+    let bumped = matches!(view.feedback, Feedback::Bumped(_));
+    match mem.last {
+        Some(Action::Drop(_)) if !bumped => {
+            mem.drop_at = None;
+            mem.rejected.clear();
+            mem.path.clear();
+            mem.goal = Goal::None;
+            mem.idle = 0;
+            mem.stalls = 0;
+        }
+        Some(Action::Drop(d)) => {
+            mem.rejected.push(d);
+            mem.drop_at = None;
+        }
+        Some(Action::Load) if !bumped => {
+            mem.idle = 0;
+            mem.stalls = 0;
+        }
+        Some(Action::Move(_)) if bumped => {
+            mem.path.clear();
+        }
+        Some(Action::Move(_)) => mem.stalls = 0,
+        _ => {}
+    }
+    mem.idle = mem.idle.saturating_add(1);
+    // New blocks in view: the work goes on round this bot, so it is not stuck.
+    if view.known_count != mem.known {
+        mem.known = view.known_count;
+        mem.stalls = 0;
+    }
+    if mem.path.last() == Some(&view.at) {
+        mem.path.pop();
+    }
+    // A plan that no longer fits the map (a step now known filled) is planned again.
+    if mem
+        .path
+        .iter()
+        .any(|&c| view.known_blocks.contains(c as usize) || !plan.walkable(c))
+    {
+        mem.path.clear();
+    }
+}
+
+fn work(
+    view: &View<'_>,
+    mem: &mut SafeMemory,
+    plan: &Plan,
+    dec: &mut Decision,
+    stall: u32,
+) -> Action {
+    let arena = view.arena;
+    if plan.zone(view.at) == Zone::Hole {
+        // Started inside a hole of the finished shape: walk out first (holes are walls to
+        // everyone else, so nobody follows).
+        dec.tally.bump(tally::ESCAPES);
+        return step_to(view, mem, plan, Goal::OutOfHole, dec, true);
+    }
+    if mem.mode == Mode::Leave {
+        return leave(view, mem, plan, dec, stall);
+    }
+    if mem.hold > 0 {
+        mem.hold -= 1;
+        return Action::Wait;
+    }
+    if mem.mode == Mode::Yield {
+        if roomy(view, plan, view.at) {
+            mem.mode = Mode::Work;
+            mem.path.clear();
+            mem.goal = Goal::None;
+            mem.hold = mem.rng.below(HOLD_MAX) as u32 + 1;
+            return Action::Wait;
+        }
+        return step_to(view, mem, plan, Goal::Roomy, dec, false);
+    }
+    if !view.carrying {
+        if arena.is_loading(view.at) {
+            return Action::Load;
+        }
+        return step_to(view, mem, plan, Goal::Loading, dec, false);
+    }
+    deliver(view, mem, plan, dec)
+}
+
+fn deliver(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan, dec: &mut Decision) -> Action {
+    let known = view.known_blocks;
+    if let Some(d) = mem.drop_at {
+        if known.contains(d as usize) || view.sees_bot_at(d) {
+            if view.sees_bot_at(d) {
+                mem.rejected.push(d);
+            }
+            mem.drop_at = None;
+            mem.path.clear();
+            dec.tally.bump(tally::RENEWALS);
+        }
+    }
+    if mem.drop_at.is_none() {
+        match choose(view, mem, plan, dec) {
+            Some(d) => {
+                dec.tally.bump(tally::CHOICES);
+                mem.drop_at = Some(d);
+                mem.path.clear();
+            }
+            None => {
+                // Nothing droppable known (all taken by bots in view, or rejected): wait
+                // off the shape, out of everyone's way, then look again.
+                dec.tally.bump(tally::NOTHING_TO_DROP);
+                mem.rejected.clear();
+                mem.drop_at = None;
+                mem.mode = Mode::Yield;
+                if roomy(view, plan, view.at) {
+                    mem.mode = Mode::Work;
+                    mem.hold = mem.rng.below(HOLD_MAX) as u32 + 1;
+                    return Action::Wait;
+                }
+                return step_to(view, mem, plan, Goal::Roomy, dec, false);
+            }
+        }
+    }
+    let d = mem.drop_at.expect("chosen above");
+    if view.arena.adjacent(view.at, d) {
+        debug_assert!(plan.droppable(known, d));
+        return Action::Drop(d);
+    }
+    let a = step_to(view, mem, plan, Goal::Beside(d), dec, false);
+    if a == Action::Wait && mem.goal == Goal::None {
+        // No way to the cell on the map any more: the cells round it became known filled
+        // meanwhile. The safety invariant says no empty target is ever cut off, so the
+        // cell is filled too, unseen; choose again next time.
+        mem.drop_at = None;
+        dec.tally.bump(tally::RENEWALS);
+    }
+    a
+}
+
+/// The nearest droppable cell on the map: a breadth-first search from the bot over cells
+/// it may walk, ignoring bots; the first cell reached with a droppable, unrejected,
+/// bot-free neighbour decides (ties by search order, so by the fixed neighbour order).
+fn choose(
+    view: &View<'_>,
+    mem: &mut SafeMemory,
+    plan: &Plan,
+    dec: &mut Decision,
+) -> Option<CellId> {
+    let (arena, known) = (view.arena, view.known_blocks);
+    let n = arena.len() as usize;
+    let mut seen = FixedBitSet::with_capacity(n);
+    let mut queue = VecDeque::new();
+    seen.insert(view.at as usize);
+    queue.push_back(view.at);
+    let mut deferred = false;
+    while let Some(c) = queue.pop_front() {
+        for m in arena.n4(c) {
+            if arena.is_target(m) && !known.contains(m as usize) {
+                if plan.droppable(known, m) {
+                    if m != view.at && !view.sees_bot_at(m) && !mem.rejected.contains(&m) {
+                        if deferred {
+                            dec.tally.bump(tally::CHILD_WAITS);
+                        }
+                        return Some(m);
+                    }
+                } else {
+                    deferred = true;
+                }
+            }
+            if seen.contains(m as usize) || !plan.walkable(m) || !nav::open(arena, known, m) {
+                continue;
+            }
+            seen.insert(m as usize);
+            queue.push_back(m);
+        }
+    }
+    None
+}
+
+/// Off the shape and out of everyone's way: in `E`, not a loading cell, no target beside
+/// it, no bot seen on it, and not a passage on the map (its open neighbours stay joined
+/// round it), so a bot holding there blocks nobody's way.
+fn roomy(view: &View<'_>, plan: &Plan, c: CellId) -> bool {
+    let arena = view.arena;
+    plan.zone(c) == Zone::Exterior
+        && !arena.is_loading(c)
+        && !arena.n4(c).any(|m| arena.is_target(m))
+        && nav::locally_simple(arena, view.known_blocks, c)
+}
+
+fn reached(view: &View<'_>, plan: &Plan, goal: Goal, c: CellId) -> bool {
+    let arena = view.arena;
+    match goal {
+        Goal::Loading => arena.is_loading(c),
+        Goal::Beside(d) => arena.adjacent(c, d),
+        Goal::Roomy => roomy(view, plan, c) && !view.sees_bot_at(c),
+        Goal::Park => plan.is_park(c) && !view.sees_bot_at(c),
+        Goal::OutOfHole => plan.zone(c) != Zone::Hole,
+        Goal::None => false,
+    }
+}
+
+/// Plans into `mem.path` a shortest path to `goal` on the map through walkable cells (and
+/// hole cells when `holes`), round the bots in view when `round_bots`.
+fn plan_path(
+    view: &View<'_>,
+    mem: &mut SafeMemory,
+    plan: &Plan,
+    goal: Goal,
+    holes: bool,
+    round_bots: bool,
+) -> bool {
+    let mut tmp = std::mem::take(&mut mem.scratch.tmp);
+    let found = nav::path_into(
+        view.arena,
+        view.known_blocks,
+        view.at,
+        |c| reached(view, plan, goal, c),
+        |c| !(plan.walkable(c) || holes) || (round_bots && view.sees_bot_at(c)),
+        &mut mem.scratch,
+        &mut tmp,
+    ) && !tmp.is_empty();
+    if found {
+        std::mem::swap(&mut mem.path, &mut tmp);
+        mem.goal = goal;
+    }
+    mem.scratch.tmp = tmp;
+    found
+}
+
+/// One step towards `goal`: follow the stored path, plan when needed, detour round a bot
+/// on the next step (rule 1), and when there is no detour wait, then yield.
+fn step_to(
+    view: &View<'_>,
+    mem: &mut SafeMemory,
+    plan: &Plan,
+    goal: Goal,
+    dec: &mut Decision,
+    holes: bool,
+) -> Action {
+    let arena = view.arena;
+    let at = view.at;
+    if reached(view, plan, goal, at) {
+        mem.path.clear();
+        return Action::Wait;
+    }
+    let usable = mem.goal == goal
+        && mem
+            .path
+            .last()
+            .is_some_and(|&n| arena.adjacent(at, n) && view.passable(n));
+    if !usable {
+        if mem.goal == goal {
+            dec.replans += 1;
+        }
+        if !plan_path(view, mem, plan, goal, holes, false) {
+            mem.path.clear();
+            mem.goal = Goal::None;
+            return Action::Wait;
+        }
+    }
+    let next = *mem.path.last().expect("a planned path has a step");
+    if view.carrying
+        && mem.mode == Mode::Work
+        && plan.narrow(next)
+        && !plan.narrow(at)
+        && view.bots_seen.iter().any(|&b| plan.narrow(b))
+    {
+        // A loaded bot does not follow others into a one-cell passage of the terrain: it waits at the
+        // mouth until the passage is clear in view, so that a bot coming out meets at most
+        // one loaded bot, which has room behind it to back out.
+        dec.tally.bump(tally::MOUTH_WAITS);
+        return Action::Wait;
+    }
+    if !view.sees_bot_at(next) {
+        mem.waits = 0;
+        return arena.dir_to(at, next).map_or(Action::Wait, Action::Move);
+    }
+    // Rule 1: a bot on the next step; plan round the bots in view.
+    dec.replans += 1;
+    if plan_path(view, mem, plan, goal, holes, true) {
+        dec.tally.bump(tally::REROUTES);
+        let next = *mem.path.last().expect("a planned path has a step");
+        mem.waits = 0;
+        return arena.dir_to(at, next).map_or(Action::Wait, Action::Move);
+    }
+    // No way round: wait for the cell, and after a while yield. A loaded bot yields
+    // first: an empty one is on its way out, which frees the passage.
+    mem.waits += 1;
+    dec.wants = Some(next);
+    // A loaded bot yields at once (three waits tell a stand-off from a leader that is
+    // merely slow to move on); an empty one, heading out, much later and on a coin flip,
+    // which settles the rarer stand-offs of two empty bots.
+    let yields = if view.carrying || mem.mode == Mode::Leave {
+        // Inside a passage of the terrain a loaded bot never waits: the bot in its way is
+        // most likely coming out, and the loaded bots behind it (if any) have room.
+        mem.waits >= LOADED_PATIENCE || plan.narrow(at)
+    } else {
+        mem.waits >= EMPTY_PATIENCE && mem.rng.below(2) == 1
+    };
+    if yields {
+        mem.waits = 0;
+        dec.wants = None;
+        return give_way(view, mem, plan, dec, next);
+    }
+    Action::Wait
+}
+
+/// Backs out of a stand-off: towards a roomy cell round the bots in view when one can be
+/// reached, else one step to a random free neighbour; then holds.
+fn give_way(
+    view: &View<'_>,
+    mem: &mut SafeMemory,
+    plan: &Plan,
+    dec: &mut Decision,
+    blocked: CellId,
+) -> Action {
+    let arena = view.arena;
+    if mem.mode == Mode::Work {
+        let keep = (mem.path.clone(), mem.goal);
+        if plan_path(view, mem, plan, Goal::Roomy, false, true) {
+            dec.tally.bump(tally::YIELDS);
+            mem.mode = Mode::Yield;
+            let next = *mem.path.last().expect("a planned path has a step");
+            return arena
+                .dir_to(view.at, next)
+                .map_or(Action::Wait, Action::Move);
+        }
+        (mem.path, mem.goal) = keep;
+    }
+    let free: Vec<CellId> = arena
+        .n4(view.at)
+        .filter(|&n| n != blocked && view.passable(n) && plan.walkable(n) && !view.sees_bot_at(n))
+        .collect();
+    if free.is_empty() {
+        return Action::Wait;
+    }
+    dec.tally.bump(tally::SIDESTEPS);
+    let to = free[mem.rng.below(free.len() as u64) as usize];
+    mem.path.clear();
+    mem.goal = Goal::None;
+    mem.hold = mem.rng.below(HOLD_MAX) as u32 + 1;
+    arena.dir_to(view.at, to).map_or(Action::Wait, Action::Move)
+}
+
+/// Given up: walk to a parking cell and finish there; when none can be reached for a
+/// while, finish where it stands (the work it leaves is blocked anyway).
+fn leave(
+    view: &View<'_>,
+    mem: &mut SafeMemory,
+    plan: &Plan,
+    dec: &mut Decision,
+    stall: u32,
+) -> Action {
+    if plan.is_park(view.at) {
+        dec.tally.bump(tally::PARKED);
+        return Action::Finish;
+    }
+    mem.leaving += 1;
+    if mem.leaving > 4 * stall {
+        dec.tally.bump(tally::FINISHED_IN_PLACE);
+        return Action::Finish;
+    }
+    if mem.hold > 0 {
+        mem.hold -= 1;
+        return Action::Wait;
+    }
+    step_to(view, mem, plan, Goal::Park, dec, false)
+}
