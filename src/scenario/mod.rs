@@ -32,6 +32,7 @@
 //! placed with the top-left of its bounding box (a map's or bitmap's own top-left; a
 //! polygon's leftmost and topmost filled cell) at `(margin, margin)`.
 
+pub mod generate;
 pub mod pbm;
 pub mod polygon;
 

@@ -142,6 +142,8 @@ pub enum Goal {
     Beside(CellId),
     Roomy,
     Park,
+    /// Any cell of `E` (leaving where no parking cell can be reached).
+    Off,
     OutOfHole,
 }
 
@@ -438,6 +440,7 @@ fn reached(view: &View<'_>, plan: &Plan, goal: Goal, c: CellId) -> bool {
         Goal::Beside(d) => arena.adjacent(c, d),
         Goal::Roomy => roomy(view, plan, c) && !view.sees_bot_at(c),
         Goal::Park => plan.is_park(c) && !view.sees_bot_at(c),
+        Goal::Off => plan.zone(c) == Zone::Exterior && !view.sees_bot_at(c),
         Goal::OutOfHole => plan.zone(c) != Zone::Hole,
         Goal::None => false,
     }
@@ -586,8 +589,11 @@ fn give_way(
     arena.dir_to(view.at, to).map_or(Action::Wait, Action::Move)
 }
 
-/// Given up: walk to a parking cell and finish there; when none can be reached for a
-/// while, finish where it stands (the work it leaves is blocked anyway).
+/// Given up: walk to a parking cell and finish there. Where the map shows no parking cell
+/// within reach, finish on the first cell of `E` reached (off the shape: no target is kept
+/// from being filled); and a bot that cannot move on for as long again as it took to give
+/// up finishes where it stands, before the engine's no-progress bound (the work it leaves
+/// is blocked anyway).
 fn leave(
     view: &View<'_>,
     mem: &mut SafeMemory,
@@ -600,7 +606,7 @@ fn leave(
         return Action::Finish;
     }
     mem.leaving += 1;
-    if mem.leaving > 4 * stall {
+    if mem.leaving > 4 * stall || mem.stalls >= stall + stall / 4 {
         dec.tally.bump(tally::FINISHED_IN_PLACE);
         return Action::Finish;
     }
@@ -608,5 +614,23 @@ fn leave(
         mem.hold -= 1;
         return Action::Wait;
     }
-    step_to(view, mem, plan, Goal::Park, dec, false)
+    let goal = if mem.goal == Goal::Off {
+        Goal::Off
+    } else {
+        let to_park = nav::path_into(
+            view.arena,
+            view.known_blocks,
+            view.at,
+            |c| plan.is_park(c),
+            |c| !plan.walkable(c),
+            &mut mem.scratch,
+            &mut Vec::new(),
+        );
+        if to_park { Goal::Park } else { Goal::Off }
+    };
+    if goal == Goal::Off && plan.zone(view.at) == Zone::Exterior {
+        dec.tally.bump(tally::FINISHED_IN_PLACE);
+        return Action::Finish;
+    }
+    step_to(view, mem, plan, goal, dec, false)
 }
