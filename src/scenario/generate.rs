@@ -88,7 +88,7 @@ pub fn shape(seed: u64) -> (String, Features) {
         let n = if bw >= 2 * HOLE_MIN + 6 { r(1, 2) } else { 1 };
         let cols = bw / n;
         for k in 0..n {
-            let hw = r(HOLE_MIN, (cols - 4).max(HOLE_MIN).min(10));
+            let hw = r(HOLE_MIN, (cols - 4).clamp(HOLE_MIN, 10));
             let hh = r(HOLE_MIN, (bh - 4).min(10));
             if hw + 4 > cols || hh + 4 > bh {
                 continue;
