@@ -591,9 +591,11 @@ fn give_way(
 
 /// Given up: walk to a parking cell and finish there. Where the map shows no parking cell
 /// within reach, finish on the first cell of `E` reached (off the shape: no target is kept
-/// from being filled); and a bot that cannot move on for as long again as it took to give
-/// up finishes where it stands, before the engine's no-progress bound (the work it leaves
-/// is blocked anyway).
+/// from being filled); and a bot that cannot move on for a quarter as long again as it
+/// took to give up finishes where it stands, before the engine's no-progress bound. On a
+/// target cell that keeps the cell and its ancestors in `T` empty: the run may end
+/// `incomplete` (never unsafe); keeping such a bot active instead turned those runs into
+/// livelocks (docs/SAFE.md, "What is not proved").
 fn leave(
     view: &View<'_>,
     mem: &mut SafeMemory,

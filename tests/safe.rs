@@ -1,0 +1,445 @@
+//! The `safe` controller (issue 11): safe on every spec, schedule and fault; complete where
+//! nothing is lost; the drop rule's invariant on generated shapes; `verify` on tiny worlds.
+
+use proptest::prelude::*;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use swarmcheck::Scenario;
+use swarmcheck::controller::safe::plan::{Plan, Zone};
+use swarmcheck::controller::safe::tally;
+use swarmcheck::controller::{Builtin, Controller, Safe, builtin};
+use swarmcheck::engine::{Outcome, Sim};
+use swarmcheck::explore::{Campaign, Report, run_campaign};
+use swarmcheck::fault::{FaultEvent, FaultKind, FaultPlan};
+use swarmcheck::oracle::CheckMode;
+use swarmcheck::scenario::generate;
+use swarmcheck::schedule::Shuffle;
+use swarmcheck::verify::{Config, ScheduleSpace, Verdict, verify};
+use swarmcheck::world::{Arena, CellId};
+
+fn specs() -> Vec<(String, Scenario)> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("specs");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    files
+        .into_iter()
+        .map(|p| {
+            let name = p.file_name().unwrap().to_string_lossy().into_owned();
+            (name, Scenario::load(&p).unwrap())
+        })
+        .collect()
+}
+
+fn campaign(
+    scenarios: Vec<(String, Scenario)>,
+    bots: u32,
+    seeds: std::ops::Range<u64>,
+    schedule: &str,
+    faults_ppm: u64,
+) -> Report {
+    let scenarios = scenarios
+        .into_iter()
+        .map(|(n, mut s)| {
+            s.set_bots(bots).unwrap();
+            (n, s)
+        })
+        .collect();
+    let corpus = std::env::temp_dir().join(format!("swarmcheck-safe-{}", std::process::id()));
+    let c = Campaign {
+        scenarios,
+        seeds,
+        shard: (1, 1),
+        schedule: schedule.to_string(),
+        faults: Vec::new(),
+        random_faults_ppm: faults_ppm,
+        check: CheckMode::Fast,
+        corpus,
+    };
+    run_campaign(&Safe, &c, 1, &|| {}).unwrap()
+}
+
+/// Outcome counts per scenario.
+fn outcomes(r: &Report) -> BTreeMap<String, BTreeMap<String, u64>> {
+    let mut m: BTreeMap<String, BTreeMap<String, u64>> = BTreeMap::new();
+    for run in &r.runs {
+        *m.entry(run.scenario.clone())
+            .or_default()
+            .entry(run.label())
+            .or_default() += 1;
+    }
+    m
+}
+
+fn assert_no_failure(r: &Report, what: &str) {
+    let bad: Vec<String> = r
+        .runs
+        .iter()
+        .filter(|x| x.failed())
+        .map(|x| {
+            format!(
+                "{} seed {}: {} {:?}",
+                x.scenario,
+                x.seed,
+                x.label(),
+                x.detail
+            )
+        })
+        .collect();
+    assert!(bad.is_empty(), "{what}: {bad:#?}");
+}
+
+/// At 1 and 4 bots `safe` completes every spec under every schedule. At 16 bots it never
+/// fails but does not always complete (docs/SAFE.md, "What is not proved"): crowded bots
+/// give up and park, and sixteen bots through the corridor's one 13-cell passage always
+/// jam and end `incomplete`. The test asserts no failure everywhere, completion at 1 and 4
+/// bots, and at 16 bots completion in most runs of every spec but the corridor.
+#[test]
+fn every_spec_every_schedule_no_failure_and_complete() {
+    for bots in [1, 4, 16] {
+        for schedule in ["shuffle", "pct:3", "lag:0.3"] {
+            let seeds = if bots == 16 { 0..4 } else { 0..8 };
+            let r = campaign(specs(), bots, seeds, schedule, 0);
+            let what = format!("{bots} bots, {schedule}");
+            assert_no_failure(&r, &what);
+            for (scenario, counts) in outcomes(&r) {
+                let complete = counts.get("complete").copied().unwrap_or(0);
+                let runs: u64 = counts.values().sum();
+                if bots <= 4 {
+                    assert_eq!(complete, runs, "{what}: {scenario}: {counts:?}");
+                } else if scenario != "corridor.toml" {
+                    assert!(2 * complete >= runs, "{what}: {scenario}: {counts:?}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn random_faults_never_fail() {
+    // With crashes and removals a run may end incomplete; with any fault it never fails.
+    for bots in [4, 16] {
+        for (schedule, ppm) in [("shuffle", 1_000), ("pct:3", 1_000), ("lag:0.3", 5_000)] {
+            let r = campaign(specs(), bots, 0..4, schedule, ppm);
+            assert_no_failure(&r, &format!("{bots} bots, {schedule}, {ppm} ppm"));
+            for run in &r.runs {
+                assert!(
+                    matches!(run.outcome.as_str(), "complete" | "incomplete"),
+                    "{} seed {}: {}",
+                    run.scenario,
+                    run.seed,
+                    run.outcome
+                );
+            }
+        }
+    }
+}
+
+/// Pause and blind faults lose nothing: every run completes.
+#[test]
+fn pause_and_blind_faults_complete() {
+    for (name, s) in specs() {
+        if name == "corridor.toml" {
+            continue;
+        }
+        for seed in 0..3u64 {
+            let events: Vec<FaultEvent> = (0..s.bot_count())
+                .flat_map(|b| {
+                    [
+                        FaultEvent {
+                            tick: 20 + 7 * u64::from(b) + seed,
+                            bot: b,
+                            kind: FaultKind::Pause(40),
+                        },
+                        FaultEvent {
+                            tick: 60 + 5 * u64::from(b) + seed,
+                            bot: b,
+                            kind: FaultKind::Blind(50),
+                        },
+                    ]
+                })
+                .collect();
+            let mut sim = Sim::new(
+                &Safe,
+                &s,
+                Box::new(Shuffle::new(seed)),
+                FaultPlan::new(events),
+                seed,
+            );
+            let out = sim.run(|_, _| {}).clone();
+            assert_eq!(out, Outcome::Complete, "{name} seed {seed}");
+        }
+    }
+}
+
+#[test]
+fn spec_round_trips_and_is_identity_free() {
+    let Ok(Builtin::Safe(s)) = builtin("safe") else {
+        panic!("safe is a builtin");
+    };
+    assert_eq!(s.spec(), "safe");
+    assert!(matches!(builtin(&s.spec()), Ok(Builtin::Safe(_))));
+    assert!(s.identity_free());
+    assert_eq!(s.tally_names().len(), tally::NAMES.len());
+    assert!(builtin("safe:x=on").is_err());
+}
+
+/// Whether every empty target cell and every cell of `E` is joined to a non-target
+/// loading cell through cells that are open and not in `filled`.
+fn sound(arena: &Arena, plan: &Plan, filled: &[bool]) -> bool {
+    let n = arena.len() as usize;
+    let mut seen = vec![false; n];
+    let mut stack: Vec<CellId> = (0..arena.len())
+        .filter(|&c| plan.zone(c) == Zone::Exterior && arena.is_loading(c))
+        .collect();
+    for &c in &stack {
+        seen[c as usize] = true;
+    }
+    while let Some(c) = stack.pop() {
+        for m in arena.n4(c) {
+            let open = arena.is_open(m) && !filled[m as usize] && plan.zone(m) != Zone::Hole;
+            if open && !seen[m as usize] {
+                seen[m as usize] = true;
+                stack.push(m);
+            }
+        }
+    }
+    (0..arena.len()).all(|c| {
+        let must = match plan.zone(c) {
+            Zone::Exterior => true,
+            Zone::Target => !filled[c as usize],
+            _ => false,
+        };
+        !must || seen[c as usize]
+    })
+}
+
+/// The heart of the argument, checked directly: fill the targets of a generated shape in
+/// any order the drop rule allows (here: random), and after every fill every empty target
+/// and every exterior cell is still joined to a loading cell; and the order finishes.
+fn drop_rule_keeps_everything_joined(seed: u64, pick: &mut dyn FnMut(usize) -> usize) {
+    let s = generate::scenario(seed, 4).unwrap();
+    let arena = &s.arena;
+    let plan = Plan::new(arena);
+    assert!(!plan.fallback && !plan.no_exterior, "seed {seed}");
+    let mut known = fixedbitset::FixedBitSet::with_capacity(arena.len() as usize);
+    let mut filled = vec![false; arena.len() as usize];
+    for step in 0..arena.targets().len() {
+        let ok: Vec<CellId> = arena
+            .targets()
+            .iter()
+            .copied()
+            .filter(|&c| plan.droppable(&known, c))
+            .collect();
+        assert!(!ok.is_empty(), "seed {seed}: nothing droppable at {step}");
+        let c = ok[pick(ok.len())];
+        known.insert(c as usize);
+        filled[c as usize] = true;
+        assert!(sound(arena, &plan, &filled), "seed {seed}: step {step}");
+    }
+}
+
+#[test]
+fn generated_shapes_have_the_features_asked_for() {
+    let mut total = generate::Features::default();
+    for seed in 0..200 {
+        let (map, f) = generate::shape(seed);
+        let rows: Vec<&str> = map.lines().collect();
+        let (w, h) = (rows[0].len(), rows.len());
+        assert!(
+            (20..=40 + 2 * generate::MARGIN + 8).contains(&w),
+            "{seed}: {w}"
+        );
+        assert!((20..=40 + 2 * generate::MARGIN).contains(&h), "{seed}: {h}");
+        generate::scenario(seed, 4).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        total.pieces += usize::from(f.pieces > 1);
+        total.holes += f.holes;
+        total.slots += f.slots;
+        total.corridors += f.corridors;
+        total.notches += f.notches;
+    }
+    assert!(total.pieces > 50, "{total:?}");
+    assert!(total.holes > 100, "{total:?}");
+    assert!(total.slots > 30, "{total:?}");
+    assert!(total.corridors > 50, "{total:?}");
+    assert!(total.notches > 100, "{total:?}");
+    // Some shape has a closed hole (a hole of the finished shape) wider than the window.
+    let closed = (0..50).any(|seed| {
+        let s = generate::scenario(seed, 4).unwrap();
+        let plan = Plan::new(&s.arena);
+        (0..s.arena.len())
+            .filter(|&c| plan.zone(c) == Zone::Hole)
+            .count()
+            >= generate::HOLE_MIN * generate::HOLE_MIN
+    });
+    assert!(closed);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    #[test]
+    fn drop_rule_invariant(seed in 0u64..1_000_000, picks in proptest::collection::vec(any::<u32>(), 64)) {
+        let mut i = 0;
+        drop_rule_keeps_everything_joined(seed, &mut |n| {
+            i += 1;
+            picks[i % picks.len()] as usize % n
+        });
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+
+    /// `safe` on generated shapes: never a failure, and complete without faults.
+    #[test]
+    fn safe_on_generated_shapes(seed in 0u64..1_000_000, run_seed in 0u64..1000, bots in 1u32..=8) {
+        let s = generate::scenario(seed, bots).unwrap();
+        let mut sim = Sim::new(&Safe, &s, Box::new(Shuffle::new(run_seed)), FaultPlan::default(), run_seed);
+        let out = sim.run(|_, _| {}).clone();
+        prop_assert_eq!(out, Outcome::Complete, "shape {} run {}", seed, run_seed);
+    }
+}
+
+#[test]
+fn generated_shapes_with_faults_never_fail() {
+    let shapes: Vec<(String, Scenario)> = (0..12)
+        .map(|seed| (format!("gen-{seed}"), generate::scenario(seed, 4).unwrap()))
+        .collect();
+    for (bots, ppm) in [(4, 0), (4, 1_000), (16, 0), (16, 1_000)] {
+        let r = campaign(shapes.clone(), bots, 0..2, "shuffle", ppm);
+        assert_no_failure(&r, &format!("generated, {bots} bots, {ppm} ppm"));
+        if ppm == 0 && bots == 4 {
+            assert!(r.runs.iter().all(|x| x.outcome == "complete"));
+        }
+    }
+}
+
+/// A bot that crashes on the drop cell's only access: the cell and everything above it in
+/// the forest can never be filled, and the run ends `incomplete`, not in a failure.
+#[test]
+fn crash_in_a_notch_ends_incomplete() {
+    let map = "F......\n.#####.\n.##.##.\n.##.##.\n.......\n";
+    let text = format!("bots = 2\n[shape]\nmap = \"\"\"\n{map}\"\"\"\n");
+    let s = Scenario::from_toml("t.toml", &text, Path::new("."), "t".into()).unwrap();
+    for at in [5u64, 10, 20, 40, 80] {
+        for seed in 0..4 {
+            let f = FaultPlan::new(vec![FaultEvent {
+                tick: at,
+                bot: 0,
+                kind: FaultKind::Crash,
+            }]);
+            let mut sim = Sim::new(&Safe, &s, Box::new(Shuffle::new(seed)), f, seed);
+            let out = sim.run(|_, _| {}).clone();
+            assert!(
+                matches!(out, Outcome::Complete | Outcome::Incomplete),
+                "crash at {at}, seed {seed}: {out:?}"
+            );
+        }
+    }
+}
+
+/// A bot that starts inside a hole of the finished shape walks out before anyone can
+/// close it (holes are walls to everyone else).
+#[test]
+fn a_bot_starting_in_a_hole_escapes() {
+    let map = "F.........F\n...........\n..#######..\n..#.....#..\n..#..B..#..\n..#.....#..\n..#######..\n...........\nF.........F\n";
+    let text = format!("bots = 3\n[shape]\nmap = \"\"\"\n{map}\"\"\"\n");
+    let s = Scenario::from_toml("t.toml", &text, Path::new("."), "t".into()).unwrap();
+    for seed in 0..6 {
+        let mut sim = Sim::new(
+            &Safe,
+            &s,
+            Box::new(Shuffle::new(seed)),
+            FaultPlan::default(),
+            seed,
+        );
+        let out = sim.run(|_, _| {}).clone();
+        assert_eq!(out, Outcome::Complete, "seed {seed}");
+        assert!(sim.state.totals().tally[tally::ESCAPES] > 0);
+    }
+}
+
+/// A shape whose only loading cell is a target has no exterior: once finished no bot
+/// could reach a loading cell. `safe` never drops there and the run ends `incomplete`
+/// (`paper` fills the cell and deadlocks, or walls the bot in).
+#[test]
+fn no_exterior_is_refused_by_never_dropping() {
+    let map = "XXXX\nX#.X\nXFXX\nXXXX\n";
+    let text = format!("bots = 1\nmargin = 0\n[shape]\nmap = \"\"\"\n{map}\"\"\"\n");
+    let s = Scenario::from_toml("t.toml", &text, Path::new("."), "t".into()).unwrap();
+    assert!(Plan::new(&s.arena).no_exterior);
+    let mut sim = Sim::new(
+        &Safe,
+        &s,
+        Box::new(Shuffle::new(0)),
+        FaultPlan::default(),
+        0,
+    );
+    assert_eq!(*sim.run(|_, _| {}), Outcome::Incomplete);
+    assert_eq!(sim.state.world.placed(), 0);
+}
+
+fn tiny(map: &str, bots: u32, radius: u32) -> Scenario {
+    let text = format!("bots = {bots}\nradius = {radius}\n[shape]\nmap = \"\"\"\n{map}\"\"\"\n");
+    Scenario::from_toml("tiny.toml", &text, Path::new("."), "tiny".into()).unwrap()
+}
+
+const RING3: &str = "F....\n.###.\n.#.#.\n.###.\n.....\n";
+const LINE2: &str = "F...\n.##.\n....\n";
+const ELL3: &str = "F...\n.##.\n.#..\n....\n";
+const SQ4: &str = "F...\n.##.\n.##.\n....\n";
+
+/// `verify` proves `safe` on tiny worlds: every order of every tick (and with one fault
+/// of any kind placed anywhere), radius 1 and 2, 2 and 3 bots, as far as state counts
+/// allow. The counts are pinned: a change of the controller's decisions shows here.
+const PINNED: &[(&str, u32, u32, u32, u64)] = &[
+    // (world, bots, radius, faults, states)
+    ("ring3", 2, 1, 0, 59),
+    ("ring3", 2, 2, 0, 81),
+    ("ring3", 2, 1, 1, 5502),
+    ("ring3", 2, 2, 1, 7743),
+    ("line2", 2, 1, 1, 90),
+    ("line2", 2, 2, 1, 90),
+    ("ell3", 2, 1, 1, 244),
+    ("ell3", 2, 2, 1, 308),
+    ("sq4", 2, 1, 1, 726),
+    ("sq4", 2, 2, 1, 922),
+    ("line2", 3, 1, 0, 127),
+    ("sq4", 3, 1, 0, 33732),
+];
+
+#[test]
+fn verify_holds_on_tiny_worlds() {
+    for &(world, bots, radius, faults, states) in PINNED {
+        let map = match world {
+            "ring3" => RING3,
+            "line2" => LINE2,
+            "ell3" => ELL3,
+            _ => SQ4,
+        };
+        let s = tiny(map, bots, radius);
+        let cfg = Config {
+            schedule: ScheduleSpace::Permutations,
+            faults,
+            symmetry: bots == 3,
+            por: bots == 3,
+            ..Config::default()
+        };
+        let r = verify(&Safe, &s, &cfg);
+        assert_eq!(
+            r.verdict,
+            Verdict::Holds,
+            "{world} {bots} bots r{radius} f{faults}: {:?}",
+            r.failure
+        );
+        assert!(!r.bounded, "{world}: every reachable state explored");
+        assert!(r.complete_reached, "{world}");
+        if states > 0 {
+            assert_eq!(r.states, states, "{world} {bots} bots r{radius} f{faults}");
+        }
+    }
+}
