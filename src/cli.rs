@@ -118,7 +118,7 @@ pub struct CheckArgs {
     pub fault: Vec<String>,
     /// Controller: paper, paper-literal (either with options, e.g.
     /// paper:give-way=off,step-aside=off; options: patience, give-way, step-aside, cautious),
-    /// raster or random-order. Default: the scenario's `controller`, else paper.
+    /// raster, random-order or safe (docs/SAFE.md). Default: the scenario's `controller`, else paper.
     #[arg(long)]
     pub controller: Option<String>,
     /// Worker threads (default, and 0: one per core). Results do not depend on it.
@@ -324,7 +324,7 @@ pub struct RunArgs {
     /// Controller.
     /// Controller: paper, paper-literal (either with options, e.g.
     /// paper:give-way=off,step-aside=off; options: patience, give-way, step-aside, cautious),
-    /// raster or random-order. Default: the scenario's `controller`, else paper.
+    /// raster, random-order or safe (docs/SAFE.md). Default: the scenario's `controller`, else paper.
     #[arg(long)]
     pub controller: Option<String>,
     /// Fault event KIND@TICK:BOT (crash, remove, pause=K, blind=K); repeatable.
