@@ -96,7 +96,7 @@ fn assert_no_failure(r: &Report, what: &str) {
 /// fails but does not always complete (docs/SAFE.md, "What is not proved"): crowded bots
 /// give up and park, and sixteen bots through the corridor's one 13-cell passage always
 /// jam and end `incomplete`. The test asserts no failure everywhere, completion at 1 and 4
-/// bots, and at 16 bots completion in most runs of every spec but the corridor.
+/// bots, and at 16 bots completion in most runs of every spec but the corridor (3 of 20).
 #[test]
 fn every_spec_every_schedule_no_failure_and_complete() {
     for bots in [1, 4, 16] {

@@ -70,9 +70,7 @@ pub mod tally {
     pub const PARKED: usize = 9;
     /// A bot finished where it stood (no parking cell reachable, or the work is done).
     pub const FINISHED_IN_PLACE: usize = 10;
-    /// A loaded bot waited at the mouth of a one-cell passage with bots in it.
-    pub const MOUTH_WAITS: usize = 11;
-    pub const NAMES: [&str; 12] = [
+    pub const NAMES: [&str; 11] = [
         "choices",
         "child_waits",
         "renewals",
@@ -84,7 +82,6 @@ pub mod tally {
         "escapes",
         "parked",
         "finished_in_place",
-        "mouth_waits",
     ];
 }
 
@@ -506,18 +503,6 @@ fn step_to(
         }
     }
     let next = *mem.path.last().expect("a planned path has a step");
-    if view.carrying
-        && mem.mode == Mode::Work
-        && plan.narrow(next)
-        && !plan.narrow(at)
-        && view.bots_seen.iter().any(|&b| plan.narrow(b))
-    {
-        // A loaded bot does not follow others into a one-cell passage of the terrain: it waits at the
-        // mouth until the passage is clear in view, so that a bot coming out meets at most
-        // one loaded bot, which has room behind it to back out.
-        dec.tally.bump(tally::MOUTH_WAITS);
-        return Action::Wait;
-    }
     if !view.sees_bot_at(next) {
         mem.waits = 0;
         return arena.dir_to(at, next).map_or(Action::Wait, Action::Move);
@@ -538,9 +523,7 @@ fn step_to(
     // merely slow to move on); an empty one, heading out, much later and on a coin flip,
     // which settles the rarer stand-offs of two empty bots.
     let yields = if view.carrying || mem.mode == Mode::Leave {
-        // Inside a passage of the terrain a loaded bot never waits: the bot in its way is
-        // most likely coming out, and the loaded bots behind it (if any) have room.
-        mem.waits >= LOADED_PATIENCE || plan.narrow(at)
+        mem.waits >= LOADED_PATIENCE
     } else {
         mem.waits >= EMPTY_PATIENCE && mem.rng.below(2) == 1
     };

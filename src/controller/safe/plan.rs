@@ -51,9 +51,6 @@ pub struct Plan {
     /// it, and not a passage of the finished structure (its open neighbours stay joined
     /// round it when every target holds a block).
     park: FixedBitSet,
-    /// Cells of one-cell passages of the terrain (obstacles and factories alone split their
-    /// open neighbours), where two bots cannot pass each other.
-    narrow: FixedBitSet,
     /// Some target is reachable from `E` only through holes, so holes were taken into `T`
     /// and the targets above them can never be filled: the run ends `incomplete`, safely.
     pub fallback: bool,
@@ -140,15 +137,7 @@ impl Plan {
                 park.insert(c as usize);
             }
         }
-        let empty = FixedBitSet::with_capacity(n);
-        let mut narrow = FixedBitSet::with_capacity(n);
-        for c in 0..arena.len() {
-            if arena.is_open(c) && !super::super::nav::locally_simple(arena, &empty, c) {
-                narrow.insert(c as usize);
-            }
-        }
         Plan {
-            narrow,
             width: arena.width(),
             height: arena.height(),
             zone,
@@ -194,10 +183,6 @@ impl Plan {
 
     pub fn depth(&self, c: CellId) -> u32 {
         self.depth[c as usize]
-    }
-
-    pub fn narrow(&self, c: CellId) -> bool {
-        self.narrow.contains(c as usize)
     }
 
     pub fn is_park(&self, c: CellId) -> bool {
