@@ -239,6 +239,7 @@ impl Registry {
             .with("paper-literal", paper)
             .with("raster", plain(Baseline::Raster))
             .with("random-order", plain(Baseline::RandomOrder))
+            .with("safe", plain(crate::controller::Safe))
     }
 
     /// Adds (or replaces) the family `family`: `parse` gets the whole spec (`family` or

@@ -8,6 +8,7 @@
 pub mod nav;
 pub mod paper;
 pub mod placement;
+pub mod safe;
 
 use crate::world::{Arena, BotId, CellId, Dir};
 use fixedbitset::FixedBitSet;
@@ -17,6 +18,7 @@ use std::fmt::Debug;
 use std::hash::Hash;
 
 pub use paper::{Baseline, Paper};
+pub use safe::Safe;
 
 /// The controllers this crate ships, as parsed from a spec (see [`builtin`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -25,11 +27,12 @@ pub enum Builtin {
     Paper(Paper),
     /// `raster` or `random-order`.
     Baseline(Baseline),
+    /// `safe` (docs/SAFE.md).
+    Safe(Safe),
 }
 
 /// The specs [`builtin`] takes, for messages.
-pub const BUILTIN_SPECS: &str =
-    "paper, paper-literal (either with options, e.g. paper:give-way=off), raster or random-order";
+pub const BUILTIN_SPECS: &str = "paper, paper-literal (either with options, e.g. paper:give-way=off), raster, random-order or safe";
 
 /// Parses a controller spec as recorded in traces and given on the command line.
 pub fn builtin(spec: &str) -> Result<Builtin, String> {
@@ -41,6 +44,7 @@ pub fn builtin(spec: &str) -> Result<Builtin, String> {
     match spec {
         "raster" => Ok(Builtin::Baseline(Baseline::Raster)),
         "random-order" => Ok(Builtin::Baseline(Baseline::RandomOrder)),
+        "safe" => Ok(Builtin::Safe(Safe)),
         other => Err(format!(
             "unknown controller {other:?}: expected {BUILTIN_SPECS}"
         )),

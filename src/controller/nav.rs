@@ -380,6 +380,51 @@ pub fn path_into(
     true
 }
 
+/// Breadth-first [`path_to`] on reused buffers: exactly its path (neighbours in
+/// [`Dir::ALL`](crate::world::Dir::ALL) order), written into `out` last step first, with no
+/// allocation once the buffers have grown. `safe` plans with it (it covers everything
+/// within the path's length, so it costs more than [`path_into`] on open ground).
+pub fn bfs_path_into(
+    arena: &Arena,
+    known: &FixedBitSet,
+    from: CellId,
+    goal: impl Fn(CellId) -> bool,
+    blocked: impl Fn(CellId) -> bool,
+    s: &mut Scratch,
+    out: &mut Vec<CellId>,
+) -> bool {
+    out.clear();
+    if goal(from) {
+        return true;
+    }
+    s.begin(arena.len() as usize);
+    let stamp = s.stamp;
+    s.seen[from as usize] = stamp;
+    s.queue.push_back(from);
+    while let Some(c) = s.queue.pop_front() {
+        for n in arena.n4(c) {
+            let ni = n as usize;
+            if s.seen[ni] == stamp || !open(arena, known, n) || blocked(n) {
+                continue;
+            }
+            s.seen[ni] = stamp;
+            s.parent[ni] = c;
+            if goal(n) {
+                out.push(n);
+                let mut p = c;
+                while p != from {
+                    out.push(p);
+                    p = s.parent[p as usize];
+                }
+                s.queue.clear();
+                return true;
+            }
+            s.queue.push_back(n);
+        }
+    }
+    false
+}
+
 /// The cell of `targets` nearest `from` by path length on the map, ties by cell index:
 /// exactly `min_by_key(|c| (distances(..)[c], c))` over the reachable targets, without a
 /// search of the whole map. `None` when none is reachable.

@@ -504,6 +504,14 @@ mod tests {
                 &mut out,
             );
             assert_eq!(p.is_some(), found);
+            let mut bfs = Vec::new();
+            let found_bfs = nav::bfs_path_into(&a, &known, from, goal, blocked, &mut s, &mut bfs);
+            assert_eq!(p.is_some(), found_bfs);
+            assert_eq!(
+                p.as_deref().unwrap_or_default(),
+                bfs.as_slice(),
+                "breadth-first: the same path"
+            );
             // The directed search may take another of the shortest paths: same length, and
             // a real path on the map round the bots, ending at a goal.
             let p = p.unwrap_or_default();
