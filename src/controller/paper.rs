@@ -502,7 +502,7 @@ fn decide_with(
     opts: Options,
 ) -> Decision {
     let mut dec = Decision::new(Action::Wait);
-    learn(view, mem);
+    learn(view, mem, placement);
     // Staying aside is a wait that does not try the bot's patience.
     let holding = mem.hold > 0 && !view.known_complete();
     let leaving = if mem.leaving && !view.known_complete() {
@@ -646,7 +646,7 @@ fn give_way(
 }
 
 /// Takes in what the last action did.
-fn learn(view: &View<'_>, mem: &mut PaperMemory) {
+fn learn(view: &View<'_>, mem: &mut PaperMemory, placement: Placement) {
     match (mem.last, view.feedback) {
         (Some(Action::Drop(d)), Feedback::Done) => {
             mem.remembered = placement::remember_after_drop(view.arena, view.known_blocks, d);
@@ -661,14 +661,17 @@ fn learn(view: &View<'_>, mem: &mut PaperMemory) {
     if mem.path.last() == Some(&view.at) {
         mem.path.pop();
     }
-    // Every activation, so that new blocks are found in the window just sensed.
-    mem.scratch.frontier.sync(
-        view.arena,
-        view.known_blocks,
-        view.known_count,
-        view.at,
-        view.radius,
-    );
+    // Every activation, so that new blocks are found in the window just sensed; only the
+    // centre-out placement reads the frontier (the baselines scan the targets in order).
+    if placement == Placement::CentreOut {
+        mem.scratch.frontier.sync(
+            view.arena,
+            view.known_blocks,
+            view.known_count,
+            view.at,
+            view.radius,
+        );
+    }
 }
 
 fn deliver(

@@ -545,12 +545,23 @@ pub(crate) fn safe_name(name: &str) -> String {
 /// `.tmp-*`), never a half-written trace.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     use std::io::Write;
-    let dir = path
-        .parent()
+    let mut tmp = temp_beside(path.parent())?;
+    tmp.write_all(bytes)?;
+    seal(tmp, path)
+}
+
+/// A temporary file (`.tmp-*`) in `dir` (the current folder for none), to be [`seal`]ed
+/// into its final name there: a rename within one folder is atomic.
+pub(crate) fn temp_beside(dir: Option<&Path>) -> std::io::Result<tempfile::NamedTempFile> {
+    let dir = dir
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    let mut tmp = tempfile::Builder::new().prefix(".tmp-").tempfile_in(dir)?;
-    tmp.write_all(bytes)?;
+    tempfile::Builder::new().prefix(".tmp-").tempfile_in(dir)
+}
+
+/// Makes a written temporary file readable by all, flushes it to disk and renames it to
+/// `path`.
+pub(crate) fn seal(tmp: tempfile::NamedTempFile, path: &Path) -> std::io::Result<()> {
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;

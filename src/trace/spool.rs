@@ -228,23 +228,12 @@ impl Spooled {
         keep_existing: bool,
         name: impl FnOnce(u64) -> PathBuf,
     ) -> std::io::Result<PathBuf> {
-        let dir = dir
-            .filter(|p| !p.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
-        let tmp = tempfile::Builder::new().prefix(".tmp-").tempfile_in(dir)?;
-        let mut w = BufWriter::with_capacity(1 << 16, tmp);
+        let mut w = BufWriter::with_capacity(1 << 16, super::temp_beside(dir)?);
         let hash = self.write_to(&mut w)?;
         let tmp = w.into_inner().map_err(|e| e.into_error())?;
-        #[cfg(unix)]
-        {
-            use std::os::unix::fs::PermissionsExt;
-            tmp.as_file()
-                .set_permissions(std::fs::Permissions::from_mode(0o644))?;
-        }
-        tmp.as_file().sync_all()?;
         let path = name(hash);
         if !keep_existing || !path.exists() {
-            tmp.persist(&path).map_err(|e| e.error)?;
+            super::seal(tmp, &path)?;
         }
         Ok(path)
     }
