@@ -3,7 +3,7 @@
 # starting corpus, where ClusterFuzzLite looks for fuzzers.
 cd "$SRC/swarmcheck"
 cargo fuzz build -O --fuzz-dir fuzz
-for target in schedule scenario_parse trace_decode; do
+for target in schedule scenario_parse trace_decode trace_replay safe; do
     cp "fuzz/target/x86_64-unknown-linux-gnu/release/$target" "$OUT/"
     if [ -d "fuzz/seeds/$target" ]; then
         (cd "fuzz/seeds/$target" && zip -q -r "$OUT/${target}_seed_corpus.zip" .)

@@ -3,15 +3,24 @@
 //! with a clear error instead of aborting half-way on a failed allocation.
 //!
 //! The estimate (see [`run_bytes`]) is deliberately simple and errs on the high side: each
-//! bot keeps a map of the whole grid (a bit per cell) plus its controller's memory, the
-//! engine and the oracle keep a few words per cell, and the trace grows by a fingerprint,
-//! the activation order and about two events per bot per tick, over the ticks a healthy
-//! run takes (`2 · (w + h)` per block per bot, the figure behind the default tick limit).
+//! bot keeps [`BOT_BYTES_PER_CELL`] bytes per cell of the grid (its map, and the
+//! controller's search buffers and plans, which are sized by the grid, not by the work),
+//! the engine and the oracle keep a few words per cell, and the trace grows by a
+//! fingerprint, the activation order and about two events per bot per tick, over the ticks
+//! a healthy run takes (`2 · (w + h)` per block per bot, the figure behind the default tick
+//! limit). `tests/alloc.rs` counts the heap of real runs of every built-in controller and
+//! holds the estimate to between 1× and 4× of their peak.
 
 use crate::scenario::Scenario;
 
 /// The default limit, 4 GiB; `--memory-limit` raises (or lowers) it.
 pub const DEFAULT_MEMORY_LIMIT: u64 = 4 << 30;
+/// Bytes a bot holds per cell of the grid, covering every built-in controller. Measured
+/// (tests/alloc.rs, filled squares of side 64 to 300): `paper` and the baselines about 22
+/// (the map's bit, five `u32` search arrays, the candidate frontier's bit sets), `safe`
+/// about 38 (its static plan as well). A controller of your own that keeps more per cell
+/// needs a higher `--memory-limit` than the estimate suggests.
+pub const BOT_BYTES_PER_CELL: u128 = 48;
 /// Bytes a campaign's report holds per finished run (in memory, and as JSON).
 pub const REPORT_BYTES_PER_RUN: u64 = 512;
 
@@ -58,7 +67,7 @@ pub fn run_bytes(s: &Scenario) -> u128 {
     let bots = u128::from(s.bot_count());
     let (w, h) = (u128::from(a.width()), u128::from(a.height()));
     let targets = a.targets().len() as u128;
-    let per_bot = cells.div_ceil(8) + 1024;
+    let per_bot = cells * BOT_BYTES_PER_CELL + 1024;
     let world = cells * 48;
     let ticks = (2 * (w + h) * targets.div_ceil(bots.max(1)) + 1024).min(u128::from(s.max_ticks));
     let per_tick = 24 + bots * (4 + 2 * 24);

@@ -10,6 +10,11 @@ fuzz_target!(|data: &[u8]| {
     let _ = pbm::parse(data);
     if let Ok(text) = std::str::from_utf8(data) {
         // `pbm = "..."` paths resolve under a folder that does not exist: no file is read.
-        let _ = Scenario::from_toml("fuzz.toml", text, Path::new("/nonexistent-swarmcheck-fuzz"), "fuzz".into());
+        let _ = Scenario::from_toml(
+            "fuzz.toml",
+            text,
+            Path::new("/nonexistent-swarmcheck-fuzz"),
+            "fuzz".into(),
+        );
     }
 });
