@@ -15,13 +15,14 @@ fn greedy() -> PathBuf {
     let exe = std::env::current_exe().unwrap();
     // target/<profile>/deps/greedy-HASH
     let profile_dir = exe.parent().unwrap().parent().unwrap().to_path_buf();
-    let release = profile_dir.file_name().unwrap() == "release";
+    // `debug` is where the dev and test profiles build; any other folder is its profile.
+    let profile = profile_dir.file_name().unwrap().to_str().unwrap();
     let mut build = Command::new(env!("CARGO"));
     build
         .args(["build", "--quiet", "--example", "greedy"])
         .current_dir(root());
-    if release {
-        build.arg("--release");
+    if profile != "debug" {
+        build.args(["--profile", profile]);
     }
     let status = build.status().unwrap();
     assert!(status.success(), "building examples/greedy.rs failed");

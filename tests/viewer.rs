@@ -676,7 +676,7 @@ fn browser_page_weight_and_time_to_first_frame_pentagram_and_1000_bots() {
 }
 
 /// A long run, made up: 100 bots stepping back and forth for 100,000 ticks (10^7 events).
-/// Heavy, so not run by default: `cargo test --release --test viewer -- --ignored`.
+/// Heavy, so not run by default: `cargo test --profile checked --test viewer -- --ignored`.
 #[test]
 #[ignore]
 fn browser_a_100000_tick_run_stays_responsive() {
