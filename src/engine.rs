@@ -7,7 +7,6 @@
 //!
 //! Within a tick, actions take effect at once (SPEC §3): a bot later in the order sees the
 //! effect of an earlier one, so two bots can never share a cell or swap.
-#![allow(missing_docs)] // docs: written on the speed branch
 
 use crate::controller::{Action, Controller, Feedback, View};
 use crate::fault::{FaultEvent, FaultKind, FaultPlan};
@@ -18,20 +17,33 @@ use crate::world::{BotId, CellId, Pos, World};
 use fixedbitset::FixedBitSet;
 use serde::{Deserialize, Serialize};
 
+/// Where a bot stands in its life. Only an `Active` bot is offered to the schedule and
+/// acts; a `Paused` one comes back by itself; the other three never act again. The run is
+/// `incomplete` once no bot is `Active` or `Paused` and work remains.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Status {
+    /// Takes part in the schedule: it senses, decides and acts when activated.
     Active,
     /// Believes the work is done; stays where it is.
     Finished,
     /// Does nothing until this tick, then is active again.
     Paused {
+        /// The first tick in which it is active again: a `pause k` applied in tick `t` gives
+        /// `t + k`, so the bot misses exactly `k` ticks.
         until: u64,
     },
+    /// Stopped for good by a fault: keeps its cell (still a body other bots cannot enter)
+    /// and any block it carries. A crashed bot on an empty target cell exempts that cell from
+    /// completion.
     Crashed,
+    /// Taken out of the arena by a fault: it occupies no cell, its carried block is
+    /// counted as lost, and the oracle ignores it. Its `at` keeps the last cell it stood on.
     Removed,
 }
 
 impl Status {
+    /// The lower-case name used in JSON reports and pictures (`"active"`, `"paused"`, …);
+    /// the pause's end is not part of it.
     pub fn name(&self) -> &'static str {
         match self {
             Status::Active => "active",
@@ -46,12 +58,20 @@ impl Status {
 /// Per-bot counters.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct BotStats {
+    /// Times the bot was activated (sensed and decided), whatever it then did.
     pub activations: u64,
+    /// Moves that took effect; a refused move counts as a bump instead.
     pub moves: u64,
+    /// Moves, loads and drops that could not succeed and changed nothing.
     pub bumps: u64,
+    /// Blocks taken from a factory.
     pub loads: u64,
+    /// Blocks placed on target cells.
     pub drops: u64,
+    /// Path plans the controller computed beyond the first towards each goal, as it
+    /// reported them in [`Decision::replans`](crate::controller::Decision::replans).
     pub replans: u64,
+    /// Activations that ended in a wait (chosen or forced; bumps are not waits).
     pub waits: u64,
     /// The controller's named counters ([`Controller::tally_names`]), summed.
     pub tally: [u64; crate::controller::MAX_TALLIES],
@@ -60,24 +80,37 @@ pub struct BotStats {
 /// One bot: body, senses and the controller's memory `M`.
 #[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct Bot<M> {
+    /// The cell the bot stands on. Two bots that are not removed never share one; a removed
+    /// bot keeps here the cell it left.
     pub at: CellId,
+    /// Whether it holds a block (at most one). Cleared by a drop, and by removal (the block
+    /// is then lost); a crashed bot keeps its block.
     pub carrying: bool,
+    /// Whether it acts, and if not, why (see [`Status`]).
     pub status: Status,
     /// Sensing returns nothing new before this tick.
     pub blind_until: u64,
     /// The local map: blocks this bot has seen. Kept by the engine because sensing is
     /// physics; the controller only reads it.
     pub known: FixedBitSet,
+    /// How many cells `known` holds, kept by [`Bot::learn`] so that controllers need not
+    /// count the bits (the `paper` controller compares it to know whether its map changed).
     pub known_count: u32,
     /// The map's digest for the trace fingerprint: the wrapping sum of [`map_term`] over
     /// the known cells. Maps only grow, so it is kept as they grow, and a fingerprint costs
     /// the same on any grid instead of hashing every map that changed.
     pub known_digest: u64,
+    /// What became of its last action, handed to the controller at its next activation;
+    /// the only way a bot learns of a bump.
     pub feedback: Feedback,
     /// The cell this bot said it waited for in its last activation (its declared intent,
     /// not its plan): the wait-for graph's edge goes to whoever stands there.
     pub waiting_for: Option<CellId>,
+    /// Its counters; instrumentation that is also part of the state and the fingerprint.
     pub stats: BotStats,
+    /// The controller's memory for this bot, created by `Controller::init` and changed only
+    /// by `decide`. Kept in the state so that a run can be cloned, hashed and fingerprinted
+    /// whole.
     pub mem: M,
 }
 
@@ -107,23 +140,42 @@ impl<M> Bot<M> {
 /// The end of a run (SPEC §7).
 #[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Outcome {
+    /// Every target cell holds a block, except those a crashed bot stands on (judged first
+    /// at the end of every tick).
     Complete,
     /// The first broken invariant; the run stopped in `tick`, right after the action.
     Violation {
+        /// The oracle's name of the broken invariant: `no-enclosure`, `no-unreachable-hole`,
+        /// `no-shared-cells`, `bots-on-passable`, `blocks-on-target` or `conservation`.
         invariant: String,
+        /// The tick of the action (or fault) that broke it.
         tick: u64,
+        /// The bot whose action (or fault) is to blame first (for a drop, the dropper), then
+        /// the bots it walled in or now shares a cell with.
         bots: Vec<BotId>,
+        /// The drop cell first (when a drop is to blame), then the walled-in bots' cells or the
+        /// cut-off target cells; for a physical invariant, the cell concerned, or none for
+        /// `conservation`.
         cells: Vec<Pos>,
+        /// One human-readable sentence; not meant to be parsed.
         detail: String,
     },
     /// Declared in `tick`: a wait-for cycle among `bots`, or no progress by anyone.
     Deadlock {
+        /// The tick at whose end the bound was reached.
         tick: u64,
+        /// The bots of the wait-for cycle (sorted), or for no progress every bot still active.
         bots: Vec<BotId>,
+        /// One sentence naming the kind: it contains `cycle` for a wait-for cycle and not for
+        /// no progress. `explore::shrink` tells the two kinds apart by that word, so keep it.
         detail: String,
     },
+    /// No block dropped for `bounds.livelock_ticks` ticks while bots still moved.
     Livelock,
+    /// No bot is active or paused any more (all finished, crashed or removed) and work
+    /// remains. Exit 0: the controller gave up, no invariant broke.
     Incomplete,
+    /// The tick limit `max_ticks` was reached with none of the other outcomes (judged last).
     Timeout,
 }
 
@@ -151,27 +203,45 @@ impl Outcome {
 /// What happened, in the order it took effect. The SPEC §8 trace is a projection of these.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum EventKind {
+    /// A move that took effect: the bot left its cell for an N4 neighbour.
     Move {
+        /// The cell entered (an N4 neighbour of the one left).
         to: CellId,
     },
+    /// The bot, at a loading cell and empty-handed, took a block.
     Load {
+        /// The factory the block came from: the first one in neighbour order.
         factory: CellId,
     },
+    /// A block placed on an empty, bot-free target cell N4-adjacent to the bot; the oracle
+    /// judges the drop invariants after it.
     Drop {
+        /// The target cell that now holds the block.
         at: CellId,
     },
     /// A move or drop (or an impossible load) that did not succeed; no state changed.
     Bump {
+        /// The cell the failed move or drop aimed at; the bot's own cell for a load, a move off
+        /// the grid, or a drop onto a cell off the grid.
         at: CellId,
     },
+    /// The bot chose to stop for good ([`Status::Finished`]), where it stands.
     Finish,
+    /// A fault from the plan, applied at the start of the tick. Recorded even when it changed
+    /// nothing (a pause of a bot that is not active); a fault on a removed or unknown bot is
+    /// skipped and not recorded.
     Fault(FaultKind),
 }
 
+/// One event of a run: who, when and what, in the order the events took effect within
+/// the tick (faults first, then the activations).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct Event {
+    /// The tick it happened in.
     pub tick: u64,
+    /// The bot that acted, or that the fault struck.
     pub bot: BotId,
+    /// What happened.
     pub kind: EventKind,
 }
 
@@ -180,13 +250,20 @@ pub struct Event {
 pub struct State<M> {
     /// The next tick to run (ticks run so far).
     pub tick: u64,
+    /// Blocks and occupancy on the static arena: what the oracle judges.
     pub world: World,
+    /// Every bot, indexed by its [`BotId`]; bots are never added or dropped from it.
     pub bots: Vec<Bot<M>>,
+    /// The sensing radius (Chebyshev distance, in cells), the same for every bot.
     pub radius: u32,
+    /// The tick limit: the run ends in `timeout` once `tick` reaches it.
     pub max_ticks: u64,
+    /// The deadlock, livelock and wait-for-cycle bounds, in ticks.
     pub bounds: Bounds,
     /// Blocks taken from factories so far, and blocks lost with removed bots.
     pub loaded: u64,
+    /// Blocks that left the arena with a removed bot. Conservation reads
+    /// `loaded = placed + carried + lost`.
     pub lost: u64,
     /// The tick count at the end of the last tick in which a bot moved, loaded or dropped.
     pub last_progress: u64,
@@ -194,6 +271,8 @@ pub struct State<M> {
     pub last_drop: u64,
     /// The wait-for cycle seen at the end of the last tick, and the tick it first appeared.
     pub cycle: Option<(Vec<BotId>, u64)>,
+    /// `None` while the run goes on; set once, by the oracle's first finding or the end-of-tick
+    /// judgement, after which stepping does nothing.
     pub outcome: Option<Outcome>,
 }
 
@@ -637,9 +716,14 @@ pub fn step<C: Controller>(
 
 /// A run in progress: the state plus the inputs that drive it.
 pub struct Sim<'a, C: Controller> {
+    /// The controller every bot runs.
     pub ctrl: &'a C,
+    /// Everything the run has come to so far.
     pub state: State<C::Memory>,
+    /// Asked once a tick for the order of the active bots (a subset in some order);
+    /// the order it gives is what a trace records.
     pub schedule: Box<dyn Schedule + 'a>,
+    /// The fault events, applied at the start of their ticks.
     pub faults: FaultPlan,
     /// The judge. Its counters are instrumentation, not run state.
     pub oracle: Oracle,
@@ -647,6 +731,9 @@ pub struct Sim<'a, C: Controller> {
 }
 
 impl<'a, C: Controller> Sim<'a, C> {
+    /// A run at tick 0 of `scenario`, with the memory of each bot seeded from `seed`. The
+    /// oracle starts in [`CheckMode::Fast`]; set `oracle` to another before the first tick to
+    /// check every drop in full.
     pub fn new(
         ctrl: &'a C,
         scenario: &Scenario,

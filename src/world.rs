@@ -4,7 +4,6 @@
 //! Cells are addressed internally by a dense index `y * width + x` ([`CellId`]) because every
 //! hot loop (sensing, path search, checks) walks neighbours by index arithmetic; [`Pos`] is the
 //! `(x, y)` form used at the edges (scenarios, rendering, JSON).
-#![allow(missing_docs)] // docs: written on the speed branch
 
 use fixedbitset::FixedBitSet;
 use serde::{Deserialize, Serialize};
@@ -18,11 +17,15 @@ pub type BotId = u32;
 /// A cell as `(x, y)`: x the column, y the row, `(0, 0)` the top-left corner.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub struct Pos {
+    /// The column, counted from the left edge (0).
     pub x: u32,
+    /// The row, counted from the top edge (0); `y` grows downwards.
     pub y: u32,
 }
 
 impl Pos {
+    /// The cell in column `x`, row `y`. Nothing is checked: whether it lies on a grid is
+    /// [`Arena::contains`]'s question.
     pub const fn new(x: u32, y: u32) -> Self {
         Pos { x, y }
     }
@@ -38,22 +41,35 @@ impl fmt::Display for Pos {
 /// must break ties, so it is part of the deterministic contract: up, right, down, left.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub enum Dir {
+    /// Towards row 0 (`y − 1`).
     Up,
+    /// Towards the last column (`x + 1`).
     Right,
+    /// Towards the last row (`y + 1`).
     Down,
+    /// Towards column 0 (`x − 1`).
     Left,
 }
 
 impl Dir {
+    /// Every direction in the fixed neighbour order (docs/CHOICES.md, "Neighbour order"):
+    /// iterate this, never a hash set, wherever the order can decide a tie.
     pub const ALL: [Dir; 4] = [Dir::Up, Dir::Right, Dir::Down, Dir::Left];
 }
 
 /// What a cell is for the whole run. Blocks and bots are dynamic and live in [`World`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Terrain {
+    /// Open ground: passable, never holds a block. A bot may stand on it for good without
+    /// making the shape incomplete.
     Free,
+    /// A cell of the shape to build: passable until it holds its block (placed once, never
+    /// removed), impassable after.
     Target,
+    /// An unlimited source of blocks; never passable. The open N4 neighbours of a factory are
+    /// its loading cells.
     Factory,
+    /// Never passable and never holds a block.
     Obstacle,
 }
 
@@ -142,9 +158,11 @@ impl Arena {
         Ok(())
     }
 
+    /// Columns; at least 1 in any arena that passed [`Arena::validate`].
     pub fn width(&self) -> u32 {
         self.width
     }
+    /// Rows; at least 1 in any arena that passed [`Arena::validate`].
     pub fn height(&self) -> u32 {
         self.height
     }
@@ -152,12 +170,23 @@ impl Arena {
     pub fn len(&self) -> u32 {
         self.width * self.height
     }
+    /// Whether the grid has no cell. Never true of an arena that passed
+    /// [`Arena::validate`] or came from a scenario; it exists beside [`Arena::len`] for
+    /// completeness.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
+    /// The static kind of cell `c` (blocks are not terrain: see [`World::has_block`]).
+    ///
+    /// # Panics
+    /// When `c` is not a cell of the grid (`c >= len()`).
     pub fn terrain(&self, c: CellId) -> Terrain {
         self.terrain[c as usize]
     }
+    /// Whether `c` belongs to the shape, whether or not it holds its block yet.
+    ///
+    /// # Panics
+    /// When `c` is not a cell of the grid.
     pub fn is_target(&self, c: CellId) -> bool {
         self.terrain[c as usize] == Terrain::Target
     }
@@ -173,15 +202,24 @@ impl Arena {
     pub fn targets(&self) -> &[CellId] {
         &self.target_cells
     }
+    /// Factory cells in increasing index order (row-major). Loading takes from the first
+    /// factory in neighbour order, not from this list's order.
     pub fn factories(&self) -> &[CellId] {
         &self.factories
     }
+    /// The dense index of `p`, `y · width + x`. Not checked: a position off the grid gives
+    /// an index of another cell or one past the end, so check with [`Arena::contains`] first
+    /// when `p` comes from outside.
     pub fn id(&self, p: Pos) -> CellId {
         p.y * self.width + p.x
     }
+    /// The `(x, y)` form of index `c`, for output and input at the edges (scenarios,
+    /// pictures, JSON). Not checked against the height.
     pub fn pos(&self, c: CellId) -> Pos {
         Pos::new(c % self.width, c / self.width)
     }
+    /// Whether `(x, y)` lies on the grid. Signed, so that a caller can test `x − 1` or
+    /// `y + dy` of a border cell without wrapping.
     pub fn contains(&self, x: i64, y: i64) -> bool {
         x >= 0 && y >= 0 && x < self.width as i64 && y < self.height as i64
     }
@@ -246,6 +284,9 @@ impl Arena {
         }
     }
 
+    /// Whether `a` and `b` are N4 neighbours (the relation a move and a drop need). A cell
+    /// is not adjacent to itself, and the last cell of a row is not adjacent to the first cell
+    /// of the next.
     #[inline]
     pub fn adjacent(&self, a: CellId, b: CellId) -> bool {
         self.dir_to(a, b).is_some()
@@ -381,6 +422,8 @@ pub const NO_BOT: BotId = BotId::MAX;
 /// Only the engine writes it; bots read only the window their sensing gives them.
 #[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct World {
+    /// The static part, the same that every bot is given. Public because it never changes
+    /// during a run; the dynamic layer is private so that only the engine changes it.
     pub arena: Arena,
     blocks: FixedBitSet,
     occupant: Vec<BotId>,
@@ -388,6 +431,8 @@ pub struct World {
 }
 
 impl World {
+    /// The world at the start of a run: no blocks and no bots placed. The engine marks the
+    /// bots' cells when it builds a [`State`](crate::engine::State).
     pub fn new(arena: Arena) -> Self {
         let n = arena.len() as usize;
         World {
@@ -397,6 +442,8 @@ impl World {
             placed: 0,
         }
     }
+    /// Whether target cell `c` holds its block now. Blocks are never removed, so once true
+    /// it stays true for the rest of the run.
     #[inline]
     pub fn has_block(&self, c: CellId) -> bool {
         self.blocks.contains(c as usize)
@@ -410,11 +457,15 @@ impl World {
     pub fn passable(&self, c: CellId) -> bool {
         self.arena.is_open(c) && !self.has_block(c)
     }
+    /// The bot standing on `c`, if any. Removed bots stand nowhere; crashed and finished
+    /// bots keep their cell and are returned here.
     #[inline]
     pub fn occupant(&self, c: CellId) -> Option<BotId> {
         let b = self.occupant[c as usize];
         (b != NO_BOT).then_some(b)
     }
+    /// Blocks on the grid so far (successful drops plus any put by hand with
+    /// [`World::put_block`]); never decreases.
     pub fn placed(&self) -> u32 {
         self.placed
     }
