@@ -7,7 +7,6 @@
 //! A shape is a pure function of its seed (the project's documented stream,
 //! [`crate::schedule::rng`]), so a failing generated world is reproduced from its number;
 //! `examples/shapes.rs` writes them as ordinary scenario files.
-#![allow(missing_docs)] // docs: the remaining items of the merged `safe` branch
 
 use crate::scenario::Scenario;
 use crate::schedule::rng::Rng;
@@ -19,12 +18,18 @@ pub const MARGIN: usize = 3;
 /// What a generated shape holds, for the tests to check the generator really makes them.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Features {
+    /// Separate pieces of target cells (1–3): side by side, three free columns apart, the
+    /// corridor (if any) joined to the last one.
     pub pieces: usize,
     /// Holes (closed or slotted), each at least `HOLE_MIN` cells a side.
     pub holes: usize,
     /// Holes opened to the outside by a one-cell slot.
     pub slots: usize,
+    /// Zigzag corridors (0 or 1): a one-cell-wide path of target cells leaving the last
+    /// (rightmost) piece's right side into a margin widened by 8 columns to hold it.
     pub corridors: usize,
+    /// Notches cut: one cell wide, 2–4 cells deep into a piece's bottom side, 0–2 a piece.
+    /// Counted as cut, so two that fall on the same column count twice.
     pub notches: usize,
 }
 
