@@ -13,7 +13,6 @@
 //! One activation is cheap when nothing changes: follow the stored path one step. Path
 //! searches (O(cells)) happen only when a goal changes, the next step is blocked, or a move
 //! bumped; the placement and the rule checks run once per delivery.
-#![allow(missing_docs)] // docs: written on the speed branch
 
 use super::nav;
 use super::placement;
@@ -149,6 +148,9 @@ impl Options {
 /// The `paper` and `paper-literal` controllers. Each bot's state is its [`PaperMemory`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Paper {
+    /// Which of the practical additions are on, and the `stuck` bound. [`Paper::DEFAULT`] and
+    /// [`Paper::LITERAL`] are the two presets; a spec names the preset nearer to these options
+    /// and the ones that differ, and a trace records that spec.
     pub options: Options,
 }
 
@@ -243,6 +245,8 @@ enum Placement {
 /// Where a stored path leads.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Goal {
+    /// No stored path goal, so the next step plans afresh: at the start, after a drop, when
+    /// a step aside is over, and when a bot starts leaving the work.
     #[default]
     None,
     /// Any loading cell.
@@ -264,11 +268,17 @@ pub struct PaperMemory {
     pub drop_at: Option<CellId>,
     /// Remaining steps, last step first.
     pub path: Vec<CellId>,
+    /// What `path` leads to; a stored path is followed only while this equals the goal asked
+    /// for. `Goal::Aside` also marks the step-aside mode: while it is set the bot walks off the
+    /// shape (or holds there) instead of delivering.
     pub path_goal: Goal,
     /// Step 2's preferred candidates.
     pub remembered: Vec<CellId>,
     /// Drop cells the rules rejected since the last drop.
     pub excluded: Vec<CellId>,
+    /// The action chosen in the previous activation (`None` before the first). Read with the
+    /// engine's [`Feedback`]: a drop that took effect starts step 2's remembered candidates and
+    /// clears the rejected cells.
     pub last: Option<Action>,
     /// Consecutive waits (the `patience` and `give-way` options count them).
     pub waits: u32,
@@ -290,6 +300,8 @@ pub struct PaperMemory {
 /// The result of checking rules 3 and 4 for one drop on the bot's map.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Verdict {
+    /// Rules 3 and 4 allow the drop on the bot's map. The map may be incomplete, so the
+    /// oracle, which reads the world, can still find the drop unsafe.
     Ok,
     /// Rule 3: the drop would cut a visible bot (or the dropper) off from every loading cell.
     WallsIn,
