@@ -14,7 +14,6 @@
 //!   out after a few waits (a coin flip breaks symmetric stand-offs), bots with nothing to
 //!   drop waiting off the shape, and a bot that can do nothing for long giving up and
 //!   parking, so that a run whose remaining work a crashed bot blocks ends `incomplete`.
-#![allow(missing_docs)] // docs: the remaining items of the merged `safe` branch
 
 pub mod plan;
 
@@ -71,6 +70,8 @@ pub mod tally {
     pub const PARKED: usize = 9;
     /// A bot finished where it stood (no parking cell reachable, or the work is done).
     pub const FINISHED_IN_PLACE: usize = 10;
+    /// The names, by slot, as they appear in `run --json` (`rules`) and in a `check`
+    /// report.
     pub const NAMES: [&str; 11] = [
         "choices",
         "child_waits",
@@ -123,6 +124,8 @@ impl PlanRef {
 /// What the bot is doing.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Mode {
+    /// The ordinary cycle: fetch a block, choose a droppable cell, deliver it; also holding
+    /// still (`hold > 0`) after a yield, a sidestep, or finding nothing droppable.
     #[default]
     Work,
     /// Walking back to a roomy cell to let others pass (a yield), then holding.
@@ -134,30 +137,49 @@ pub enum Mode {
 /// Where a stored path leads.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Goal {
+    /// No stored path: the next step plans afresh. Set after a drop, on giving up, yielding
+    /// or sidestepping, and when a search finds no way (which tells `deliver` that its drop
+    /// cell can no longer be reached on the map).
     #[default]
     None,
+    /// Any loading cell (to load there).
     Loading,
+    /// Any cell N4-adjacent to this drop cell (to drop from there).
     Beside(CellId),
+    /// A roomy cell with no bot seen on it: in `E`, not a loading cell, no target beside it,
+    /// not a passage on the map (where a yielding or idle bot holds without blocking anyone).
     Roomy,
+    /// A parking cell of the plan with no bot seen on it, where a bot that gave up
+    /// finishes.
     Park,
     /// Any cell of `E` (leaving where no parking cell can be reached).
     Off,
+    /// Any cell outside the holes: for a bot that started in a hole, the one search that may
+    /// pass through hole cells.
     OutOfHole,
 }
 
 /// One bot's memory beyond its map.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct SafeMemory {
+    /// The plan every bot computes from the arena. Not part of the state (equality, hashing
+    /// and serde skip it); a memory without it builds it again at its next activation.
     #[serde(skip)]
     pub plan: PlanRef,
+    /// Working, yielding or leaving (see [`Mode`]).
     pub mode: Mode,
     /// The chosen drop cell.
     pub drop_at: Option<CellId>,
     /// Remaining steps, last step first.
     pub path: Vec<CellId>,
+    /// What `path` leads to; a stored path is followed only towards the same goal, else the
+    /// bot plans again.
     pub goal: Goal,
     /// Drop cells given up since the last drop (a bot on them, a bump).
     pub rejected: Vec<CellId>,
+    /// The action chosen in the previous activation (`None` before the first). Read with the
+    /// engine's [`Feedback`] to learn whether a drop, load or move took effect; a success
+    /// resets the give-up counters.
     pub last: Option<Action>,
     /// Waits in a row with a bot on the next step.
     pub waits: u32,
@@ -174,6 +196,8 @@ pub struct SafeMemory {
     /// A stream seeded by the run's seed and the start cell (not the bot's id), for the
     /// coin flips that break symmetric stand-offs.
     pub rng: SplitMix64,
+    /// Search buffers reused between activations; no part of the state (equality, hashing
+    /// and serde ignore them, and they never decide anything).
     #[serde(skip)]
     pub scratch: nav::Scratch,
 }

@@ -11,7 +11,6 @@
 //!   order): each target's parent is a neighbour one step nearer to `E` (or `None` for a
 //!   target next to `E`, a root). The drop rule of `safe` (fill a cell only when every
 //!   child is known filled) keeps every empty target joined to `E` through empty targets.
-#![allow(missing_docs)] // docs: the remaining items of the merged `safe` branch
 
 use crate::world::{Arena, CellId};
 use fixedbitset::FixedBitSet;
@@ -39,7 +38,10 @@ const NONE: u32 = u32::MAX;
 /// The plan: zones, the forest `T`, depths, and the parking cells.
 #[derive(Debug, PartialEq, Eq)]
 pub struct Plan {
+    /// The grid's width when the plan was made; with `height`, what [`Plan::fits`] compares
+    /// (the terrain is not compared).
     pub width: u32,
+    /// The grid's height when the plan was made.
     pub height: u32,
     zone: Vec<Zone>,
     parent: Vec<u32>,
@@ -62,6 +64,10 @@ pub struct Plan {
 }
 
 impl Plan {
+    /// The plan of `arena`, from its terrain alone, so every bot computes the same one:
+    /// zones (`E` by a flood from the non-target loading cells), the forest `T` (with holes
+    /// taken in when some target needs them, [`Plan::fallback`]) and the parking cells.
+    /// O(cells).
     pub fn new(arena: &Arena) -> Plan {
         let n = arena.len() as usize;
         let mut zone: Vec<Zone> = (0..arena.len())
@@ -158,6 +164,11 @@ impl Plan {
         self.width == arena.width() && self.height == arena.height()
     }
 
+    /// What `c` is to the plan. Static: a zone never changes during a run (a filled target is
+    /// still `Target`; the map says whether it is filled).
+    ///
+    /// # Panics
+    /// When `c` is not a cell of the plan's grid.
     pub fn zone(&self, c: CellId) -> Zone {
         self.zone[c as usize]
     }
@@ -182,10 +193,15 @@ impl Plan {
         &self.kids[self.start[c as usize] as usize..self.start[c as usize + 1] as usize]
     }
 
+    /// The number of cells of `T` from `c` up to and including its root, so 1 for a root;
+    /// 0 for cells off `T`, including targets `T` does not reach. Informational: the drop
+    /// rule reads only children, and no choice prefers deeper cells (docs/SAFE.md).
     pub fn depth(&self, c: CellId) -> u32 {
         self.depth[c as usize]
     }
 
+    /// Whether a bot may finish on `c` for good: in `E`, not a loading cell, no target beside
+    /// it, and not a passage of the finished structure.
     pub fn is_park(&self, c: CellId) -> bool {
         self.park.contains(c as usize)
     }
