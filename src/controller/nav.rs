@@ -3,7 +3,6 @@
 //!
 //! Breadth-first search visits neighbours in [`Dir::ALL`](crate::world::Dir::ALL) order, so
 //! of several shortest paths the same one is always found.
-#![allow(missing_docs)] // docs: written on the speed branch
 
 use crate::world::{Arena, CellId};
 use fixedbitset::FixedBitSet;

@@ -2,7 +2,6 @@
 //!
 //! Each of the six steps is a separate function so each can be tested on its own; the order
 //! of candidates and every tie-break are exact integer comparisons.
-#![allow(missing_docs)] // docs: written on the speed branch
 
 use super::nav;
 use crate::world::{Arena, CellId};
