@@ -462,7 +462,7 @@ fn stop<M>(state: &mut State<M>, t: u64, f: Finding) {
 
 /// Runs one tick's activations in `order` (ids not active, or repeated, are skipped), then
 /// judges progress. Call after [`begin_tick`]. Each activation is four named steps:
-/// [`sense`], the controller's decision, [`apply`], and the oracle's judgement; the first
+/// `sense`, the controller's decision, `apply`, and the oracle's judgement; the first
 /// finding ends the run in the middle of the tick.
 pub fn act<C: Controller>(
     ctrl: &C,

@@ -192,7 +192,7 @@ impl Scratch {
     }
 }
 
-/// A lower bound on the path length from a cell to a goal, used to direct [`search`]. Every
+/// A lower bound on the path length from a cell to a goal, used to direct `search`. Every
 /// bound here changes by at most 1 between N4 neighbours (it is *consistent*), which is
 /// what makes the first goal the search settles a nearest one.
 #[derive(Clone, Copy, Debug)]
