@@ -71,7 +71,7 @@ pub struct BotStats {
     /// Path plans the controller computed beyond the first towards each goal, as it
     /// reported them in [`Decision::replans`](crate::controller::Decision::replans).
     pub replans: u64,
-    /// Activations that ended in a wait (chosen or forced; bumps are not waits).
+    /// Activations whose action was a wait (a bump is not a wait).
     pub waits: u64,
     /// The controller's named counters ([`Controller::tally_names`]), summed.
     pub tally: [u64; crate::controller::MAX_TALLIES],
@@ -94,7 +94,8 @@ pub struct Bot<M> {
     /// physics; the controller only reads it.
     pub known: FixedBitSet,
     /// How many cells `known` holds, kept by [`Bot::learn`] so that controllers need not
-    /// count the bits (the `paper` controller compares it to know whether its map changed).
+    /// count the bits; controllers compare it between activations to tell whether the map
+    /// grew.
     pub known_count: u32,
     /// The map's digest for the trace fingerprint: the wrapping sum of [`map_term`] over
     /// the known cells. Maps only grow, so it is kept as they grow, and a fingerprint costs
@@ -170,7 +171,8 @@ pub enum Outcome {
         /// no progress. `explore::shrink` tells the two kinds apart by that word, so keep it.
         detail: String,
     },
-    /// No block dropped for `bounds.livelock_ticks` ticks while bots still moved.
+    /// No block dropped for `bounds.livelock_ticks` ticks, while bots still moved or loaded
+    /// (had they not, the no-progress deadlock, judged first, would have ended the run).
     Livelock,
     /// No bot is active or paused any more (all finished, crashed or removed) and work
     /// remains. Exit 0: the controller gave up, no invariant broke.

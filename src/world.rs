@@ -208,8 +208,8 @@ impl Arena {
         &self.factories
     }
     /// The dense index of `p`, `y · width + x`. Not checked: a position off the grid gives
-    /// an index of another cell or one past the end, so check with [`Arena::contains`] first
-    /// when `p` comes from outside.
+    /// the index of another cell, or one past the last, so check with [`Arena::contains`]
+    /// first when `p` comes from outside.
     pub fn id(&self, p: Pos) -> CellId {
         p.y * self.width + p.x
     }
@@ -423,7 +423,8 @@ pub const NO_BOT: BotId = BotId::MAX;
 #[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct World {
     /// The static part, the same that every bot is given. Public because it never changes
-    /// during a run; the dynamic layer is private so that only the engine changes it.
+    /// during a run; the dynamic layer is private, changed by the engine (and by
+    /// [`World::put_block`] in worlds built by hand).
     pub arena: Arena,
     blocks: FixedBitSet,
     occupant: Vec<BotId>,

@@ -245,8 +245,8 @@ enum Placement {
 /// Where a stored path leads.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Goal {
-    /// No stored path goal, so the next step plans afresh: at the start, after a drop, when
-    /// a step aside is over, and when a bot starts leaving the work.
+    /// No goal: no stored path is followed and the next step plans afresh (at the start,
+    /// after a drop, when a step aside is over, when a bot starts leaving the work).
     #[default]
     None,
     /// Any loading cell.
