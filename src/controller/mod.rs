@@ -70,11 +70,14 @@ pub enum Action {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Feedback {
     #[default]
-    /// No previous action (the bot's first activation, or after a fault).
+    /// No previous action that could succeed or fail: the bot's first activation, or its
+    /// last action was a wait. (Faults do not touch it: after a pause it is whatever the
+    /// last action before the pause left.)
     None,
     /// The previous action took effect.
     Done,
-    /// The move or drop into this cell failed: the cell was taken.
+    /// The move or drop into this cell failed: the cell was taken. For a failed load, or a
+    /// move or drop off the grid, the cell is the bot's own.
     Bumped(CellId),
 }
 
