@@ -127,7 +127,7 @@ pub fn shape(seed: u64) -> (String, Features) {
         }
     }
     let mut map = c;
-    // Corridors: a one-cell zigzag of target cells leaving the first piece's right side
+    // Corridors: a one-cell zigzag of target cells leaving the last (rightmost) piece's right side
     // into the margin, on a grid wide enough to hold it.
     let corridors = r(0, 1);
     let (mut gw, gh) = (w + 2 * MARGIN, h + 2 * MARGIN);
