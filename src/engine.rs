@@ -10,7 +10,7 @@
 
 use crate::controller::{Action, Controller, Feedback, View};
 use crate::fault::{FaultEvent, FaultKind, FaultPlan};
-use crate::oracle::{self, CheckMode, Finding, Oracle};
+use crate::oracle::{CheckMode, Finding, Oracle};
 use crate::scenario::{Bounds, Scenario};
 use crate::schedule::Schedule;
 use crate::world::{BotId, CellId, Pos, World};
@@ -276,6 +276,39 @@ pub struct State<M> {
     /// `None` while the run goes on; set once, by the oracle's first finding or the end-of-tick
     /// judgement, after which stepping does nothing.
     pub outcome: Option<Outcome>,
+    /// Buffers a tick reuses, so that a tick allocates nothing once they have grown.
+    #[serde(skip)]
+    pub buffers: Buffers,
+}
+
+/// The engine's per-tick lists (the bots a sensing window shows, the bots that have acted),
+/// kept from tick to tick only to save their allocations. They hold nothing between ticks,
+/// so they are no part of the run state: equality and hashing ignore them, serde skips
+/// them, and a clone starts with empty ones.
+#[derive(Default)]
+pub struct Buffers {
+    seen: Vec<CellId>,
+    acted: FixedBitSet,
+}
+
+impl Clone for Buffers {
+    fn clone(&self) -> Self {
+        Buffers::default()
+    }
+}
+impl PartialEq for Buffers {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+impl Eq for Buffers {}
+impl std::hash::Hash for Buffers {
+    fn hash<H: std::hash::Hasher>(&self, _: &mut H) {}
+}
+impl std::fmt::Debug for Buffers {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Buffers")
+    }
 }
 
 impl<M> State<M> {
@@ -336,17 +369,27 @@ impl<M> State<M> {
             last_drop: 0,
             cycle: None,
             outcome: None,
+            buffers: Buffers::default(),
         }
     }
 
     /// Ids of the bots that can act in the current tick, ascending.
     pub fn active_ids(&self) -> Vec<BotId> {
-        self.bots
-            .iter()
-            .enumerate()
-            .filter(|(_, b)| b.status == Status::Active)
-            .map(|(i, _)| i as BotId)
-            .collect()
+        let mut v = Vec::new();
+        self.active_ids_into(&mut v);
+        v
+    }
+
+    /// [`State::active_ids`] into a buffer the caller keeps.
+    pub fn active_ids_into(&self, out: &mut Vec<BotId>) {
+        out.clear();
+        out.extend(
+            self.bots
+                .iter()
+                .enumerate()
+                .filter(|(_, b)| b.status == Status::Active)
+                .map(|(i, _)| i as BotId),
+        );
     }
 
     /// Blocks carried right now.
@@ -479,8 +522,11 @@ pub fn act<C: Controller>(
     }
     let mut progressed = false;
     let mut dropped = false;
-    let mut seen: Vec<CellId> = Vec::new();
-    let mut acted = FixedBitSet::with_capacity(state.bots.len());
+    // Taken out for the tick, since the oracle reads the whole state between activations.
+    let mut buffers = std::mem::take(&mut state.buffers);
+    let Buffers { seen, acted } = &mut buffers;
+    acted.clear();
+    acted.grow(state.bots.len());
     for &id in order {
         let i = id as usize;
         if i >= state.bots.len() || acted.put(i) || state.bots[i].status != Status::Active {
@@ -489,12 +535,12 @@ pub fn act<C: Controller>(
         let world = &mut state.world;
         let bot = &mut state.bots[i];
         bot.stats.activations += 1;
-        sense(world, bot, id, t, state.radius, &mut seen);
+        sense(world, bot, id, t, state.radius, seen);
         let view = View {
             arena: &world.arena,
             known_blocks: &bot.known,
             known_count: bot.known_count,
-            bots_seen: &seen,
+            bots_seen: seen,
             id,
             at: bot.at,
             carrying: bot.carrying,
@@ -533,9 +579,11 @@ pub fn act<C: Controller>(
             });
         if let Some(f) = found {
             stop(state, t, f);
+            state.buffers = buffers;
             return;
         }
     }
+    state.buffers = buffers;
     state.tick = t + 1;
     if progressed {
         state.last_progress = state.tick;
@@ -543,9 +591,10 @@ pub fn act<C: Controller>(
     if dropped {
         state.last_drop = state.tick;
     }
-    state.cycle = match (oracle::wait_for_cycle(state), state.cycle.take()) {
-        (Some(c), Some((prev, since))) if c == prev => Some((c, since)),
-        (Some(c), _) => Some((c, t)),
+    let prev = state.cycle.take();
+    state.cycle = match (oracle.wait_for_cycle(state), prev) {
+        (Some(c), Some((prev, since))) if c == prev.as_slice() => Some((prev, since)),
+        (Some(c), _) => Some((c.to_vec(), t)),
         (None, _) => None,
     };
     state.outcome = judge(state);
@@ -730,6 +779,7 @@ pub struct Sim<'a, C: Controller> {
     /// The judge. Its counters are instrumentation, not run state.
     pub oracle: Oracle,
     order: Vec<BotId>,
+    active: Vec<BotId>,
 }
 
 impl<'a, C: Controller> Sim<'a, C> {
@@ -750,6 +800,7 @@ impl<'a, C: Controller> Sim<'a, C> {
             faults,
             oracle: Oracle::new(CheckMode::Fast),
             order: Vec::new(),
+            active: Vec::new(),
         }
     }
 
@@ -764,8 +815,8 @@ impl<'a, C: Controller> Sim<'a, C> {
         if self.state.outcome.is_some() {
             return &self.order;
         }
-        let active = self.state.active_ids();
-        self.schedule.order(t, &active, &mut self.order);
+        self.state.active_ids_into(&mut self.active);
+        self.schedule.order(t, &self.active, &mut self.order);
         act(
             self.ctrl,
             &mut self.state,

@@ -60,18 +60,27 @@ pub fn show(bytes: u128) -> String {
     }
 }
 
-/// The expected peak memory of one run of `s`, in bytes (never wraps: u128).
+/// The expected peak memory of one run of `s` whose recording is held in memory (a
+/// campaign's runs), in bytes (never wraps: u128).
 pub fn run_bytes(s: &Scenario) -> u128 {
     let a = &s.arena;
-    let cells = u128::from(a.len());
     let bots = u128::from(s.bot_count());
     let (w, h) = (u128::from(a.width()), u128::from(a.height()));
     let targets = a.targets().len() as u128;
-    let per_bot = cells * BOT_BYTES_PER_CELL + 1024;
-    let world = cells * 48;
     let ticks = (2 * (w + h) * targets.div_ceil(bots.max(1)) + 1024).min(u128::from(s.max_ticks));
     let per_tick = 24 + bots * (4 + 2 * 24);
-    bots * per_bot + world + ticks * per_tick
+    spooled_run_bytes(s) + ticks * per_tick
+}
+
+/// The expected peak memory of one run of `s` whose recording is spooled to disk as it
+/// goes (`run`, see [`crate::trace::spool`]): the bots and the world, flat in the run's
+/// length.
+pub fn spooled_run_bytes(s: &Scenario) -> u128 {
+    let cells = u128::from(s.arena.len());
+    let bots = u128::from(s.bot_count());
+    let per_bot = cells * BOT_BYTES_PER_CELL + 1024;
+    let world = cells * 48;
+    bots * per_bot + world
 }
 
 /// Most random draws (ticks × bots) a `--faults random:RATE` plan may take, about a

@@ -91,7 +91,9 @@ fn the_memory_estimate_errs_high_for_every_builtin_controller() {
     let _turn = TURN.lock().unwrap_or_else(|e| e.into_inner());
     for (n, bots, ticks) in [(160, 16, 1500), (300, 4, 2500), (64, 32, 800)] {
         let s = square(n, bots, ticks);
-        let estimate = swarmcheck::limits::run_bytes(&s);
+        // These runs keep no recording, as `run`, which spools it to disk.
+        let estimate = swarmcheck::limits::spooled_run_bytes(&s);
+        assert!(estimate <= swarmcheck::limits::run_bytes(&s));
         let cells = u128::from(s.arena.len());
         let peaks = [
             ("paper", peak_of(&Paper::DEFAULT, &s, ticks)),
@@ -116,4 +118,94 @@ fn the_memory_estimate_errs_high_for_every_builtin_controller() {
             );
         }
     }
+}
+
+/// Allocation calls made inside the controller's `decide` (the rest of a tick is the
+/// engine's and the oracle's).
+static IN_DECIDE: AtomicUsize = AtomicUsize::new(0);
+
+/// `paper`, counting the allocations its decisions make.
+struct Counted(Paper);
+
+impl Controller for Counted {
+    type Memory = <Paper as Controller>::Memory;
+    fn name(&self) -> &'static str {
+        "paper"
+    }
+    fn init(
+        &self,
+        a: &swarmcheck::world::Arena,
+        id: swarmcheck::world::BotId,
+        at: swarmcheck::world::CellId,
+        seed: u64,
+    ) -> Self::Memory {
+        self.0.init(a, id, at, seed)
+    }
+    fn decide(
+        &self,
+        v: &swarmcheck::controller::View<'_>,
+        m: &mut Self::Memory,
+    ) -> swarmcheck::controller::Decision {
+        let before = CALLS.load(Ordering::Relaxed);
+        let d = self.0.decide(v, m);
+        IN_DECIDE.fetch_add(CALLS.load(Ordering::Relaxed) - before, Ordering::Relaxed);
+        d
+    }
+}
+
+/// A tick of a mid-build pentagram with 16 bots: sensing, the moves, the oracle's judgement
+/// and the progress checks (the wait-for graph included) allocate nothing; their lists live
+/// in buffers kept from tick to tick. The controller's own allocations are counted apart:
+/// `paper`'s search buffers still grow with the structure in mid-build (about one
+/// allocation in 40 activations), which this test bounds so that a per-activation
+/// allocation shows.
+#[test]
+fn a_mid_build_tick_allocates_nothing_outside_the_controller() {
+    let _turn = TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("specs/pentagram.toml");
+    let mut s = Scenario::load(&path).unwrap();
+    s.set_bots(16).unwrap();
+    let ctrl = Counted(Paper::DEFAULT);
+    let mut sim = Sim::new(
+        &ctrl,
+        &s,
+        Box::new(Shuffle::new(1)),
+        FaultPlan::default(),
+        1,
+    );
+    let mut events = Vec::with_capacity(1024);
+    while sim.state.tick < 600 {
+        events.clear();
+        sim.tick(&mut events);
+    }
+    assert!(
+        sim.state.outcome.is_none(),
+        "the run ended before mid-build"
+    );
+    let (mut total, mut decide, mut worst) = (0, 0, (0, 0));
+    for _ in 0..200 {
+        events.clear();
+        let calls = CALLS.load(Ordering::Relaxed);
+        IN_DECIDE.store(0, Ordering::Relaxed);
+        let t = sim.state.tick;
+        sim.tick(&mut events);
+        let n = CALLS.load(Ordering::Relaxed) - calls;
+        total += n;
+        decide += IN_DECIDE.load(Ordering::Relaxed);
+        if n > worst.1 {
+            worst = (t, n);
+        }
+    }
+    assert!(
+        sim.state.outcome.is_none(),
+        "the run ended during the measured ticks"
+    );
+    let what = format!(
+        "200 ticks from tick 600 made {total} allocation calls, {decide} of them in decide; the most, {}, in tick {}",
+        worst.1, worst.0
+    );
+    eprintln!("{what}");
+    assert_eq!(total - decide, 0, "{what}");
+    // 3,200 activations: one allocation each would be 3,200.
+    assert!(decide <= 200, "{what}");
 }

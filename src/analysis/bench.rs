@@ -296,13 +296,21 @@ pub fn check_world(side: u32) -> (State<crate::controller::paper::PaperMemory>, 
     let s = Scenario::from_toml("bench.toml", &text, Path::new("."), "bench".into())
         .expect("a valid bench world");
     let mut st = State::new(&crate::Paper::DEFAULT, &s, 0);
-    let (c, r) = (side / 2, side / 8);
+    // A filled square round the middle of the target, and a drop beside it that must stay
+    // a target cell: on small sides the target's last column is too close for side / 8.
+    let last = s.arena.targets().iter().map(|&t| s.arena.pos(t).x).max();
+    let c = side / 2;
+    let r = (side / 8).min(last.unwrap_or(c).saturating_sub(c + 1));
     for y in c - r..=c + r {
         for x in c - r..=c + r {
             st.world.put_block(s.arena.id(Pos::new(x, y)));
         }
     }
     let d = s.arena.id(Pos::new(c + r + 1, c));
+    assert!(
+        s.arena.is_target(d) && !st.world.has_block(d),
+        "bench world of side {side}: the drop cell is a free target cell"
+    );
     st.world.put_block(d);
     (st, d)
 }
@@ -561,5 +569,24 @@ impl BenchReport {
             ),
         ));
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// Every side `bench --sides` accepts builds a world whose blocks and drop cell are all
+    /// free target cells (side 8 once put the drop cell off the target).
+    #[test]
+    fn check_worlds_put_blocks_on_targets_only() {
+        for side in (8..=48).chain([100, 257]) {
+            let (st, d) = super::check_world(side);
+            assert!(st.world.arena.is_target(d), "side {side}");
+            for c in st.world.blocks().ones() {
+                assert!(
+                    st.world.arena.is_target(c as u32),
+                    "side {side}: block on {c}"
+                );
+            }
+        }
     }
 }

@@ -63,7 +63,7 @@ pub(super) fn cmd_run(registry: &Registry, args: &RunArgs) -> Result<i32, String
     let scenario = super::load_scenario(&args.file, &args.world).map_err(|e| e.to_string())?;
     crate::limits::check(
         &format!("{}: this run", args.file.display()),
-        crate::limits::run_bytes(&scenario),
+        crate::limits::spooled_run_bytes(&scenario),
         args.world.memory_limit()?,
     )?;
     if let Some(p) = &args.trace {

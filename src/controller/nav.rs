@@ -44,6 +44,8 @@ pub struct Scratch {
     pub frontier: Frontier,
     /// Placement's candidates by score level, reused.
     pub levels: [Vec<CellId>; 8],
+    /// Rules 3 and 4's groups of a drop's neighbours in the window, reused.
+    pub groups: Groups,
     /// Step 1's centroid cell of the whole target, for the arena it was computed on
     /// (cells, width, target cells): it depends on nothing else.
     pub centroid: Option<((u32, u32, usize), Option<CellId>)>,
@@ -561,26 +563,36 @@ pub fn distances(arena: &Arena, known: &FixedBitSet, from: CellId) -> Vec<u32> {
     dist
 }
 
-/// Cells reachable from any loading cell through open cells, with `extra` treated as a block.
-pub fn reachable_from_loading(arena: &Arena, known: &FixedBitSet, extra: CellId) -> FixedBitSet {
-    let mut seen = FixedBitSet::with_capacity(arena.len() as usize);
-    let mut queue = VecDeque::new();
-    let usable = |c: CellId| c != extra && open(arena, known, c);
-    for &f in arena.factories() {
-        for n in arena.n4(f) {
-            if usable(n) && !seen.put(n as usize) {
-                queue.push_back(n);
+impl Scratch {
+    /// Floods the map from the loading cells through open cells, treating `extra` as filled
+    /// (rules 3 and 4 ask what a drop on `extra` would cut off). Afterwards
+    /// [`Scratch::reached`] answers for every cell, until the next search.
+    pub fn flood_from_loading(&mut self, arena: &Arena, known: &FixedBitSet, extra: CellId) {
+        self.begin(arena.len() as usize);
+        let st = self.stamp;
+        let usable = |c: CellId| c != extra && open(arena, known, c);
+        for &f in arena.factories() {
+            for n in arena.n4(f) {
+                if usable(n) && self.seen[n as usize] != st {
+                    self.seen[n as usize] = st;
+                    self.queue.push_back(n);
+                }
+            }
+        }
+        while let Some(c) = self.queue.pop_front() {
+            for n in arena.n4(c) {
+                if usable(n) && self.seen[n as usize] != st {
+                    self.seen[n as usize] = st;
+                    self.queue.push_back(n);
+                }
             }
         }
     }
-    while let Some(c) = queue.pop_front() {
-        for n in arena.n4(c) {
-            if usable(n) && !seen.put(n as usize) {
-                queue.push_back(n);
-            }
-        }
+
+    /// Whether the last [`Scratch::flood_from_loading`] reached `c`.
+    pub fn reached(&self, c: CellId) -> bool {
+        self.seen.get(c as usize) == Some(&self.stamp)
     }
-    seen
 }
 
 /// Whether filling `c` can change which open cells are connected to which, judged from its
@@ -622,38 +634,64 @@ pub fn locally_simple(arena: &Arena, known: &FixedBitSet, c: CellId) -> bool {
 
 /// The groups that `d`'s open N4 neighbours fall into when `d` is filled, counting only paths
 /// through open cells within Chebyshev distance `r` of `centre` (the part of the map the bot
-/// has just sensed, so exact). Each group lists all its cells in the window.
+/// has just sensed, so exact). Each group lists all its cells in the window; `out` is a
+/// buffer kept by the caller, so that judging a drop allocates nothing.
 pub fn window_groups(
     arena: &Arena,
     known: &FixedBitSet,
     centre: CellId,
     r: u32,
     d: CellId,
-) -> Vec<Vec<CellId>> {
+    out: &mut Groups,
+) {
     let inside = |c: CellId| {
         let (p, q) = (arena.pos(c), arena.pos(centre));
         p.x.abs_diff(q.x) <= r && p.y.abs_diff(q.y) <= r
     };
-    let mut groups: Vec<Vec<CellId>> = Vec::new();
+    out.cells.clear();
+    out.ends.clear();
     for start in arena.n4(d) {
-        if !open(arena, known, start) || !inside(start) || groups.iter().any(|g| g.contains(&start))
-        {
+        if !open(arena, known, start) || !inside(start) || out.cells.contains(&start) {
             continue;
         }
-        let mut group = vec![start];
-        let mut i = 0;
-        while i < group.len() {
-            let c = group[i];
+        let first = out.cells.len();
+        out.cells.push(start);
+        let mut i = first;
+        while i < out.cells.len() {
+            let c = out.cells[i];
             i += 1;
             for n in arena.n4(c) {
-                if n != d && inside(n) && open(arena, known, n) && !group.contains(&n) {
-                    group.push(n);
+                if n != d && inside(n) && open(arena, known, n) && !out.cells[first..].contains(&n)
+                {
+                    out.cells.push(n);
                 }
             }
         }
-        groups.push(group);
+        out.ends.push(out.cells.len());
     }
-    groups
+}
+
+/// Groups of cells, stored flat: [`window_groups`]'s answer.
+#[derive(Default)]
+pub struct Groups {
+    cells: Vec<CellId>,
+    ends: Vec<usize>,
+}
+
+impl Groups {
+    /// How many groups.
+    pub fn len(&self) -> usize {
+        self.ends.len()
+    }
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.ends.is_empty()
+    }
+    /// Each group's cells.
+    pub fn iter(&self) -> impl Iterator<Item = &[CellId]> {
+        let starts = std::iter::once(0).chain(self.ends.iter().copied());
+        starts.zip(&self.ends).map(|(a, &b)| &self.cells[a..b])
+    }
 }
 
 #[cfg(test)]

@@ -323,17 +323,18 @@ pub enum Verdict {
 /// splits into pieces that do not rejoin within view, more than one holding a seen bot, the
 /// dropper or an empty target cell in view, is [`Verdict::Unsure`] even when the remembered
 /// map shows them joined.
-pub fn check_drop(view: &View<'_>, d: CellId, cautious: bool) -> Verdict {
+pub fn check_drop(view: &View<'_>, d: CellId, cautious: bool, s: &mut nav::Scratch) -> Verdict {
     let (arena, known) = (view.arena, view.known_blocks);
     if !arena.is_loading(d) {
         if nav::locally_simple(arena, known, d) {
             return Verdict::Ok;
         }
-        let groups = nav::window_groups(arena, known, view.at, view.radius, d);
+        let groups = &mut s.groups;
+        nav::window_groups(arena, known, view.at, view.radius, d, groups);
         if groups.len() <= 1 {
             return Verdict::Ok;
         }
-        let valuable = |g: &Vec<CellId>| {
+        let valuable = |g: &[CellId]| {
             g.iter().any(|&c| {
                 view.sees_bot_at(c)
                     || c == view.at
@@ -341,31 +342,28 @@ pub fn check_drop(view: &View<'_>, d: CellId, cautious: bool) -> Verdict {
             })
         };
         if cautious && groups.iter().filter(|g| valuable(g)).count() > 1 {
-            return match check_on_map(view, d) {
+            return match check_on_map(view, d, s) {
                 Verdict::Ok => Verdict::Unsure,
                 v => v,
             };
         }
     }
-    check_on_map(view, d)
+    check_on_map(view, d, s)
 }
 
 /// Rules 3 and 4 by a flood of the bot's map from the loading cells, `d` filled.
-fn check_on_map(view: &View<'_>, d: CellId) -> Verdict {
+fn check_on_map(view: &View<'_>, d: CellId, s: &mut nav::Scratch) -> Verdict {
     let (arena, known) = (view.arena, view.known_blocks);
-    let reach = nav::reachable_from_loading(arena, known, d);
+    s.flood_from_loading(arena, known, d);
     let me = std::iter::once(&view.at);
-    if me
-        .chain(view.bots_seen)
-        .any(|&b| b == d || !reach.contains(b as usize))
-    {
+    if me.chain(view.bots_seen).any(|&b| b == d || !s.reached(b)) {
         return Verdict::WallsIn;
     }
     let orphans: Vec<CellId> = arena
         .targets()
         .iter()
         .copied()
-        .filter(|&c| c != d && !known.contains(c as usize) && !reach.contains(c as usize))
+        .filter(|&c| c != d && !known.contains(c as usize) && !s.reached(c))
         .collect();
     if orphans.is_empty() {
         Verdict::Ok
@@ -643,14 +641,18 @@ fn give_way(
     if mem.rng.below(2) == 0 {
         return None;
     }
-    let free: Vec<CellId> = arena
+    let (mut free, mut n) = ([0; 4], 0);
+    for c in arena
         .n4(view.at)
-        .filter(|&n| view.passable(n) && !view.sees_bot_at(n))
-        .collect();
-    if free.is_empty() {
+        .filter(|&c| view.passable(c) && !view.sees_bot_at(c))
+    {
+        free[n] = c;
+        n += 1;
+    }
+    if n == 0 {
         return None;
     }
-    let to = free[mem.rng.below(free.len() as u64) as usize];
+    let to = free[mem.rng.below(n as u64) as usize];
     mem.hold = mem.rng.below(HOLD_MAX) as u32 + 1;
     mem.path.clear();
     dec.tally.bump(tally::GIVE_WAYS);
@@ -661,7 +663,7 @@ fn give_way(
 fn learn(view: &View<'_>, mem: &mut PaperMemory, placement: Placement) {
     match (mem.last, view.feedback) {
         (Some(Action::Drop(d)), Feedback::Done) => {
-            mem.remembered = placement::remember_after_drop(view.arena, view.known_blocks, d);
+            placement::remember_after_drop(view.arena, view.known_blocks, d, &mut mem.remembered);
             mem.excluded.clear();
             mem.drop_at = None;
             mem.path.clear();
@@ -771,7 +773,7 @@ fn deliver(
             reject(mem, d);
             continue;
         }
-        match check_drop(view, d, opts.cautious) {
+        match check_drop(view, d, opts.cautious, &mut mem.scratch) {
             Verdict::Ok => return Action::Drop(d),
             Verdict::WallsIn => {
                 reject(mem, d);

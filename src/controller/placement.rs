@@ -91,11 +91,13 @@ pub fn block_neighbours(arena: &Arena, known: &FixedBitSet, c: CellId) -> u32 {
 }
 
 /// Step 2: after a drop at `d`, the empty target cells among its N4 neighbours.
-pub fn remember_after_drop(arena: &Arena, known: &FixedBitSet, d: CellId) -> Vec<CellId> {
-    arena
-        .n4(d)
-        .filter(|&n| arena.is_target(n) && !known.contains(n as usize))
-        .collect()
+pub fn remember_after_drop(arena: &Arena, known: &FixedBitSet, d: CellId, out: &mut Vec<CellId>) {
+    out.clear();
+    out.extend(
+        arena
+            .n4(d)
+            .filter(|&n| arena.is_target(n) && !known.contains(n as usize)),
+    );
 }
 
 /// Step 3: empty target cells (on the map) with at least one N4 neighbour holding a block,
@@ -369,7 +371,8 @@ mod tests {
     #[test]
     fn step2_remembers_empty_target_neighbours_of_the_drop() {
         let (a, k) = world(&["F....", ".###.", ".#o#.", ".###.", "....."]);
-        let r = remember_after_drop(&a, &k, at(&a, 2, 2));
+        let mut r = vec![at(&a, 0, 0)];
+        remember_after_drop(&a, &k, at(&a, 2, 2), &mut r);
         assert_eq!(
             r,
             vec![at(&a, 2, 1), at(&a, 3, 2), at(&a, 2, 3), at(&a, 1, 2)]
@@ -571,7 +574,8 @@ mod tests {
                     s = nav::Scratch::default();
                 }
                 s.frontier.sync(&a, &known, count, at, r);
-                let rem = remember_after_drop(&a, &known, at);
+                let mut rem = Vec::new();
+                remember_after_drop(&a, &known, at, &mut rem);
                 let reference =
                     next_position(&a, &known, &nav::distances(&a, &known, at), &rem, &[]);
                 let searched = next_position_searched(&a, &known, at, &rem, &[], &mut s);

@@ -76,6 +76,7 @@ pub struct Oracle {
     pub stats: OracleStats,
     /// A full check has passed, so the fast path may reason from a sound world.
     verified: bool,
+    wait_for: WaitFor,
 }
 
 /// Bit `k` of a ring mask is ring cell `k` around the centre, counter-clockwise from east
@@ -227,6 +228,7 @@ impl Oracle {
             mode,
             stats: OracleStats::default(),
             verified: false,
+            wait_for: WaitFor::default(),
         }
     }
 
@@ -324,39 +326,67 @@ impl Oracle {
     }
 }
 
-/// The bots that wait on each other in a cycle right now, if any: the wait-for graph has an
-/// edge from each active bot that waited for a cell to the bot standing on that cell, and
-/// petgraph's strongly connected components find the cycle. The smallest such cycle (by its
-/// smallest id) is returned, sorted.
-pub fn wait_for_cycle<M>(st: &State<M>) -> Option<Vec<BotId>> {
-    // Most ticks nobody waits on anybody: find the edges first, build a graph only if any.
-    let edges: Vec<(u32, u32)> = st
-        .bots
-        .iter()
-        .enumerate()
-        .filter(|(_, b)| b.status == Status::Active)
-        .filter_map(|(i, b)| {
-            let o = b.waiting_for.and_then(|c| st.world.occupant(c))?;
-            (o as usize != i).then_some((i as u32, o))
-        })
-        .collect();
-    if edges.len() < 2 {
-        return None;
+/// The wait-for graph's buffers, kept by the [`Oracle`] from tick to tick so that looking
+/// for a cycle allocates nothing once they have grown. They hold nothing between calls, so
+/// a clone starts with empty ones.
+#[derive(Debug, Default)]
+struct WaitFor {
+    edges: Vec<(u32, u32)>,
+    graph: petgraph::graph::DiGraph<(), ()>,
+    scc: Option<petgraph::algo::TarjanScc<petgraph::graph::NodeIndex>>,
+    tmp: Vec<BotId>,
+    best: Vec<BotId>,
+}
+
+impl Clone for WaitFor {
+    fn clone(&self) -> Self {
+        WaitFor::default()
     }
-    let mut g = petgraph::graph::DiGraph::<(), ()>::with_capacity(st.bots.len(), edges.len());
-    for _ in 0..st.bots.len() {
-        g.add_node(());
+}
+
+impl Oracle {
+    /// The bots that wait on each other in a cycle right now, if any: the wait-for graph
+    /// has an edge from each active bot that waited for a cell to the bot standing on that
+    /// cell, and petgraph's strongly connected components find the cycle. The smallest such
+    /// cycle (sorted, compared as a list of ids) is returned, sorted.
+    pub fn wait_for_cycle<M>(&mut self, st: &State<M>) -> Option<&[BotId]> {
+        let w = &mut self.wait_for;
+        // Most ticks nobody waits on anybody: find the edges first, build a graph only if any.
+        w.edges.clear();
+        w.edges.extend(
+            st.bots
+                .iter()
+                .enumerate()
+                .filter(|(_, b)| b.status == Status::Active)
+                .filter_map(|(i, b)| {
+                    let o = b.waiting_for.and_then(|c| st.world.occupant(c))?;
+                    (o as usize != i).then_some((i as u32, o))
+                }),
+        );
+        if w.edges.len() < 2 {
+            return None;
+        }
+        w.graph.clear();
+        for _ in 0..st.bots.len() {
+            w.graph.add_node(());
+        }
+        w.graph.extend_with_edges(&w.edges);
+        let scc = w.scc.get_or_insert_with(petgraph::algo::TarjanScc::new);
+        let (tmp, best) = (&mut w.tmp, &mut w.best);
+        best.clear();
+        scc.run(&w.graph, |c| {
+            if c.len() < 2 {
+                return;
+            }
+            tmp.clear();
+            tmp.extend(c.iter().map(|x| x.index() as BotId));
+            tmp.sort_unstable();
+            if best.is_empty() || *tmp < *best {
+                std::mem::swap(tmp, best);
+            }
+        });
+        (!w.best.is_empty()).then_some(w.best.as_slice())
     }
-    g.extend_with_edges(&edges);
-    petgraph::algo::tarjan_scc(&g)
-        .into_iter()
-        .filter(|scc| scc.len() > 1)
-        .map(|scc| {
-            let mut v: Vec<BotId> = scc.into_iter().map(|x| x.index() as BotId).collect();
-            v.sort_unstable();
-            v
-        })
-        .min()
 }
 
 #[cfg(test)]
