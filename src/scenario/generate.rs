@@ -1,8 +1,9 @@
 //! Random shapes of the kinds that break naive controllers, for the tests and campaigns of
 //! the `safe` controller (issue 11): 20–40 cells a side, several pieces, holes wider than
 //! the sensing window (some closed, some opening to the outside through a one-cell slot),
-//! one-cell corridors and zigzags of target cells that can only be filled from the inside
-//! out, and thin notches cut into the pieces' sides.
+//! one-cell zigzag corridors of target cells leading off a piece, and thin notches cut
+//! into the pieces' sides. (The corridors lie in free margin, so a bot can reach them from
+//! either side: they test one-cell passages, not an order forced from the inside out.)
 //!
 //! A shape is a pure function of its seed (the project's documented stream,
 //! [`crate::schedule::rng`]), so a failing generated world is reproduced from its number;

@@ -445,8 +445,9 @@ fn choose(
 }
 
 /// Off the shape and out of everyone's way: in `E`, not a loading cell, no target beside
-/// it, no bot seen on it, and not a passage on the map (its open neighbours stay joined
-/// round it), so a bot holding there blocks nobody's way.
+/// it, and not a passage on the map (its open neighbours stay joined round it), so a bot
+/// holding there blocks nobody's way. Whether a bot is seen on it is the goal test's
+/// business (`reached`), not this one's: a cell is roomy whoever stands there now.
 fn roomy(view: &View<'_>, plan: &Plan, c: CellId) -> bool {
     let arena = view.arena;
     plan.zone(c) == Zone::Exterior
