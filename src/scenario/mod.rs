@@ -778,35 +778,25 @@ pub fn default_starts(arena: &Arena, given: &[CellId], n: u32) -> Result<Vec<Cel
     if facs.is_empty() {
         return Err("the scenario has no factory".into());
     }
-    // For each factory, its candidate cells sorted by distance; consumed lazily.
-    let free: Vec<CellId> = (0..arena.len())
-        .filter(|&c| arena.terrain(c) == Terrain::Free)
-        .collect();
-    let mut lists: Vec<Vec<CellId>> = Vec::new();
-    let mut cursor = vec![0usize; facs.len()];
+    // Each factory's free cells in order of (distance, cell), produced a diamond ring at a
+    // time and only as far as the bots need: sorting every free cell for every factory
+    // cost seconds on the largest grids.
+    let mut rings: Vec<Ring> = facs.iter().map(|&f| Ring::new(arena, f)).collect();
     let mut k = 0usize;
     while out.len() < n as usize {
         let f = k % facs.len();
         k += 1;
-        if lists.len() <= f {
-            let mut l = free.clone();
-            let fc = facs[f];
-            l.sort_by_key(|&c| (arena.manhattan(fc, c), c));
-            lists.push(l);
-        }
-        let list = &lists[f];
-        while cursor[f] < list.len() && taken[list[cursor[f]] as usize] {
-            cursor[f] += 1;
-        }
-        match list.get(cursor[f]) {
-            Some(&c) => {
+        match rings[f].next_untaken(arena, &taken) {
+            Some(c) => {
                 taken[c as usize] = true;
                 out.push(c);
             }
             None => {
+                let free = (0..arena.len())
+                    .filter(|&c| arena.terrain(c) == Terrain::Free)
+                    .count();
                 return Err(format!(
-                    "no room for {n} bots: only {} free cells off the target",
-                    free.len()
+                    "no room for {n} bots: only {free} free cells off the target"
                 ));
             }
         }
@@ -814,9 +804,151 @@ pub fn default_starts(arena: &Arena, given: &[CellId], n: u32) -> Result<Vec<Cel
     Ok(out)
 }
 
+/// The free cells round one factory, nearest first (Manhattan distance, then cell id),
+/// one ring of equal distance at a time.
+struct Ring {
+    centre: Pos,
+    /// The distance of the ring in `cells`.
+    d: u32,
+    cells: Vec<CellId>,
+    next: usize,
+}
+
+impl Ring {
+    fn new(arena: &Arena, f: CellId) -> Ring {
+        // Distance 0 is the factory itself, never a free cell.
+        Ring {
+            centre: arena.pos(f),
+            d: 0,
+            cells: Vec::new(),
+            next: 0,
+        }
+    }
+
+    /// The nearest free cell not `taken`, or `None` when every one is. It stays next until
+    /// the caller marks it taken.
+    fn next_untaken(&mut self, arena: &Arena, taken: &[bool]) -> Option<CellId> {
+        let far = arena.width() + arena.height();
+        loop {
+            while let Some(&c) = self.cells.get(self.next) {
+                if !taken[c as usize] {
+                    return Some(c);
+                }
+                self.next += 1;
+            }
+            if self.d >= far {
+                return None;
+            }
+            self.d += 1;
+            self.fill(arena);
+        }
+    }
+
+    /// The free cells at distance `d` from the centre, in cell order.
+    fn fill(&mut self, arena: &Arena) {
+        self.cells.clear();
+        self.next = 0;
+        let (cx, cy, d) = (
+            i64::from(self.centre.x),
+            i64::from(self.centre.y),
+            i64::from(self.d),
+        );
+        let (w, h) = (i64::from(arena.width()), i64::from(arena.height()));
+        for y in (cy - d).max(0)..=(cy + d).min(h - 1) {
+            let r = d - (y - cy).abs();
+            let xs = if r == 0 {
+                &[cx][..]
+            } else {
+                &[cx - r, cx + r][..]
+            };
+            for &x in xs {
+                if (0..w).contains(&x) {
+                    let c = arena.id(Pos::new(x as u32, y as u32));
+                    if arena.terrain(c) == Terrain::Free {
+                        self.cells.push(c);
+                    }
+                }
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The first form of [`default_starts`]: every free cell sorted for every factory.
+    fn default_starts_reference(arena: &Arena, given: &[CellId], n: u32) -> Option<Vec<CellId>> {
+        let mut taken: Vec<bool> = vec![false; arena.len() as usize];
+        for &c in given {
+            taken[c as usize] = true;
+        }
+        let mut out = given.to_vec();
+        let facs = arena.factories();
+        let free: Vec<CellId> = (0..arena.len())
+            .filter(|&c| arena.terrain(c) == Terrain::Free)
+            .collect();
+        let lists: Vec<Vec<CellId>> = facs
+            .iter()
+            .map(|&fc| {
+                let mut l = free.clone();
+                l.sort_by_key(|&c| (arena.manhattan(fc, c), c));
+                l
+            })
+            .collect();
+        let mut cursor = vec![0usize; facs.len()];
+        let mut k = 0usize;
+        while out.len() < n as usize {
+            let f = k % facs.len();
+            k += 1;
+            let list = &lists[f];
+            while cursor[f] < list.len() && taken[list[cursor[f]] as usize] {
+                cursor[f] += 1;
+            }
+            let &c = list.get(cursor[f])?;
+            taken[c as usize] = true;
+            out.push(c);
+        }
+        Some(out)
+    }
+
+    #[test]
+    fn default_starts_match_the_full_sort() {
+        let mut rng = crate::schedule::rng::Rng::new(7);
+        for case in 0..400 {
+            let (w, h) = (1 + rng.below(14) as u32, 1 + rng.below(14) as u32);
+            let terrain: Vec<Terrain> = (0..w * h)
+                .map(|_| match rng.below(10) {
+                    0 => Terrain::Obstacle,
+                    1 => Terrain::Target,
+                    2 if rng.below(3) == 0 => Terrain::Factory,
+                    _ => Terrain::Free,
+                })
+                .collect();
+            let arena = Arena::new(w, h, terrain);
+            if arena.factories().is_empty() {
+                continue;
+            }
+            let frees: Vec<CellId> = (0..arena.len())
+                .filter(|&c| arena.terrain(c) == Terrain::Free)
+                .collect();
+            let given: Vec<CellId> = frees
+                .iter()
+                .copied()
+                .filter(|_| rng.below(8) == 0)
+                .collect();
+            for n in [
+                given.len() as u32,
+                given.len() as u32 + 1,
+                frees.len() as u32,
+                frees.len() as u32 + 1,
+            ] {
+                let ours = default_starts(&arena, &given, n).ok();
+                let reference = default_starts_reference(&arena, &given, n);
+                assert_eq!(ours, reference, "case {case}, {w}x{h}, {n} bots");
+            }
+        }
+    }
 
     fn load(text: &str) -> Result<Scenario, InputError> {
         Scenario::from_toml("t.toml", text, Path::new("."), "t".into())
