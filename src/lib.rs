@@ -17,7 +17,7 @@
 //!
 //! let path = concat!(env!("CARGO_MANIFEST_DIR"), "/specs/ring.toml");
 //! let scenario = Scenario::load(std::path::Path::new(path)).unwrap();
-//! let seed = 139;
+//! let seed = 88;
 //! let mut sim = Sim::new(&Paper::DEFAULT, &scenario, Box::new(Shuffle::new(seed)), FaultPlan::default(), seed);
 //! let outcome = sim.run(|_state, _events| {}).clone();
 //! // Closing the ring cuts off empty target cells (corpus/README.md): the oracle says which.
@@ -25,7 +25,7 @@
 //! assert_eq!(invariant, "no-unreachable-hole");
 //! assert_eq!(sim.state.tick, tick + 1, "the run stops in the tick of the violation");
 //! let failure = swarmcheck::report::Failure::of_state(&sim.state).unwrap();
-//! assert!(failure.line().starts_with("no-unreachable-hole at tick 681:"));
+//! assert!(failure.line().starts_with("no-unreachable-hole at tick 710:"));
 //! ```
 //!
 //! Record a run, write it, read it back and replay it tick by tick:

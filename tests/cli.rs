@@ -295,7 +295,7 @@ fn a_stuck_swarm_is_a_failure_exit_1() {
 
 #[test]
 fn a_violation_exits_1_names_itself_and_marks_its_cells() {
-    // Seed 139 cuts off target cells (corpus/README.md).
+    // Seed 88 cuts off target cells (corpus/README.md).
     let ring = spec("ring.toml");
     let d = tempfile::tempdir().unwrap();
     let c = d.path().to_str().unwrap();
@@ -303,7 +303,7 @@ fn a_violation_exits_1_names_itself_and_marks_its_cells() {
         "run",
         ring.to_str().unwrap(),
         "--seed",
-        "139",
+        "88",
         "--json",
         "--corpus",
         c,
@@ -328,7 +328,7 @@ fn a_violation_exits_1_names_itself_and_marks_its_cells() {
         "run",
         ring.to_str().unwrap(),
         "--seed",
-        "139",
+        "88",
         "--json",
         "--check",
         "full",
@@ -339,7 +339,7 @@ fn a_violation_exits_1_names_itself_and_marks_its_cells() {
         "run",
         ring.to_str().unwrap(),
         "--seed",
-        "139",
+        "88",
         "--render",
         "ascii",
     ]);
@@ -454,7 +454,7 @@ fn grid_of(text: &str) -> (String, Vec<String>) {
 #[test]
 fn replay_explains_a_corpus_violation_as_run_does() {
     let trace =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/ring-violation-0dc0286fc0500622.trace");
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/ring-violation-232cd1ccd18d0644.trace");
     let t = trace.to_str().unwrap();
     // The run that recorded it (corpus/README.md).
     let d = tempfile::tempdir().unwrap();
@@ -462,7 +462,7 @@ fn replay_explains_a_corpus_violation_as_run_does() {
         "run",
         spec("ring.toml").to_str().unwrap(),
         "--seed",
-        "139",
+        "88",
         "--json",
         "--corpus",
         d.path().to_str().unwrap(),
@@ -495,7 +495,7 @@ fn replay_explains_a_corpus_violation_as_run_does() {
         "{text}"
     );
     assert!(
-        text.contains("bots [1]") && text.contains("cells (6,11)"),
+        text.contains("bots [2]") && text.contains("cells (10,12)"),
         "{text}"
     );
 
@@ -523,7 +523,7 @@ fn replay_explains_a_corpus_violation_as_run_does() {
             "run",
             spec("ring.toml").to_str().unwrap(),
             "--seed",
-            "139",
+            "88",
             "--render",
             "ascii",
             "--corpus",
@@ -545,16 +545,16 @@ fn replay_explains_a_corpus_violation_as_run_does() {
 #[test]
 fn replay_of_a_deadlock_marks_the_deadlocked_bots() {
     let trace = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("corpus/corridor-deadlock-36f8d5c56f1a258c.trace");
+        .join("corpus/corridor-deadlock-7fd52cca9706658a.trace");
     let out = run(&["replay", trace.to_str().unwrap(), "--json"]);
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["outcome"], "deadlock");
-    assert_eq!(v["failed_at_tick"], 175);
-    assert_eq!(v["offending_bots"], serde_json::json!([1, 3]));
+    assert_eq!(v["failed_at_tick"], 184);
+    assert_eq!(v["offending_bots"], serde_json::json!([0, 3]));
     assert_eq!(v["cells"].as_array().unwrap().len(), 2);
     let pic = run(&["replay", trace.to_str().unwrap(), "--render", "ascii"]);
     let (header, grid) = grid_of(&String::from_utf8(pic.stdout).unwrap());
-    assert_eq!(header, "tick 175 (deadlock)");
+    assert_eq!(header, "tick 184 (deadlock)");
     for c in v["cells"].as_array().unwrap() {
         let (x, y) = (
             c[0].as_u64().unwrap() as usize,
@@ -619,7 +619,7 @@ fn completions_and_man_page() {
 #[test]
 fn export_needs_no_format_flag_and_keeps_the_old_form() {
     let t = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("corpus/tiny7-42-violation-ceaeaa95d53bace0.trace");
+        .join("corpus/tiny7-42-violation-f8d237a0f606d65f.trace");
     let t = t.to_str().unwrap();
     let plain = run(&["export", t]);
     let old = run(&["export", t, "--jsonl"]);
@@ -657,9 +657,9 @@ fn a_scenario_given_twice_is_run_once_and_said_so() {
 
 #[test]
 fn shrink_says_when_its_budget_ended_it() {
-    // 618 candidate runs shrink this one to the end of the search.
+    // 736 candidate runs shrink this one to the end of the search.
     let t =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/ring3-violation-cb8e9df2d04401ad.trace");
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/ring3-violation-b659c48b5304113b.trace");
     let d = tempfile::tempdir().unwrap();
     let o = d.path().join("s.trace");
     let out = run(&[

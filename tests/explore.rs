@@ -243,8 +243,8 @@ fn other_schedules_and_random_faults_run_and_are_reproducible() {
 fn a_failing_trace_shrinks_and_still_fails_the_same_way() {
     let d = tempfile::tempdir().unwrap();
     for name in [
-        "corridor-deadlock-36f8d5c56f1a258c.trace",
-        "ring-violation-0dc0286fc0500622.trace",
+        "corridor-deadlock-7fd52cca9706658a.trace",
+        "ring-violation-232cd1ccd18d0644.trace",
     ] {
         let src = root().join("corpus").join(name);
         let orig = Trace::load(&src).unwrap();

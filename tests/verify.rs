@@ -82,10 +82,10 @@ use ScheduleSpace::{Permutations as P, Subsets as S};
 /// `anon` is [`Anon`]; reductions: `none`, `por`, `sym`, `sym+por`. Re-pin here when the
 /// controller's behaviour changes on purpose.
 const PINNED: &[(&str, &str, ScheduleSpace, u32, &str, u64)] = &[
-    ("ring3", "paper", P, 0, "none", 1354),
-    ("ring3", "paper", P, 0, "por", 1354),
-    ("ring3", "paper", P, 1, "none", 48974),
-    ("ring3", "paper", P, 1, "por", 48974),
+    ("ring3", "paper", P, 0, "none", 934),
+    ("ring3", "paper", P, 0, "por", 934),
+    ("ring3", "paper", P, 1, "none", 18665),
+    ("ring3", "paper", P, 1, "por", 18665),
     ("line2", "paper", S, 0, "none", 1632),
     ("line2", "paper", S, 0, "por", 1632),
     ("line2", "paper", S, 1, "none", 12785),
@@ -94,8 +94,8 @@ const PINNED: &[(&str, &str, ScheduleSpace, u32, &str, u64)] = &[
     ("ell3", "paper", S, 0, "por", 4638),
     ("sq4", "paper", S, 0, "none", 11110),
     ("sq4", "paper", S, 0, "por", 11110),
-    ("ring3", "anon", P, 0, "none", 1354),
-    ("ring3", "anon", P, 0, "sym", 1183),
+    ("ring3", "anon", P, 0, "none", 955),
+    ("ring3", "anon", P, 0, "sym", 955),
     ("line2", "anon", S, 0, "none", 1632),
     ("line2", "anon", S, 0, "sym", 1632),
     ("line2", "anon", S, 0, "sym+por", 1632),
@@ -351,10 +351,10 @@ fn faults_find_failures_a_fault_free_search_cannot() {
     // On the ring one fault walls a bot in sooner than any fault-free schedule can.
     let ring = world("ring3");
     let fault_free = verify(&Paper::default(), &ring, &cfg(P, 0));
-    assert_eq!(fault_free.failure_depth, Some(37));
+    assert_eq!(fault_free.failure_depth, Some(49));
     let r = verify(&Paper::default(), &ring, &cfg(P, 1));
     assert_eq!(r.failure.as_deref(), Some("violation:no-enclosure"));
-    assert_eq!(r.failure_depth, Some(35));
+    assert_eq!(r.failure_depth, Some(34));
     let t = r.trace.unwrap();
     assert_eq!(
         t.faults.events().len(),

@@ -273,8 +273,14 @@ impl Bound<'_> {
 /// stacks rather than a heap. Within an estimate the last cell pushed is settled first:
 /// that follows one path deep instead of widening a front of equal estimates, so on open
 /// ground the search visits about as many cells as the path has. Everything is in a fixed
-/// order (neighbours in [`Dir::ALL`](crate::world::Dir::ALL) order, stacks), so the same
-/// inputs give the same path.
+/// order, so the same inputs give the same path.
+///
+/// Each cell's neighbours are pushed in **reverse** [`Dir::ALL`](crate::world::Dir::ALL)
+/// order (Left, Down, Right, Up): the stacks are LIFO, so they pop in the fixed neighbour
+/// order Up, Right, Down, Left, and among equally short paths the search takes the one
+/// whose steps come first in that order, as the breadth-first search it replaced did
+/// (docs/CHOICES.md, "Which shortest path"; docs/FINDINGS.md, issue 9). Pushed in forward
+/// order, ties went Left first, which lost completed runs on fig2, square and pentagram.
 ///
 /// Returns the nearest goal; its path length is in `s.g`, its path through `s.parent`.
 #[allow(clippy::too_many_arguments)]
@@ -316,7 +322,13 @@ fn search(
             return Some(c);
         }
         let ng = gc + 1;
+        // Reverse order onto the LIFO stacks, so ties pop Up, Right, Down, Left (above).
+        let (mut ns, mut k) = ([0; 4], 0);
         for n in arena.n4(c) {
+            ns[k] = n;
+            k += 1;
+        }
+        for &n in ns[..k].iter().rev() {
             let ni = n as usize;
             if s.closed[ni] == stamp
                 || (s.seen[ni] == stamp && s.g[ni] <= ng)
