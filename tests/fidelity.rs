@@ -155,16 +155,19 @@ fn fig2_pockets_are_filled_from_the_inside_and_trap_nobody() {
     // target cell with three block neighbours whose fourth neighbour is another empty target
     // cell (the pocket's mouth). Step 5 fills the inner cell first; the mouth filled first
     // would leave a hole (or a bot standing inside walled in).
-    // Seeds 10..20: since the path search's tie-break (Up, Right, Down, Left),
-    // `paper-literal` with 4 bots cuts off one target cell on seed 3 of 0..10, one of the
-    // 200 runs of docs/FINDINGS.md's radius table (Fig. 2, radius 2, 1 no-unreachable-hole).
+    // One known exception, pinned so that drift shows: since the path search's tie-break
+    // (Up, Right, Down, Left), `paper-literal` with 4 bots cuts off a target cell on seed
+    // 3, the one no-unreachable-hole of docs/FINDINGS.md's radius table (Fig. 2, radius 2).
+    // The literal algorithm has no jam handling; `paper` has no such run.
+    let known_failure =
+        |ctrl: &Paper, bots: u32, seed: u64| *ctrl == Paper::LITERAL && bots == 4 && seed == 3;
     let base = spec("fig2.toml");
     let mut pockets = 0;
     for ctrl in [Paper::DEFAULT, Paper::LITERAL] {
         for bots in [4, 16] {
             let mut s = base.clone();
             s.set_bots(bots).unwrap();
-            for seed in 10..20 {
+            for seed in 0..20 {
                 let mut sim = Sim::new(
                     &ctrl,
                     &s,
@@ -195,6 +198,13 @@ fn fig2_pockets_are_filled_from_the_inside_and_trap_nobody() {
                 // No run traps anyone or cuts a pocket off; `paper` also always finishes
                 // (the literal algorithm may give up, which is another matter).
                 let o = sim.state.outcome.as_ref().unwrap();
+                if known_failure(&ctrl, bots, seed) {
+                    assert!(
+                        matches!(o, Outcome::Violation { invariant, .. } if invariant == "no-unreachable-hole"),
+                        "paper-literal, 4 bots, seed 3 no longer cuts a cell off: {o:?}"
+                    );
+                    continue;
+                }
                 assert!(
                     !matches!(o, Outcome::Violation { .. }),
                     "{} with {bots} bots, seed {seed}: {o:?}",
