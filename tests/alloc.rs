@@ -165,50 +165,52 @@ fn a_mid_build_tick_allocates_nothing_outside_the_controller() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("specs/pentagram.toml");
     let mut s = Scenario::load(&path).unwrap();
     s.set_bots(16).unwrap();
-    // Seed 2: since the path search's tie-break (Up, Right, Down, Left), seed 1's run first
-    // needs a longer wait-for list at tick 794, so the oracle's kept buffer grows once (its
-    // high-water mark) inside the measured ticks; seed 2's buffers have all grown by tick 600.
-    let ctrl = Counted(Paper::DEFAULT);
-    let mut sim = Sim::new(
-        &ctrl,
-        &s,
-        Box::new(Shuffle::new(2)),
-        FaultPlan::default(),
-        2,
-    );
-    let mut events = Vec::with_capacity(1024);
-    while sim.state.tick < 600 {
-        events.clear();
-        sim.tick(&mut events);
-    }
-    assert!(
-        sim.state.outcome.is_none(),
-        "the run ended before mid-build"
-    );
-    let (mut total, mut decide, mut worst) = (0, 0, (0, 0));
-    for _ in 0..200 {
-        events.clear();
-        let calls = CALLS.load(Ordering::Relaxed);
-        IN_DECIDE.store(0, Ordering::Relaxed);
-        let t = sim.state.tick;
-        sim.tick(&mut events);
-        let n = CALLS.load(Ordering::Relaxed) - calls;
-        total += n;
-        decide += IN_DECIDE.load(Ordering::Relaxed);
-        if n > worst.1 {
-            worst = (t, n);
+    // Seeds 1 and 2: on seed 1 more bots first wait on each other at tick 794, inside the
+    // measured ticks, which once grew the oracle's wait-for buffers until they were sized
+    // for every bot up front.
+    for seed in [1u64, 2] {
+        let ctrl = Counted(Paper::DEFAULT);
+        let mut sim = Sim::new(
+            &ctrl,
+            &s,
+            Box::new(Shuffle::new(seed)),
+            FaultPlan::default(),
+            seed,
+        );
+        let mut events = Vec::with_capacity(1024);
+        while sim.state.tick < 600 {
+            events.clear();
+            sim.tick(&mut events);
         }
+        assert!(
+            sim.state.outcome.is_none(),
+            "the run ended before mid-build"
+        );
+        let (mut total, mut decide, mut worst) = (0, 0, (0, 0));
+        for _ in 0..200 {
+            events.clear();
+            let calls = CALLS.load(Ordering::Relaxed);
+            IN_DECIDE.store(0, Ordering::Relaxed);
+            let t = sim.state.tick;
+            sim.tick(&mut events);
+            let n = CALLS.load(Ordering::Relaxed) - calls;
+            total += n;
+            decide += IN_DECIDE.load(Ordering::Relaxed);
+            if n > worst.1 {
+                worst = (t, n);
+            }
+        }
+        assert!(
+            sim.state.outcome.is_none(),
+            "the run ended during the measured ticks"
+        );
+        let what = format!(
+            "seed {seed}: 200 ticks from tick 600 made {total} allocation calls, {decide} of them in decide; the most, {}, in tick {}",
+            worst.1, worst.0
+        );
+        eprintln!("{what}");
+        assert_eq!(total - decide, 0, "{what}");
+        // 3,200 activations: one allocation each would be 3,200.
+        assert!(decide <= 200, "{what}");
     }
-    assert!(
-        sim.state.outcome.is_none(),
-        "the run ended during the measured ticks"
-    );
-    let what = format!(
-        "200 ticks from tick 600 made {total} allocation calls, {decide} of them in decide; the most, {}, in tick {}",
-        worst.1, worst.0
-    );
-    eprintln!("{what}");
-    assert_eq!(total - decide, 0, "{what}");
-    // 3,200 activations: one allocation each would be 3,200.
-    assert!(decide <= 200, "{what}");
 }

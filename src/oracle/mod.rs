@@ -351,8 +351,16 @@ impl Oracle {
     /// cycle (sorted, compared as a list of ids) is returned, sorted.
     pub fn wait_for_cycle<M>(&mut self, st: &State<M>) -> Option<&[BotId]> {
         let w = &mut self.wait_for;
-        // Most ticks nobody waits on anybody: find the edges first, build a graph only if any.
+        // Sized for the worst case at once (each bot waits on at most one other), so that
+        // no later tick allocates when more bots wait than ever before.
+        let n = st.bots.len();
         w.edges.clear();
+        w.tmp.clear();
+        w.best.clear();
+        w.edges.reserve(n);
+        w.tmp.reserve(n);
+        w.best.reserve(n);
+        // Most ticks nobody waits on anybody: find the edges first, build a graph only if any.
         w.edges.extend(
             st.bots
                 .iter()
@@ -367,6 +375,8 @@ impl Oracle {
             return None;
         }
         w.graph.clear();
+        w.graph.reserve_nodes(n);
+        w.graph.reserve_edges(n);
         for _ in 0..st.bots.len() {
             w.graph.add_node(());
         }
