@@ -18,19 +18,22 @@ static NOW: AtomicUsize = AtomicUsize::new(0);
 static PEAK: AtomicUsize = AtomicUsize::new(0);
 static CALLS: AtomicUsize = AtomicUsize::new(0);
 
+/// One allocation call that adds `grow` bytes to the heap.
+fn grew(grow: usize) {
+    CALLS.fetch_add(1, Ordering::Relaxed);
+    let now = NOW.fetch_add(grow, Ordering::Relaxed) + grow;
+    PEAK.fetch_max(now, Ordering::Relaxed);
+}
+
 // SAFETY: every call is forwarded to the system allocator unchanged; the counters only
 // observe sizes.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        CALLS.fetch_add(1, Ordering::Relaxed);
-        let now = NOW.fetch_add(l.size(), Ordering::Relaxed) + l.size();
-        PEAK.fetch_max(now, Ordering::Relaxed);
+        grew(l.size());
         unsafe { System.alloc(l) }
     }
     unsafe fn alloc_zeroed(&self, l: Layout) -> *mut u8 {
-        CALLS.fetch_add(1, Ordering::Relaxed);
-        let now = NOW.fetch_add(l.size(), Ordering::Relaxed) + l.size();
-        PEAK.fetch_max(now, Ordering::Relaxed);
+        grew(l.size());
         unsafe { System.alloc_zeroed(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
@@ -38,11 +41,10 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { System.dealloc(p, l) }
     }
     unsafe fn realloc(&self, p: *mut u8, l: Layout, new: usize) -> *mut u8 {
-        CALLS.fetch_add(1, Ordering::Relaxed);
         if new >= l.size() {
-            let now = NOW.fetch_add(new - l.size(), Ordering::Relaxed) + (new - l.size());
-            PEAK.fetch_max(now, Ordering::Relaxed);
+            grew(new - l.size());
         } else {
+            CALLS.fetch_add(1, Ordering::Relaxed);
             NOW.fetch_sub(l.size() - new, Ordering::Relaxed);
         }
         unsafe { System.realloc(p, l, new) }
