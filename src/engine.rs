@@ -13,7 +13,7 @@ use crate::fault::{FaultEvent, FaultKind, FaultPlan};
 use crate::oracle::{CheckMode, Finding, Oracle};
 use crate::scenario::{Bounds, Scenario};
 use crate::schedule::Schedule;
-use crate::world::{BotId, CellId, Pos, World};
+use crate::world::{BotId, CellId, NO_BOT, Pos, World};
 use fixedbitset::FixedBitSet;
 use serde::{Deserialize, Serialize};
 
@@ -615,12 +615,36 @@ fn sense<M>(
     if t < bot.blind_until {
         return;
     }
-    for c in world.arena.window(bot.at, radius) {
-        if world.has_block(c) {
-            bot.learn(c);
-        } else if let Some(o) = world.occupant(c) {
-            if o != id {
-                seen.push(c);
+    // A row of the window at a time, a word of bits at a time: the new blocks are the
+    // world's blocks the map lacks. What the bot learns, and the order of `seen`, are the
+    // cell-by-cell scan's (row-major); only the cost differs.
+    const BITS: usize = usize::BITS as usize;
+    let w = world.arena.width();
+    let (x0, y0, x1, y1) = world.arena.window_box(bot.at, radius);
+    let (blocks, occupants) = (world.blocks().as_slice(), world.occupants());
+    for y in y0..=y1 {
+        let (lo, hi) = ((y * w + x0) as usize, (y * w + x1) as usize + 1);
+        let mut i = lo;
+        while i < hi {
+            let (word, bit) = (i / BITS, i % BITS);
+            let end = hi.min((word + 1) * BITS);
+            let span = end - i;
+            let mask = if span == BITS {
+                usize::MAX
+            } else {
+                ((1usize << span) - 1) << bit
+            };
+            let mut new = blocks[word] & !bot.known.as_slice()[word] & mask;
+            while new != 0 {
+                let c = word * BITS + new.trailing_zeros() as usize;
+                new &= new - 1;
+                bot.learn(c as CellId);
+            }
+            i = end;
+        }
+        for (c, &o) in (lo..hi).zip(&occupants[lo..hi]) {
+            if o != NO_BOT && o != id && blocks[c / BITS] & (1 << (c % BITS)) == 0 {
+                seen.push(c as CellId);
             }
         }
     }

@@ -295,10 +295,11 @@ pub fn record_run<'a, C: Controller>(
     sim.oracle = Oracle::new(check);
     let lost = |e: std::io::Error| format!("the recording was lost (temporary file: {e})");
     let mut rec = Spool::new(ctrl, &sim.state).map_err(lost);
-    let mut events = Vec::new();
+    let (mut events, mut order) = (Vec::new(), Vec::new());
     while sim.state.outcome.is_none() {
         events.clear();
-        let order = sim.tick(&mut events).to_vec();
+        order.clear();
+        order.extend_from_slice(sim.tick(&mut events));
         if let Ok(r) = &mut rec {
             if let Err(e) = r.tick(ctrl, &order, &events, &sim.state) {
                 rec = Err(lost(e));

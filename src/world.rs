@@ -298,6 +298,18 @@ impl Arena {
         pa.x.abs_diff(pb.x) + pa.y.abs_diff(pb.y)
     }
 
+    /// The sensing window's rectangle round `c`, clipped to the grid: `(x0, y0, x1, y1)`,
+    /// inclusive.
+    pub fn window_box(&self, c: CellId, r: u32) -> (u32, u32, u32, u32) {
+        let p = self.pos(c);
+        (
+            p.x.saturating_sub(r),
+            p.y.saturating_sub(r),
+            p.x.saturating_add(r).min(self.width - 1),
+            p.y.saturating_add(r).min(self.height - 1),
+        )
+    }
+
     /// Cells within Chebyshev distance `r` of `c`, in row-major order (the sensing window).
     pub fn window(&self, c: CellId, r: u32) -> impl Iterator<Item = CellId> + '_ {
         let p = self.pos(c);
@@ -464,6 +476,11 @@ impl World {
     pub fn occupant(&self, c: CellId) -> Option<BotId> {
         let b = self.occupant[c as usize];
         (b != NO_BOT).then_some(b)
+    }
+    /// The bot on each cell, [`NO_BOT`] where none stands: the engine's sensing reads a
+    /// window's rows at once.
+    pub fn occupants(&self) -> &[BotId] {
+        &self.occupant
     }
     /// Blocks on the grid so far (successful drops plus any put by hand with
     /// [`World::put_block`]); never decreases.

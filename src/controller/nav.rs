@@ -240,25 +240,62 @@ impl Bound<'_> {
         }
         Bound::Box(x0, y0, x1, y1)
     }
+}
 
-    #[inline]
-    fn at(&self, arena: &Arena, c: CellId) -> u32 {
-        let w = arena.width();
-        let (x, y) = (c % w, c / w);
-        match *self {
-            Bound::Zero => 0,
-            Bound::Factories(fs) => fs
+/// A [`Bound`] prepared for one search: cells as coordinates, so that evaluating it at a
+/// neighbour costs no division (the search knows each cell's coordinates).
+#[derive(Clone, Copy)]
+enum Est<'a> {
+    Zero,
+    /// Factory coordinates and how many there are.
+    Factories([(u32, u32); MAX_FACTORY_BOUND], usize),
+    /// More factories than fit above (not built by [`Bound::loading`]): cell ids and the
+    /// grid's width.
+    ManyFactories(&'a [CellId], u32),
+    Point(u32, u32),
+    Beside(u32, u32),
+    Box(u32, u32, u32, u32),
+}
+
+impl<'a> Est<'a> {
+    fn new(b: &Bound<'a>, w: u32) -> Est<'a> {
+        match *b {
+            Bound::Zero => Est::Zero,
+            Bound::Factories(fs) if fs.len() <= MAX_FACTORY_BOUND => {
+                let mut xy = [(0, 0); MAX_FACTORY_BOUND];
+                for (o, &f) in xy.iter_mut().zip(fs) {
+                    *o = (f % w, f / w);
+                }
+                Est::Factories(xy, fs.len())
+            }
+            Bound::Factories(fs) => Est::ManyFactories(fs, w),
+            Bound::Point(d) => Est::Point(d % w, d / w),
+            Bound::Beside(d) => Est::Beside(d % w, d / w),
+            Bound::Box(x0, y0, x1, y1) => Est::Box(x0, y0, x1, y1),
+        }
+    }
+
+    #[inline(always)]
+    fn at(&self, x: u32, y: u32) -> u32 {
+        match self {
+            Est::Zero => 0,
+            Est::Factories(fs, n) => fs[..*n]
+                .iter()
+                .map(|&(fx, fy)| fx.abs_diff(x) + fy.abs_diff(y))
+                .min()
+                .map_or(0, |m| m.saturating_sub(1)),
+            Est::ManyFactories(fs, w) => fs
                 .iter()
                 .map(|&f| (f % w).abs_diff(x) + (f / w).abs_diff(y))
                 .min()
                 .map_or(0, |m| m.saturating_sub(1)),
-            Bound::Point(d) => (d % w).abs_diff(x) + (d / w).abs_diff(y),
-            Bound::Beside(d) => ((d % w).abs_diff(x) + (d / w).abs_diff(y)).saturating_sub(1),
-            Bound::Box(x0, y0, x1, y1) => {
+            Est::Point(dx, dy) => dx.abs_diff(x) + dy.abs_diff(y),
+            Est::Beside(dx, dy) => (dx.abs_diff(x) + dy.abs_diff(y)).saturating_sub(1),
+            Est::Box(x0, y0, x1, y1) => {
                 x0.saturating_sub(x)
-                    + x.saturating_sub(x1)
+                    + x.saturating_sub(*x1)
                     + y0.saturating_sub(y)
-                    + y.saturating_sub(y1)
+                    + y.saturating_sub(*y1)
             }
         }
     }
@@ -295,10 +332,12 @@ fn search(
     s: &mut Scratch,
 ) -> Option<CellId> {
     s.begin(arena.len() as usize);
+    let (w, h) = (arena.width(), arena.height());
+    let est = Est::new(&bound, w);
     let stamp = s.stamp;
     s.seen[from as usize] = stamp;
     s.g[from as usize] = 0;
-    let f0 = bound.at(arena, from);
+    let f0 = est.at(from % w, from / w);
     if f0 > limit {
         return None;
     }
@@ -322,30 +361,42 @@ fn search(
             return Some(c);
         }
         let ng = gc + 1;
-        // Reverse order onto the LIFO stacks, so ties pop Up, Right, Down, Left (above).
-        let (mut ns, mut k) = ([0; 4], 0);
-        for n in arena.n4(c) {
-            ns[k] = n;
-            k += 1;
+        let (x, y) = (c % w, c / w);
+        // One neighbour `n` at (`nx`, `ny`): the coordinates are known here, so the bound
+        // costs no division.
+        macro_rules! relax {
+            ($n:expr, $nx:expr, $ny:expr) => {{
+                let n: CellId = $n;
+                let ni = n as usize;
+                if !(s.closed[ni] == stamp
+                    || (s.seen[ni] == stamp && s.g[ni] <= ng)
+                    || !open(arena, known, n)
+                    || blocked(n))
+                {
+                    let fe = ng + est.at($nx, $ny);
+                    if fe <= limit {
+                        s.seen[ni] = stamp;
+                        s.g[ni] = ng;
+                        s.parent[ni] = c;
+                        s.buckets[(fe % 3) as usize].push((n, ng));
+                        open_count += 1;
+                    }
+                }
+            }};
         }
-        for &n in ns[..k].iter().rev() {
-            let ni = n as usize;
-            if s.closed[ni] == stamp
-                || (s.seen[ni] == stamp && s.g[ni] <= ng)
-                || !open(arena, known, n)
-                || blocked(n)
-            {
-                continue;
-            }
-            let fe = ng + bound.at(arena, n);
-            if fe > limit {
-                continue;
-            }
-            s.seen[ni] = stamp;
-            s.g[ni] = ng;
-            s.parent[ni] = c;
-            s.buckets[(fe % 3) as usize].push((n, ng));
-            open_count += 1;
+        // Reverse order onto the LIFO stacks (Left, Down, Right, Up), so ties pop Up,
+        // Right, Down, Left (above).
+        if x > 0 {
+            relax!(c - 1, x - 1, y);
+        }
+        if y + 1 < h {
+            relax!(c + w, x, y + 1);
+        }
+        if x + 1 < w {
+            relax!(c + 1, x + 1, y);
+        }
+        if y > 0 {
+            relax!(c - w, x, y - 1);
         }
     }
     None

@@ -26,6 +26,7 @@ pub mod jsonl;
 pub mod replay;
 pub mod spool;
 pub mod validate;
+pub mod wire;
 
 use crate::controller::Controller;
 use crate::engine::{Event, Outcome, Sim, State};

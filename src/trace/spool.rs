@@ -12,6 +12,7 @@
 //! The trace format is bincode 2's standard encoding of [`Trace`]; a list is its length as
 //! a varint followed by its elements, which is what makes the parts concatenable.
 
+use super::wire::{put_event, put_varint};
 use super::{DigestCache, FORMAT_VERSION, MAGIC, Trace, fingerprint_cached};
 use crate::controller::Controller;
 use crate::engine::{Event, Outcome, Sim, State};
@@ -81,19 +82,19 @@ impl Spool {
             enc.clear();
             r
         };
-        for o in order {
-            encode_into(o, enc);
+        for &o in order {
+            put_varint(enc, u64::from(o));
         }
         put(0, enc, &mut self.parts)?;
-        encode_into(&self.orders, enc);
+        put_varint(enc, u64::from(self.orders));
         put(1, enc, &mut self.parts)?;
         for e in events {
-            encode_into(e, enc);
+            put_event(enc, e);
         }
         put(2, enc, &mut self.parts)?;
-        encode_into(&self.events, enc);
+        put_varint(enc, u64::from(self.events));
         put(3, enc, &mut self.parts)?;
-        encode_into(&fingerprint, enc);
+        put_varint(enc, fingerprint);
         put(4, enc, &mut self.parts)?;
         self.counts[0] += order.len() as u64;
         self.counts[1] += 1;
