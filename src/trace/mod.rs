@@ -245,8 +245,15 @@ pub fn fingerprint_cached<C: Controller>(
     buf.extend_from_slice(&blocks.to_le_bytes());
     buf.extend_from_slice(&(st.bots.len() as u64).to_le_bytes());
     for b in &st.bots {
-        buf.extend_from_slice(&b.at.to_le_bytes());
-        buf.push(u8::from(b.carrying));
+        // The fixed-width part in a stack array, appended at once: one capacity check
+        // instead of forty (this runs for every bot after every recorded tick).
+        let mut fixed = [0u8; BOT_FIXED_MAX];
+        let mut at = 0;
+        let mut put = |bytes: &[u8]| {
+            fixed[at..at + bytes.len()].copy_from_slice(bytes);
+            at += bytes.len();
+        };
+        put(&b.at.to_le_bytes());
         let (tag, until) = match b.status {
             Status::Active => (0u8, 0u64),
             Status::Finished => (1, 0),
@@ -254,20 +261,26 @@ pub fn fingerprint_cached<C: Controller>(
             Status::Crashed => (3, 0),
             Status::Removed => (4, 0),
         };
-        buf.push(tag);
-        buf.extend_from_slice(&until.to_le_bytes());
-        buf.extend_from_slice(&b.blind_until.to_le_bytes());
-        buf.extend_from_slice(&b.known_count.to_le_bytes());
-        buf.extend_from_slice(&b.known_digest.to_le_bytes());
+        put(&[u8::from(b.carrying), tag]);
+        put(&until.to_le_bytes());
+        put(&b.blind_until.to_le_bytes());
+        put(&b.known_count.to_le_bytes());
+        put(&b.known_digest.to_le_bytes());
         match b.feedback {
-            Feedback::None => buf.push(0),
-            Feedback::Done => buf.push(1),
+            Feedback::None => put(&[0]),
+            Feedback::Done => put(&[1]),
             Feedback::Bumped(c) => {
-                buf.push(2);
-                buf.extend_from_slice(&c.to_le_bytes());
+                put(&[2]);
+                put(&c.to_le_bytes());
             }
         }
-        put_opt_cell(buf, b.waiting_for);
+        match b.waiting_for {
+            None => put(&[0]),
+            Some(c) => {
+                put(&[1]);
+                put(&c.to_le_bytes());
+            }
+        }
         let s = &b.stats;
         for v in [
             s.activations,
@@ -278,11 +291,12 @@ pub fn fingerprint_cached<C: Controller>(
             s.replans,
             s.waits,
         ] {
-            buf.extend_from_slice(&v.to_le_bytes());
+            put(&v.to_le_bytes());
         }
         for v in s.tally {
-            buf.extend_from_slice(&v.to_le_bytes());
+            put(&v.to_le_bytes());
         }
+        buf.extend_from_slice(&fixed[..at]);
         ctrl.encode_memory(&b.mem, buf);
     }
     // Rare and small: the wait-for cycle and the outcome, through serde.
@@ -291,6 +305,12 @@ pub fn fingerprint_cached<C: Controller>(
         .expect("writing to a Vec cannot fail");
     xxh3_64(buf)
 }
+
+/// The most bytes of a bot's fixed-width part of the fingerprint: cell, carrying, status tag,
+/// pause end, blind end, map count, map digest, feedback, waiting-for, seven counters and
+/// the tallies.
+const BOT_FIXED_MAX: usize =
+    4 + 1 + 1 + 8 + 8 + 4 + 8 + 5 + 5 + 7 * 8 + 8 * crate::controller::MAX_TALLIES;
 
 /// Records the ticks of a run as they happen.
 pub struct Recorder {
