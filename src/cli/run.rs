@@ -121,7 +121,11 @@ pub(super) fn cmd_run(registry: &Registry, args: &RunArgs) -> Result<i32, String
         args.seed,
         args.world.check,
         &|t| {
-            bar.set(t + 1);
+            // Every 256 ticks: a bar's update reads the clock, which would cost a
+            // noticeable share of a cheap tick.
+            if (t + 1) % 256 == 0 {
+                bar.set(t + 1);
+            }
             every.is_some_and(|k| (t + 1) % k == 0)
         },
         &mut |p| {
