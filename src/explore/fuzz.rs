@@ -135,16 +135,21 @@ pub fn check_case<C: Controller>(ctrl: &C, case: &Case) -> Result<Trace, String>
     if st.loaded != u64::from(st.world.placed()) + st.carried() + st.lost {
         return Err("blocks not conserved".into());
     }
-    let r = replay::replay(ctrl, &t, |_| {});
-    if let Some(d) = r.divergence {
-        return Err(format!("replay diverges at {:?}: {}", d.tick, d.what));
-    }
-    let (_, full) = run_case(ctrl, case, CheckMode::Full);
-    if full.outcome != t.outcome || full.ticks.len() != t.ticks.len() {
+    // One replay under the full check shows both that the run is deterministic and that
+    // the fast and full checks agree on every tick (the fingerprint covers the outcome).
+    // Only a failure pays for a second replay, to tell the two apart.
+    let full = replay::replay_checked(ctrl, &t, CheckMode::Full, |_| {});
+    if let Some(d) = full.divergence {
+        let plain = replay::replay(ctrl, &t, |_| {});
+        if let Some(p) = plain.divergence {
+            return Err(format!("replay diverges at {:?}: {}", p.tick, p.what));
+        }
         return Err(format!(
-            "fast and full checks disagree: {} vs {}",
+            "fast and full checks disagree at {:?}: {} (fast: {}, full: {})",
+            d.tick,
+            d.what,
             t.outcome.name(),
-            full.outcome.name()
+            full.outcome.as_ref().map_or("none", |o| o.name()),
         ));
     }
     Ok(t)

@@ -68,10 +68,23 @@ pub struct ReplayReport {
 pub fn replay<C: Controller>(
     ctrl: &C,
     trace: &Trace,
+    observe: impl FnMut(&State<C::Memory>),
+) -> ReplayReport {
+    replay_checked(ctrl, trace, trace.check, observe)
+}
+
+/// [`replay`] with the oracle in `check` mode instead of the recorded one. The check mode
+/// changes nothing but how a drop is proved safe, so a replay under the other mode that
+/// matches tick for tick shows at once that the run is deterministic and that the fast
+/// and full checks agree on every tick of it (the fuzz targets' use).
+pub fn replay_checked<C: Controller>(
+    ctrl: &C,
+    trace: &Trace,
+    check: crate::oracle::CheckMode,
     mut observe: impl FnMut(&State<C::Memory>),
 ) -> ReplayReport {
     let mut st = State::new(ctrl, &trace.scenario, trace.seed);
-    let mut oracle = Oracle::new(trace.check);
+    let mut oracle = Oracle::new(check);
     let mut buf = Vec::new();
     let mut events = Vec::new();
     let diverge = |tick: Option<u64>, what: String, st: &State<C::Memory>| Divergence {
