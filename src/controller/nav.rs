@@ -40,6 +40,11 @@ pub struct Scratch {
     /// cell turned out walled in on its map waits for its patience to run out, asking every
     /// activation; each failed search covers everything it can reach.
     pub failed_plan: Option<(CellId, u32, u64)>,
+    /// The extension's new-piece rule's last answer: (cell, map size, rejected cells, cell
+    /// chosen). A bot left with no candidate asks it every activation, and the answer, a
+    /// flood of its map, cannot change while those are the same (a map only grows, so its
+    /// size names it).
+    pub new_piece: Option<(CellId, u32, Vec<CellId>, Option<CellId>)>,
     /// Placement's candidates, kept as blocks become known (see [`Frontier`]).
     pub frontier: Frontier,
     /// Placement's candidates by score level, reused.
@@ -652,7 +657,26 @@ impl Scratch {
         }
     }
 
-    /// Whether the last [`Scratch::flood_from_loading`] reached `c`.
+    /// Floods the map from `from` through open cells (`from` itself need not be open):
+    /// afterwards [`Scratch::reached`] answers exactly where [`distances`] is finite, with
+    /// no allocation once the buffers have grown.
+    pub fn flood_from(&mut self, arena: &Arena, known: &FixedBitSet, from: CellId) {
+        self.begin(arena.len() as usize);
+        let st = self.stamp;
+        self.seen[from as usize] = st;
+        self.queue.push_back(from);
+        while let Some(c) = self.queue.pop_front() {
+            for n in arena.n4(c) {
+                if self.seen[n as usize] != st && open(arena, known, n) {
+                    self.seen[n as usize] = st;
+                    self.queue.push_back(n);
+                }
+            }
+        }
+    }
+
+    /// Whether the last [`Scratch::flood_from_loading`] or [`Scratch::flood_from`] reached
+    /// `c`.
     pub fn reached(&self, c: CellId) -> bool {
         self.seen.get(c as usize) == Some(&self.stamp)
     }

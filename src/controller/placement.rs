@@ -253,7 +253,44 @@ pub fn next_position_searched(
             return found;
         }
     }
-    new_piece(arena, known, &nav::distances(arena, known, from), excluded)
+    let count = known.count_ones(..) as u32;
+    if let Some((c, k, ex, found)) = &s.new_piece {
+        if *c == from && *k == count && ex.as_slice() == excluded {
+            return *found;
+        }
+    }
+    let found = new_piece_searched(arena, known, from, excluded, s);
+    let mut ex = s.new_piece.take().map(|m| m.2).unwrap_or_default();
+    ex.clear();
+    ex.extend_from_slice(excluded);
+    s.new_piece = Some((from, count, ex, found));
+    found
+}
+
+/// [`new_piece`] on the scratch: a flood instead of a distance field (only reachability
+/// counts), and no allocation once the buffers have grown. Where no candidate is left
+/// (everything reachable rejected, or the rest of the shape out of reach) a waiting bot
+/// asks this every activation.
+fn new_piece_searched(
+    arena: &Arena,
+    known: &FixedBitSet,
+    from: CellId,
+    excluded: &[CellId],
+    s: &mut nav::Scratch,
+) -> Option<CellId> {
+    s.flood_from(arena, known, from);
+    let mut empty = std::mem::take(&mut s.tmp);
+    empty.clear();
+    empty.extend(
+        arena
+            .targets()
+            .iter()
+            .copied()
+            .filter(|&c| !known.contains(c as usize) && !excluded.contains(&c) && s.reached(c)),
+    );
+    let found = centroid_cell(arena, &empty);
+    s.tmp = empty;
+    found
 }
 
 /// Steps 5–6 over the score levels `levels[first..first + 4]` (score 1 first): the
