@@ -7,7 +7,7 @@
 //! order and, within a state, in the canonical decision order, so counts, verdicts and the
 //! counterexample are the same at any thread count.
 
-use super::model::{Key, Keyer, Node, Space, Succ, outcome_class, successors};
+use super::model::{Key, Keyer, Node, Space, each_successor, outcome_class};
 use crate::controller::Controller;
 use crate::engine::Outcome;
 use fixedbitset::FixedBitSet;
@@ -135,28 +135,48 @@ impl Book {
     }
 }
 
-/// An expanded state: its successors' keys, in canonical order.
-struct Expansion<M> {
-    succs: Vec<(Key, Succ<M>)>,
-    /// With `collect_keys` in an unreduced search: each successor's key under symmetry.
-    sym: Vec<u128>,
+/// A successor as the merge sees it: its key, and its state unless the expansion already
+/// knew the key (a non-terminal state reached before this level: only its key matters).
+struct Item<M> {
+    key: Key,
+    node: Option<Node<M>>,
+    /// With `collect_keys` in an unreduced search: its key under bot symmetry.
+    sym: Option<u128>,
 }
 
-fn expand<C: Controller>(ctrl: &C, node: &Node<C::Memory>, p: &Params) -> Expansion<C::Memory> {
-    let mut keyer = Keyer::default();
-    let succs: Vec<(Key, Succ<C::Memory>)> = successors(ctrl, node, &p.space)
-        .into_iter()
-        .map(|s| (keyer.key(ctrl, &s.node, p.symmetric), s))
-        .collect();
-    let sym = if p.collect_keys && !p.symmetric {
-        succs
-            .iter()
-            .map(|(_, s)| keyer.key(ctrl, &s.node, true).full)
-            .collect()
-    } else {
-        Vec::new()
-    };
-    Expansion { succs, sym }
+/// Keys one successor; drops its state when `known` already holds its key (not for
+/// terminal states, whose blocks count for coverage).
+fn item<C: Controller>(
+    ctrl: &C,
+    keyer: &mut Keyer,
+    node: Node<C::Memory>,
+    p: &Params,
+    known: Option<&IdMap<u128, u32>>,
+) -> Item<C::Memory> {
+    let key = keyer.key(ctrl, &node, p.symmetric);
+    let sym = (p.collect_keys && !p.symmetric).then(|| keyer.key(ctrl, &node, true).full);
+    let drop = node.state.outcome.is_none() && known.is_some_and(|k| k.contains_key(&key.full));
+    Item {
+        key,
+        node: (!drop).then_some(node),
+        sym,
+    }
+}
+
+/// The successors of `node` as items, in canonical order (for the parallel expansion).
+fn expand<C: Controller>(
+    ctrl: &C,
+    keyer: &mut Keyer,
+    node: Node<C::Memory>,
+    p: &Params,
+    known: &IdMap<u128, u32>,
+) -> Vec<Item<C::Memory>> {
+    let mut out = Vec::new();
+    each_successor(ctrl, node, &p.space, &mut |_, n, _| {
+        out.push(item(ctrl, keyer, n, p, Some(known)));
+        true
+    });
+    out
 }
 
 /// Runs the search from `init`. `bound` is the tick limit (the state's own `max_ticks`).
@@ -225,53 +245,96 @@ pub fn search<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params) -> Sea
     s
 }
 
-/// Books the successors of state `idx` (its core `core`); returns the new non-terminal
-/// states to explore (index and node), or stops at a failure.
-fn merge<M>(
-    book: &mut Book,
+/// The booking of one expanded state's successors, one at a time in canonical order.
+struct Merge {
     idx: u32,
     depth: u32,
-    exp: Expansion<M>,
-    p: &Params,
-    dfs: bool,
-    out: &mut Vec<(u32, Node<M>)>,
-) {
-    let parent_core = book.s.recs[idx as usize].core;
-    let mut all_same = !exp.succs.is_empty();
-    book.s.transitions += exp.succs.len() as u64;
-    book.sym_seen.extend(exp.sym.iter().copied());
-    for (dec, (key, succ)) in exp.succs.into_iter().enumerate() {
-        let st = &succ.node.state;
+    parent_core: u32,
+    /// The next successor's index in the canonical order.
+    dec: u32,
+    /// Every successor so far has the parent's core (no decision changes anything).
+    all_same: bool,
+    /// A failure or the state limit stopped the search: later successors are counted only.
+    stopped: bool,
+    /// Where this state's core edges start in `core_edges`.
+    edges_from: usize,
+}
+
+impl Merge {
+    fn new(book: &Book, idx: u32, depth: u32) -> Self {
+        Merge {
+            idx,
+            depth,
+            parent_core: book.s.recs[idx as usize].core,
+            dec: 0,
+            all_same: true,
+            stopped: false,
+            edges_from: book.s.core_edges.len(),
+        }
+    }
+
+    /// Books one successor; a new non-terminal state (or, depth-first, one reached again
+    /// by a shorter path) goes to `out`.
+    fn push<M>(
+        &mut self,
+        book: &mut Book,
+        item: Item<M>,
+        p: &Params,
+        dfs: bool,
+        out: &mut Vec<(u32, Node<M>)>,
+    ) {
+        book.s.transitions += 1;
+        if let Some(k) = item.sym {
+            book.sym_seen.insert(k);
+        }
+        let dec = self.dec;
+        self.dec += 1;
+        if self.stopped {
+            return;
+        }
+        let parent_core = self.parent_core;
+        let key = item.key;
+        let found = book.visited.get(&key.full).copied();
+        let Some(node) = item.node else {
+            // A non-terminal state booked before: only its core edge is new.
+            let j = found.expect("a key the expansion knew is in the visited set");
+            let c = book.s.recs[j as usize].core;
+            if c != parent_core {
+                self.all_same = false;
+                book.s.core_edges.push((parent_core, c));
+            }
+            return;
+        };
+        let st = &node.state;
         book.s.covered.union_with(st.world.blocks());
         let terminal = st.outcome.is_some();
         if terminal {
-            all_same = false;
+            self.all_same = false;
         }
-        let d = depth + 1;
-        let found = book.visited.get(&key.full).copied();
+        let d = self.depth + 1;
         let new_idx = match found {
             Some(j) => {
                 if dfs && !terminal && book.s.recs[j as usize].depth > d {
                     let r = &mut book.s.recs[j as usize];
-                    r.parent = idx;
-                    r.decision = dec as u32;
+                    r.parent = self.idx;
+                    r.decision = dec;
                     r.depth = d;
                     let c = r.core;
                     if c != parent_core {
-                        all_same = false;
+                        self.all_same = false;
                         book.s.core_edges.push((parent_core, c));
                     }
-                    out.push((j, succ.node));
-                    continue;
+                    out.push((j, node));
+                    return;
                 }
                 if !terminal {
                     let c = book.s.recs[j as usize].core;
                     if c != parent_core {
-                        all_same = false;
+                        self.all_same = false;
                         book.s.core_edges.push((parent_core, c));
                     }
                 }
-                continue;
+                return;
             }
             None => {
                 let j = book.s.recs.len() as u32;
@@ -282,8 +345,8 @@ fn merge<M>(
                     book.core_id(key.core, j)
                 };
                 book.s.recs.push(Rec {
-                    parent: idx,
-                    decision: dec as u32,
+                    parent: self.idx,
+                    decision: dec,
                     depth: d,
                     core,
                 });
@@ -298,23 +361,42 @@ fn merge<M>(
             }
             if counts_as_failure(o, p) && book.s.failure.is_none() {
                 book.s.failure = Some((new_idx, FailureKind::Outcome(outcome_class(o))));
-                return;
+                self.stopped = true;
             }
-            continue;
+            return;
         }
         let c = book.s.recs[new_idx as usize].core;
         if c != parent_core {
-            all_same = false;
+            self.all_same = false;
             book.s.core_edges.push((parent_core, c));
         }
         if book.s.recs.len() as u64 >= p.max_states {
             book.s.hit_state_limit = true;
+            self.stopped = true;
             return;
         }
-        out.push((new_idx, succ.node));
+        out.push((new_idx, node));
     }
-    if all_same && book.s.failure.is_none() {
-        book.s.failure = Some((idx, FailureKind::StuckState));
+
+    /// After the last successor: a state whose every successor has its core is stuck.
+    /// Returns whether the search must stop.
+    fn finish(self, book: &mut Book) -> bool {
+        // Several decisions often lead to the same core: keep each edge once (the cycle
+        // search dedups them anyway; this only saves memory).
+        let mine = &mut book.s.core_edges[self.edges_from..];
+        mine.sort_unstable();
+        let mut kept = 0;
+        for i in 0..mine.len() {
+            if i == 0 || mine[i] != mine[kept - 1] {
+                mine[kept] = mine[i];
+                kept += 1;
+            }
+        }
+        book.s.core_edges.truncate(self.edges_from + kept);
+        if !self.stopped && self.dec > 0 && self.all_same && book.s.failure.is_none() {
+            book.s.failure = Some((self.idx, FailureKind::StuckState));
+        }
+        book.s.failure.is_some() || book.s.hit_state_limit
     }
 }
 
@@ -329,30 +411,81 @@ fn counts_as_failure(o: &Outcome, p: &Params) -> bool {
     }
 }
 
+/// Frontier states expanded in parallel before their successors are booked.
+const CHUNK: usize = 4096;
+
+/// Expands `node` and books its successors as they come. Returns whether to stop.
+fn expand_and_merge<C: Controller>(
+    ctrl: &C,
+    keyer: &mut Keyer,
+    book: &mut Book,
+    (idx, node): (u32, Node<C::Memory>),
+    p: &Params,
+    dfs: bool,
+    out: &mut Vec<(u32, Node<C::Memory>)>,
+) -> bool {
+    let depth = book.s.recs[idx as usize].depth;
+    let mut m = Merge::new(book, idx, depth);
+    each_successor(ctrl, node, &p.space, &mut |_, n, _| {
+        let it = item(ctrl, keyer, n, p, None);
+        m.push(book, it, p, dfs, out);
+        true
+    });
+    m.finish(book)
+}
+
 fn bfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Book) {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(p.threads.max(1))
-        .build()
-        .ok();
+    let pool = (p.threads > 1)
+        .then(|| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(p.threads)
+                .build()
+                .ok()
+        })
+        .flatten();
+    let mut keyer = Keyer::default();
     let mut frontier = vec![(0u32, init)];
     let mut depth = 0u32;
     while !frontier.is_empty() {
         book.s.peak_frontier = book.s.peak_frontier.max(frontier.len());
-        let work = || -> Vec<Expansion<C::Memory>> {
-            frontier
-                .par_iter()
-                .map(|(_, n)| expand(ctrl, n, p))
-                .collect()
-        };
-        let exps = match (&pool, p.threads) {
-            (Some(pool), t) if t > 1 => pool.install(work),
-            _ => frontier.iter().map(|(_, n)| expand(ctrl, n, p)).collect(),
-        };
         let mut next = Vec::new();
-        for ((idx, _), exp) in frontier.iter().zip(exps) {
-            merge(book, *idx, depth, exp, p, false, &mut next);
-            if book.s.failure.is_some() || book.s.hit_state_limit {
-                return;
+        match &pool {
+            None => {
+                for job in frontier {
+                    if expand_and_merge(ctrl, &mut keyer, book, job, p, false, &mut next) {
+                        return;
+                    }
+                }
+            }
+            Some(pool) => {
+                // Expanded in parallel chunk by chunk, booked in frontier order: the same
+                // bookings as one thread makes. A successor whose key was booked before
+                // its chunk is dropped by the worker (the merge would drop it too).
+                let mut jobs = frontier.into_iter();
+                loop {
+                    let chunk: Vec<(u32, Node<C::Memory>)> = jobs.by_ref().take(CHUNK).collect();
+                    if chunk.is_empty() {
+                        break;
+                    }
+                    let known = &book.visited;
+                    let exps: Vec<(u32, Vec<Item<C::Memory>>)> = pool.install(|| {
+                        chunk
+                            .into_par_iter()
+                            .map_init(Keyer::default, |k, (idx, node)| {
+                                (idx, expand(ctrl, k, node, p, known))
+                            })
+                            .collect()
+                    });
+                    for (idx, items) in exps {
+                        let mut m = Merge::new(book, idx, depth);
+                        for it in items {
+                            m.push(book, it, p, false, &mut next);
+                        }
+                        if m.finish(book) {
+                            return;
+                        }
+                    }
+                }
             }
         }
         frontier = next;
@@ -361,15 +494,13 @@ fn bfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Bo
 }
 
 fn dfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Book) {
+    let mut keyer = Keyer::default();
     let mut stack = vec![(0u32, init)];
     let mut next = Vec::new();
-    while let Some((idx, node)) = stack.pop() {
+    while let Some(job) = stack.pop() {
         book.s.peak_frontier = book.s.peak_frontier.max(stack.len() + 1);
-        let depth = book.s.recs[idx as usize].depth;
-        let exp = expand(ctrl, &node, p);
         next.clear();
-        merge(book, idx, depth, exp, p, true, &mut next);
-        if book.s.failure.is_some() || book.s.hit_state_limit {
+        if expand_and_merge(ctrl, &mut keyer, book, job, p, true, &mut next) {
             return;
         }
         // Explore in canonical order: the first successor on top.

@@ -330,42 +330,91 @@ pub struct Space {
     pub check: CheckMode,
 }
 
-/// Every successor of `node`, in the canonical decision order (fault sets, then orders).
+/// Every successor of `node`, in the canonical decision order (fault sets, then orders),
+/// with the tick's events (for rebuilding traces).
 pub fn successors<C: Controller>(
     ctrl: &C,
     node: &Node<C::Memory>,
     space: &Space,
 ) -> Vec<Succ<C::Memory>> {
     let mut out = Vec::new();
+    each_successor(ctrl, node.clone(), space, &mut |decision, node, events| {
+        out.push(Succ {
+            decision,
+            node,
+            events: events.to_vec(),
+        });
+        true
+    });
+    out
+}
+
+/// What [`each_successor`] calls with each successor: the decision, the state, the tick's
+/// events; it returns whether to go on.
+pub type OnSuccessor<'a, M> = dyn FnMut(Decision, Node<M>, &[Event]) -> bool + 'a;
+
+/// Calls `f` with every successor of `node` in the canonical decision order (fault sets,
+/// then orders), handing over each successor state and its tick's events (a buffer reused
+/// from one successor to the next). `f` returns whether to go on.
+///
+/// `node` is consumed: its state becomes the last successor instead of being cloned once
+/// more (the others are clones). That is the same as the engine's own runs, where a bot's
+/// memory, search buffers included, goes on from tick to tick; a clone starts with empty
+/// buffers, which decide nothing either way (`nav::Scratch`). Returns the number of
+/// successors visited.
+pub fn each_successor<C: Controller>(
+    ctrl: &C,
+    node: Node<C::Memory>,
+    space: &Space,
+    f: &mut OnSuccessor<'_, C::Memory>,
+) -> usize {
     if node.state.outcome.is_some() {
-        return out;
+        return 0;
     }
     let t = node.state.tick;
-    for faults in fault_choices(&node.state, node.faults_left) {
+    let choices = fault_choices(&node.state, node.faults_left);
+    let last_choice = choices.len() - 1;
+    let faults_left = node.faults_left;
+    let mut parent = Some(node.state);
+    let mut events = Vec::new();
+    let mut ev = Vec::new();
+    let mut active = Vec::new();
+    let mut n = 0;
+    for (ci, faults) in choices.into_iter().enumerate() {
         let plan: Vec<FaultEvent> = faults
             .iter()
             .map(|&(bot, kind)| FaultEvent { tick: t, bot, kind })
             .collect();
-        let mut after = node.state.clone();
-        let mut events = Vec::new();
+        let mut after = if ci == last_choice {
+            parent
+                .take()
+                .expect("the parent is taken by its last fault choice only")
+        } else {
+            parent.as_ref().expect("not yet taken").clone()
+        };
+        events.clear();
         let mut oracle = Oracle::new(space.check);
         engine::begin_tick(&mut after, &plan, &mut events, &mut oracle);
-        let left = node.faults_left - faults.len() as u32;
+        let left = faults_left - faults.len() as u32;
         if after.outcome.is_some() {
-            out.push(Succ {
-                decision: Decision {
+            n += 1;
+            let go = f(
+                Decision {
                     faults,
                     order: Vec::new(),
                 },
-                node: Node {
+                Node {
                     state: after,
                     faults_left: left,
                 },
-                events,
-            });
+                &events,
+            );
+            if !go {
+                return n;
+            }
             continue;
         }
-        let active = after.active_ids();
+        after.active_ids_into(&mut active);
         let regions = space
             .por
             .then(|| super::reduce::Regions::new(&after, &active));
@@ -374,23 +423,35 @@ pub fn successors<C: Controller>(
             .map(|r| move |a: BotId, b: BotId| r.independent(a, b));
         let ind_dyn: Option<&dyn Fn(BotId, BotId) -> bool> =
             ind.as_ref().map(|f| f as &dyn Fn(BotId, BotId) -> bool);
-        for order in orders(&active, space.schedule, ind_dyn) {
-            let mut st = after.clone();
-            let mut ev = events.clone();
+        let all = orders(&active, space.schedule, ind_dyn);
+        let last_order = all.len() - 1;
+        let mut after = Some(after);
+        for (oi, order) in all.into_iter().enumerate() {
+            let mut st = if oi == last_order {
+                after.take().expect("taken by the last order only")
+            } else {
+                after.as_ref().expect("not yet taken").clone()
+            };
+            ev.clear();
+            ev.extend_from_slice(&events);
             let mut oracle = Oracle::new(space.check);
             engine::act(ctrl, &mut st, &order, &mut ev, &mut oracle);
-            out.push(Succ {
-                decision: Decision {
+            n += 1;
+            let go = f(
+                Decision {
                     faults: faults.clone(),
                     order,
                 },
-                node: Node {
+                Node {
                     state: st,
                     faults_left: left,
                 },
-                events: ev,
-            });
+                &ev,
+            );
+            if !go {
+                return n;
+            }
         }
     }
-    out
+    n
 }
