@@ -235,6 +235,19 @@ pub trait Controller: Sync {
         false
     }
 
+    /// Whether decisions commute with the grid's rotations and reflections: for every
+    /// symmetry `g` of the arena (a rotation or reflection that maps its terrain onto
+    /// itself), deciding on the view moved by `g` gives the decision moved by `g` (cells
+    /// and directions mapped, waits and loads alike), and the memory's encoding
+    /// ([`Controller::encode_memory`]) holds no cell or direction, so it is the same for a
+    /// state and its images. A controller that breaks a tie by a fixed direction order or
+    /// by cell ids does not qualify. `swarmcheck verify --symmetry on` reduces by the
+    /// arena's symmetries only where this holds (docs/VERIFY.md). The default is `false`,
+    /// and every built-in controller keeps it.
+    fn grid_equivariant(&self) -> bool {
+        false
+    }
+
     /// The memory of a bot at the start of a run. `seed` is the run's seed, for controllers
     /// that make random choices (drawn from it deterministically).
     fn init(&self, arena: &Arena, id: BotId, start: CellId, seed: u64) -> Self::Memory;
