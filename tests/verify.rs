@@ -11,6 +11,7 @@ use swarmcheck::fault::FaultPlan;
 use swarmcheck::oracle::{CheckMode, Oracle};
 use swarmcheck::schedule::Shuffle;
 use swarmcheck::trace::{Trace, record, replay::replay};
+use swarmcheck::verify::ant::Ant;
 use swarmcheck::verify::{Config, Report, ScheduleSpace, Verdict, verify};
 use swarmcheck::world::{Arena, BotId, CellId, Dir};
 use swarmcheck::{Paper, Scenario};
@@ -29,6 +30,13 @@ const ELL3: &str = "F...\n.##.\n.#..\n....\n";
 /// A 2×2 square.
 const SQ4: &str = "F...\n.##.\n.##.\n....\n";
 
+/// Four target cells round a factory in the middle: every rotation and reflection maps
+/// the arena onto itself.
+const CROSS: &str = ".....\n.#.#.\n..F..\n.#.#.\n.....\n";
+/// Four target cells round a factory like the blades of a pinwheel: the quarter turns map
+/// the arena onto itself, no reflection does.
+const PIN: &str = ".#...\n....#\n..F..\n#....\n...#.\n";
+
 /// Small progress bounds, so that `subsets` (where bots may lag for ever) stays tiny.
 const SMALL_BOUNDS: &str = "deadlock_ticks = 6\nlivelock_ticks = 12\ncycle_ticks = 4";
 
@@ -38,6 +46,12 @@ fn world(name: &str) -> Scenario {
         "line2" => (LINE2, format!("bots = 2\nradius = 1\n{SMALL_BOUNDS}")),
         "ell3" => (ELL3, format!("bots = 2\nradius = 1\n{SMALL_BOUNDS}")),
         "sq4" => (SQ4, format!("bots = 2\nradius = 1\n{SMALL_BOUNDS}")),
+        "ring3b1" => (RING3, format!("bots = 1\nradius = 1\n{SMALL_BOUNDS}")),
+        "sq4b1" => (SQ4, format!("bots = 1\nradius = 1\n{SMALL_BOUNDS}")),
+        "pin" => (PIN, format!("bots = 1\nradius = 1\n{SMALL_BOUNDS}")),
+        "pin2" => (PIN, format!("bots = 2\nradius = 1\n{SMALL_BOUNDS}")),
+        "cross" => (CROSS, format!("bots = 2\nradius = 1\n{SMALL_BOUNDS}")),
+        "cross3" => (CROSS, format!("bots = 3\nradius = 1\n{SMALL_BOUNDS}")),
         other => panic!("no world {other}"),
     };
     scenario(name, map, &extra)
@@ -79,7 +93,8 @@ fn cfg(schedule: ScheduleSpace, faults: u32) -> Config {
 use ScheduleSpace::{Permutations as P, Subsets as S};
 
 /// Pinned distinct-state counts: (world, controller, schedule, faults, reduction, states).
-/// `anon` is [`Anon`]; reductions: `none`, `por`, `sym`, `sym+por`. Re-pin here when the
+/// `anon` is [`Anon`], `ant` is [`Ant`] (equivariant under the grid's symmetries);
+/// reductions: `none`, or `+`-joined `por`, `sym` (bots), `grid`. Re-pin here when the
 /// controller's behaviour changes on purpose.
 const PINNED: &[(&str, &str, ScheduleSpace, u32, &str, u64)] = &[
     ("ring3", "paper", P, 0, "none", 934),
@@ -101,6 +116,32 @@ const PINNED: &[(&str, &str, ScheduleSpace, u32, &str, u64)] = &[
     ("line2", "anon", S, 0, "sym+por", 1632),
     ("sq4", "anon", S, 0, "none", 11110),
     ("sq4", "anon", S, 0, "sym", 11110),
+    ("ring3", "ant", P, 0, "none", 59),
+    ("ring3", "ant", P, 0, "grid", 59),
+    ("ring3", "ant", P, 0, "sym", 59),
+    ("ring3", "ant", P, 0, "sym+grid", 31),
+    ("ring3b1", "ant", S, 0, "none", 764),
+    ("ring3b1", "ant", S, 0, "grid", 764),
+    ("ring3b1", "ant", S, 0, "grid+por", 764),
+    ("sq4", "ant", S, 0, "none", 8000),
+    ("sq4", "ant", S, 0, "grid", 8000),
+    ("sq4", "ant", S, 0, "sym", 8000),
+    ("sq4", "ant", S, 0, "sym+grid", 4189),
+    ("sq4b1", "ant", S, 0, "none", 580),
+    ("sq4b1", "ant", S, 0, "grid", 580),
+    ("pin", "ant", S, 0, "none", 13),
+    ("pin", "ant", S, 0, "grid", 13),
+    ("pin2", "ant", S, 0, "none", 138),
+    ("pin2", "ant", S, 0, "grid", 138),
+    ("pin2", "ant", S, 0, "sym", 138),
+    ("pin2", "ant", S, 0, "sym+grid", 138),
+    ("pin2", "ant", S, 0, "sym+grid+por", 138),
+    ("cross", "ant", S, 0, "none", 39),
+    ("cross", "ant", S, 0, "grid", 39),
+    ("cross", "ant", S, 0, "sym+grid", 27),
+    ("cross3", "ant", P, 0, "none", 4),
+    ("cross3", "ant", P, 0, "grid", 4),
+    ("cross3", "ant", P, 0, "sym+grid+por", 4),
 ];
 
 fn run(world_name: &str, ctrl: &str, schedule: ScheduleSpace, faults: u32, red: &str) -> Report {
@@ -108,9 +149,11 @@ fn run(world_name: &str, ctrl: &str, schedule: ScheduleSpace, faults: u32, red: 
     let mut c = cfg(schedule, faults);
     c.por = red.contains("por");
     c.symmetry = red.contains("sym");
+    c.grid = red.contains("grid");
     match ctrl {
         "paper" => verify(&Paper::default(), &s, &c),
         "anon" => verify(&Anon(Paper::default()), &s, &c),
+        "ant" => verify(&Ant, &s, &c),
         o => panic!("no controller {o}"),
     }
 }
@@ -122,8 +165,9 @@ fn pinned_state_counts() {
         let r = run(w, ctrl, sch, k, red);
         if r.states != want {
             wrong.push(format!(
-                "(\"{w}\", \"{ctrl}\", {sch:?}, {k}, \"{red}\", {}) — pinned {want}",
-                r.states
+                "(\"{w}\", \"{ctrl}\", {sch:?}, {k}, \"{red}\", {}) — pinned {want}; {}",
+                r.states,
+                r.text().lines().next().unwrap_or("")
             ));
         }
     }
@@ -472,7 +516,7 @@ fn bad_input_exits_2() {
 /// The symmetric key is the same for a state and its renaming, and only then.
 #[test]
 fn symmetric_key_is_a_canonical_representative() {
-    use swarmcheck::verify::model::{Keyer, Node};
+    use swarmcheck::verify::model::{Canon, Keyer, Node};
     let s = world("ring3");
     let ctrl = Anon(Paper::default());
     let st = State::new(&ctrl, &s, 0);
@@ -485,8 +529,14 @@ fn symmetric_key_is_a_canonical_representative() {
     };
     let mut k = Keyer::default();
     let (a, b) = (node(&st), node(&swapped));
-    assert_eq!(k.key(&ctrl, &a, true), k.key(&ctrl, &b, true));
-    assert_ne!(k.key(&ctrl, &a, false), k.key(&ctrl, &b, false));
+    assert_eq!(
+        k.key(&ctrl, &a, &Canon::bots()).full,
+        k.key(&ctrl, &b, &Canon::bots()).full
+    );
+    assert_ne!(
+        k.key(&ctrl, &a, &Canon::none()),
+        k.key(&ctrl, &b, &Canon::none())
+    );
     // Two bots exchanging places (bodies only) is a renaming for `anon-paper`, whose
     // memories are alike, but not for `paper`, whose per-bot random streams differ.
     let swap_places = |st: &mut State<PaperMemory>| {
@@ -496,13 +546,19 @@ fn symmetric_key_is_a_canonical_representative() {
     };
     let mut places = st.clone();
     swap_places(&mut places);
-    assert_eq!(k.key(&ctrl, &a, true), k.key(&ctrl, &node(&places), true));
+    assert_eq!(
+        k.key(&ctrl, &a, &Canon::bots()).full,
+        k.key(&ctrl, &node(&places), &Canon::bots()).full
+    );
     let p = Paper::default();
     let st = State::new(&p, &s, 0);
     let mut sw = st.clone();
     swap_places(&mut sw);
     let (a, b) = (node(&st), node(&sw));
-    assert_ne!(k.key(&p, &a, true), k.key(&p, &b, true));
+    assert_ne!(
+        k.key(&p, &a, &Canon::bots()).full,
+        k.key(&p, &b, &Canon::bots()).full
+    );
 }
 
 /// A bot that circles the grid's border clockwise for ever and never builds anything.
@@ -557,4 +613,172 @@ fn a_cycle_without_progress_is_a_possible_livelock_with_a_trace() {
     let r = verify(&Circler, &s, &cfg(P, 0));
     assert_eq!(r.failure.as_deref(), Some("livelock"));
     assert_eq!(r.failure_depth, Some(40));
+}
+
+/// The grid symmetries an arena has: rotations and reflections that map every cell onto
+/// one of the same terrain.
+#[test]
+fn arena_symmetries_are_the_terrain_preserving_ones() {
+    use swarmcheck::verify::model::arena_symmetries;
+    let names = |w: &str| -> Vec<&'static str> {
+        arena_symmetries(&world(w).arena)
+            .into_iter()
+            .map(|g| g.0)
+            .collect()
+    };
+    // The factory in a corner leaves the diagonal through it.
+    assert_eq!(names("ring3"), ["transpose"]);
+    assert_eq!(names("sq4"), ["transpose"]);
+    // Not square, and the factory in a corner: none.
+    assert!(names("line2").is_empty());
+    let mut quarter = names("pin");
+    quarter.sort_unstable();
+    assert_eq!(quarter, ["rotate-180", "rotate-270", "rotate-90"]);
+    // Centred: the whole dihedral group.
+    let mut all = names("cross");
+    all.sort_unstable();
+    assert_eq!(
+        all,
+        [
+            "anti-transpose",
+            "mirror-x",
+            "mirror-y",
+            "rotate-180",
+            "rotate-270",
+            "rotate-90",
+            "transpose"
+        ]
+    );
+    // Each is a permutation of the cells.
+    for (_, p) in arena_symmetries(&world("cross").arena) {
+        let mut q = p.clone();
+        q.sort_unstable();
+        assert_eq!(q, (0..p.len() as u32).collect::<Vec<_>>());
+    }
+}
+
+/// The grid-reduced key of a state and of its mirror image agree; the exact keys do not.
+#[test]
+fn grid_key_is_a_canonical_representative() {
+    use swarmcheck::verify::model::{Canon, Keyer, Node, arena_symmetries};
+    let s = world("cross");
+    let grid = arena_symmetries(&s.arena);
+    let st = State::new(&Ant, &s, 0);
+    let node = Node {
+        state: st.clone(),
+        faults_left: 0,
+    };
+    let canon = Canon {
+        bots: false,
+        grid: grid.clone(),
+    };
+    let mut k = Keyer::default();
+    // Move both bots by a symmetry through a run of the engine, then compare: the image of
+    // the tick-0 state is reached by placing the bots on the image cells.
+    for (name, perm) in &grid {
+        let mut img = s.clone();
+        img.starts = s
+            .starts
+            .iter()
+            .map(|&p| s.arena.pos(perm[s.arena.id(p) as usize]))
+            .collect();
+        let inode = Node {
+            state: State::new(&Ant, &img, 0),
+            faults_left: 0,
+        };
+        assert_eq!(
+            k.key(&Ant, &node, &canon).full,
+            k.key(&Ant, &inode, &canon).full,
+            "{name}"
+        );
+        if img.starts != s.starts {
+            assert_ne!(
+                k.key(&Ant, &node, &Canon::none()).full,
+                k.key(&Ant, &inode, &Canon::none()).full,
+                "{name}"
+            );
+        }
+    }
+}
+
+/// The grid reduction (alone, with bot symmetry, with POR) reaches the same verdict and,
+/// where the search is complete, exactly the canonical images of the unreduced search's
+/// states; and it merges states.
+#[test]
+fn grid_symmetry_reaches_the_canonical_states() {
+    let mut merged = false;
+    for (w, sch) in [
+        ("ring3", P),
+        ("ring3b1", S),
+        ("sq4", S),
+        ("sq4b1", S),
+        ("pin", S),
+        ("pin2", S),
+        ("cross", S),
+        ("cross3", P),
+    ] {
+        let a = run(w, "ant", sch, 0, "none");
+        for red in ["grid", "sym+grid", "grid+por"] {
+            let b = run(w, "ant", sch, 0, red);
+            assert!(!b.grid_symmetries.is_empty(), "{w} {red}: applied");
+            assert_eq!(a.verdict, b.verdict, "{w} {red}");
+            assert_eq!(a.failure, b.failure, "{w} {red}");
+            assert_eq!(a.failure_depth, b.failure_depth, "{w} {red}");
+            assert_eq!(a.complete_reached, b.complete_reached, "{w} {red}");
+            assert_eq!(a.coverage, b.coverage, "{w} {red}");
+            if a.verdict == Verdict::Holds {
+                let want = if red.contains("sym") {
+                    &a.sym_grid_keys
+                } else {
+                    &a.grid_keys
+                };
+                assert_eq!(want, &b.keys, "{w} {red}: the canonical images exactly");
+            }
+            assert!(b.states <= a.states, "{w} {red}");
+            merged |= b.states < a.states;
+        }
+    }
+    assert!(merged, "the grid reduction merges states somewhere");
+    // Where the start maps onto itself only with its bots exchanged (the two bots on the
+    // two loading cells either side of the diagonal), bot symmetry alone merges nothing and
+    // the grid's symmetry with it does.
+    for (w, sch) in [("ring3", P), ("sq4", S)] {
+        let sym = run(w, "ant", sch, 0, "sym").states;
+        let both = run(w, "ant", sch, 0, "sym+grid").states;
+        assert_eq!(sym, run(w, "ant", sch, 0, "none").states, "{w}");
+        assert!(both < sym, "{w}: {both} < {sym}");
+    }
+    // `paper` breaks ties by direction: the grid reduction is refused, with a note.
+    let r = run("ring3", "paper", P, 0, "grid");
+    assert!(r.grid_symmetries.is_empty());
+    assert!(r.notes.iter().any(|n| n.contains("grid symmetry off")));
+    assert_eq!(r.states, run("ring3", "paper", P, 0, "none").states);
+}
+
+/// `--symmetry on` says which symmetries it applied.
+#[test]
+fn cli_symmetry_reports_what_it_applied() {
+    let d = tempfile::tempdir().unwrap();
+    let spec = d.path().join("ring3.toml");
+    std::fs::write(
+        &spec,
+        format!("name = \"ring3\"\nbots = 2\nradius = 1\n[shape]\nmap = \"\"\"\n{RING3}\"\"\"\n"),
+    )
+    .unwrap();
+    let out = bin()
+        .arg("verify")
+        .arg(&spec)
+        .args(["--symmetry", "on", "--json", "--corpus"])
+        .arg(d.path())
+        .output()
+        .unwrap();
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let r = &j["results"][0];
+    assert_eq!(r["symmetry"], false);
+    assert_eq!(r["grid_symmetries"], serde_json::json!([]));
+    let notes = r["notes"].to_string();
+    assert!(
+        notes.contains("symmetry off") && notes.contains("grid symmetry off"),
+        "{notes}"
+    );
 }

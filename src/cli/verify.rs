@@ -36,7 +36,9 @@ pub struct VerifyArgs {
     /// Place up to K fault events (crash, remove, pause 1, blind 1) on any bot at any tick.
     #[arg(long, default_value_t = 0)]
     pub faults: u32,
-    /// Bot symmetry (only where the controller declares itself identity-free).
+    /// Symmetry reduction: bot symmetry where the controller declares itself identity-free,
+    /// and the arena's rotations and reflections where it declares itself equivariant under
+    /// them; the report says which were applied.
     #[arg(long, value_enum, default_value = "off")]
     pub symmetry: OnOff,
     /// Partial-order reduction of the orders within a tick.
@@ -100,6 +102,7 @@ pub(super) fn cmd_verify(registry: &Registry, args: &VerifyArgs) -> Result<i32, 
         schedule,
         faults: args.faults,
         symmetry: args.symmetry == OnOff::On,
+        grid: args.symmetry == OnOff::On,
         por: args.por == OnOff::On,
         dfs: args.dfs,
         threads: args.threads,

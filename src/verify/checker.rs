@@ -7,7 +7,7 @@
 //! order and, within a state, in the canonical decision order, so counts, verdicts and the
 //! counterexample are the same at any thread count.
 
-use super::model::{Key, Keyer, Node, Space, each_successor, outcome_class};
+use super::model::{Canon, Key, Keyer, Node, Space, each_successor, outcome_class};
 use crate::controller::Controller;
 use crate::engine::Outcome;
 use fixedbitset::FixedBitSet;
@@ -92,9 +92,9 @@ pub struct Search {
     pub core_of: HashMap<u64, u32>,
     /// Every state's key, when asked for (tests of the reductions).
     pub keys: Option<Vec<u128>>,
-    /// With `collect_keys` in an unreduced search: the reached states' keys under bot
-    /// symmetry, sorted (what a symmetry-reduced search must reach exactly).
-    pub sym_keys: Option<Vec<u128>>,
+    /// With `collect_keys` in an unreduced search: the reached states' keys under each of
+    /// [`Params::collect`], sorted (what a search reduced by it must reach exactly).
+    pub canon_keys: Vec<Vec<u128>>,
     /// Bytes held by the visited set, the records and the core graph at the end.
     pub stored_bytes: u64,
     /// The largest frontier held at once.
@@ -105,8 +105,11 @@ pub struct Search {
 pub struct Params {
     /// The successor space.
     pub space: Space,
-    /// Reduce by bot symmetry.
-    pub symmetric: bool,
+    /// The symmetries keys are canonical under (none: exact keys).
+    pub canon: Canon,
+    /// With `collect_keys` in an unreduced search: symmetries to collect canonical keys
+    /// under too (for the tests of the reductions).
+    pub collect: Vec<Canon>,
     /// Depth-first instead of breadth-first.
     pub dfs: bool,
     /// Threads per breadth-first level.
@@ -119,7 +122,7 @@ pub struct Params {
 
 struct Book {
     visited: IdMap<u128, u32>,
-    sym_seen: std::collections::HashSet<u128>,
+    canon_seen: Vec<std::collections::HashSet<u128>>,
     core_ids: IdMap<u64, u32>,
     s: Search,
 }
@@ -140,8 +143,8 @@ impl Book {
 struct Item<M> {
     key: Key,
     node: Option<Node<M>>,
-    /// With `collect_keys` in an unreduced search: its key under bot symmetry.
-    sym: Option<u128>,
+    /// With `collect_keys` in an unreduced search: its keys under [`Params::collect`].
+    canon: Vec<u128>,
 }
 
 /// Keys one successor; drops its state when `known` already holds its key (not for
@@ -153,13 +156,17 @@ fn item<C: Controller>(
     p: &Params,
     known: Option<&IdMap<u128, u32>>,
 ) -> Item<C::Memory> {
-    let key = keyer.key(ctrl, &node, p.symmetric);
-    let sym = (p.collect_keys && !p.symmetric).then(|| keyer.key(ctrl, &node, true).full);
+    let key = keyer.key(ctrl, &node, &p.canon);
+    let canon = p
+        .collect
+        .iter()
+        .map(|c| keyer.key(ctrl, &node, c).full)
+        .collect();
     let drop = node.state.outcome.is_none() && known.is_some_and(|k| k.contains_key(&key.full));
     Item {
         key,
         node: (!drop).then_some(node),
-        sym,
+        canon,
     }
 }
 
@@ -183,10 +190,10 @@ fn expand<C: Controller>(
 pub fn search<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params) -> Search {
     let targets = init.state.world.arena.len() as usize;
     let mut keyer = Keyer::default();
-    let k0 = keyer.key(ctrl, &init, p.symmetric);
+    let k0 = keyer.key(ctrl, &init, &p.canon);
     let mut book = Book {
         visited: IdMap::default(),
-        sym_seen: Default::default(),
+        canon_seen: vec![Default::default(); p.collect.len()],
         core_ids: IdMap::default(),
         s: Search {
             recs: Vec::new(),
@@ -202,14 +209,14 @@ pub fn search<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params) -> Sea
             core_rep: Vec::new(),
             core_of: HashMap::new(),
             keys: None,
-            sym_keys: None,
+            canon_keys: Vec::new(),
             stored_bytes: 0,
             peak_frontier: 1,
         },
     };
     book.visited.insert(k0.full, 0);
-    if p.collect_keys && !p.symmetric {
-        book.sym_seen.insert(keyer.key(ctrl, &init, true).full);
+    for (seen, c) in book.canon_seen.iter_mut().zip(&p.collect) {
+        seen.insert(keyer.key(ctrl, &init, c).full);
     }
     let c0 = book.core_id(k0.core, 0);
     book.s.recs.push(Rec {
@@ -236,10 +243,10 @@ pub fn search<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params) -> Sea
         let mut keys: Vec<u128> = book.visited.keys().copied().collect();
         keys.sort_unstable();
         s.keys = Some(keys);
-        if !p.symmetric {
-            let mut sk: Vec<u128> = book.sym_seen.iter().copied().collect();
+        for seen in &book.canon_seen {
+            let mut sk: Vec<u128> = seen.iter().copied().collect();
             sk.sort_unstable();
-            s.sym_keys = Some(sk);
+            s.canon_keys.push(sk);
         }
     }
     s
@@ -258,10 +265,12 @@ struct Merge {
     stopped: bool,
     /// Where this state's core edges start in `core_edges`.
     edges_from: usize,
+    /// Under a symmetry reduction, the parent's exact core (see [`Key::exact`]).
+    parent_exact: Option<u64>,
 }
 
 impl Merge {
-    fn new(book: &Book, idx: u32, depth: u32) -> Self {
+    fn new(book: &Book, idx: u32, depth: u32, parent_exact: Option<u64>) -> Self {
         Merge {
             idx,
             depth,
@@ -270,6 +279,24 @@ impl Merge {
             all_same: true,
             stopped: false,
             edges_from: book.s.core_edges.len(),
+            parent_exact,
+        }
+    }
+
+    /// A non-terminal successor with canonical core `c` and exact core `exact`. Without a
+    /// reduction, it changed the state exactly when its core differs; under one, when its
+    /// exact core does: a successor that is a symmetric image of its parent (same
+    /// canonical core) is a real step, kept as a self-loop of the core graph, since
+    /// repeating it returns to the parent (the symmetries form a finite group) without a
+    /// drop: a possible livelock.
+    fn edge(&mut self, book: &mut Book, c: u32, exact: u64) {
+        let moved = match self.parent_exact {
+            None => c != self.parent_core,
+            Some(pe) => exact != pe,
+        };
+        if moved {
+            self.all_same = false;
+            book.s.core_edges.push((self.parent_core, c));
         }
     }
 
@@ -284,25 +311,21 @@ impl Merge {
         out: &mut Vec<(u32, Node<M>)>,
     ) {
         book.s.transitions += 1;
-        if let Some(k) = item.sym {
-            book.sym_seen.insert(k);
+        for (seen, &k) in book.canon_seen.iter_mut().zip(&item.canon) {
+            seen.insert(k);
         }
         let dec = self.dec;
         self.dec += 1;
         if self.stopped {
             return;
         }
-        let parent_core = self.parent_core;
         let key = item.key;
         let found = book.visited.get(&key.full).copied();
         let Some(node) = item.node else {
             // A non-terminal state booked before: only its core edge is new.
             let j = found.expect("a key the expansion knew is in the visited set");
             let c = book.s.recs[j as usize].core;
-            if c != parent_core {
-                self.all_same = false;
-                book.s.core_edges.push((parent_core, c));
-            }
+            self.edge(book, c, key.exact);
             return;
         };
         let st = &node.state;
@@ -320,19 +343,13 @@ impl Merge {
                     r.decision = dec;
                     r.depth = d;
                     let c = r.core;
-                    if c != parent_core {
-                        self.all_same = false;
-                        book.s.core_edges.push((parent_core, c));
-                    }
+                    self.edge(book, c, key.exact);
                     out.push((j, node));
                     return;
                 }
                 if !terminal {
                     let c = book.s.recs[j as usize].core;
-                    if c != parent_core {
-                        self.all_same = false;
-                        book.s.core_edges.push((parent_core, c));
-                    }
+                    self.edge(book, c, key.exact);
                 }
                 return;
             }
@@ -366,10 +383,7 @@ impl Merge {
             return;
         }
         let c = book.s.recs[new_idx as usize].core;
-        if c != parent_core {
-            self.all_same = false;
-            book.s.core_edges.push((parent_core, c));
-        }
+        self.edge(book, c, key.exact);
         if book.s.recs.len() as u64 >= p.max_states {
             book.s.hit_state_limit = true;
             self.stopped = true;
@@ -411,6 +425,16 @@ fn counts_as_failure(o: &Outcome, p: &Params) -> bool {
     }
 }
 
+/// Under a symmetry reduction, the exact core of a state about to be expanded.
+fn parent_exact<C: Controller>(
+    ctrl: &C,
+    keyer: &mut Keyer,
+    node: &Node<C::Memory>,
+    p: &Params,
+) -> Option<u64> {
+    (!p.canon.is_trivial()).then(|| keyer.key(ctrl, node, &Canon::none()).core)
+}
+
 /// Frontier states expanded in parallel before their successors are booked.
 const CHUNK: usize = 4096;
 
@@ -425,7 +449,8 @@ fn expand_and_merge<C: Controller>(
     out: &mut Vec<(u32, Node<C::Memory>)>,
 ) -> bool {
     let depth = book.s.recs[idx as usize].depth;
-    let mut m = Merge::new(book, idx, depth);
+    let exact = parent_exact(ctrl, keyer, &node, p);
+    let mut m = Merge::new(book, idx, depth, exact);
     each_successor(ctrl, node, &p.space, &mut |_, n, _| {
         let it = item(ctrl, keyer, n, p, None);
         m.push(book, it, p, dfs, out);
@@ -468,16 +493,18 @@ fn bfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Bo
                         break;
                     }
                     let known = &book.visited;
-                    let exps: Vec<(u32, Vec<Item<C::Memory>>)> = pool.install(|| {
+                    type Exp<M> = (u32, Option<u64>, Vec<Item<M>>);
+                    let exps: Vec<Exp<C::Memory>> = pool.install(|| {
                         chunk
                             .into_par_iter()
                             .map_init(Keyer::default, |k, (idx, node)| {
-                                (idx, expand(ctrl, k, node, p, known))
+                                let exact = parent_exact(ctrl, k, &node, p);
+                                (idx, exact, expand(ctrl, k, node, p, known))
                             })
                             .collect()
                     });
-                    for (idx, items) in exps {
-                        let mut m = Merge::new(book, idx, depth);
+                    for (idx, exact, items) in exps {
+                        let mut m = Merge::new(book, idx, depth, exact);
                         for it in items {
                             m.push(book, it, p, false, &mut next);
                         }
@@ -531,9 +558,11 @@ pub fn core_cycles(s: &Search) -> Vec<Vec<u32>> {
     edges.sort_unstable();
     edges.dedup();
     g.extend_with_edges(&edges);
+    let looped: std::collections::BTreeSet<u32> =
+        edges.iter().filter(|e| e.0 == e.1).map(|e| e.0).collect();
     let mut out: Vec<Vec<u32>> = petgraph::algo::tarjan_scc(&g)
         .into_iter()
-        .filter(|c| c.len() > 1)
+        .filter(|c| c.len() > 1 || looped.contains(&(c[0].index() as u32)))
         .map(|c| {
             let mut v: Vec<u32> = c.into_iter().map(|n| n.index() as u32).collect();
             v.sort_unstable();

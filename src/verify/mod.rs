@@ -4,10 +4,12 @@
 //! - [`model`]: the state space: nodes, decisions, successors and the canonical key;
 //! - [`checker`]: the breadth-first and depth-first searches;
 //! - [`reduce`]: the symmetry and partial-order reductions, with their soundness arguments;
-//! - [`report`]: verdicts, coverage, figures, the counterexample trace, JSON and text.
+//! - [`report`]: verdicts, coverage, figures, the counterexample trace, JSON and text;
+//! - [`ant`]: a test controller equivariant under the grid's symmetries.
 //!
 //! Why a checker of its own rather than stateright 0.31: see `docs/VERIFY.md`.
 
+pub mod ant;
 pub mod checker;
 pub mod model;
 pub mod reduce;
@@ -30,6 +32,9 @@ pub struct Config {
     pub faults: u32,
     /// Reduce by bot symmetry (where the controller is identity-free).
     pub symmetry: bool,
+    /// Reduce by the arena's rotations and reflections (where the controller declares
+    /// itself equivariant under them).
+    pub grid: bool,
     /// Partial-order reduction within a tick.
     pub por: bool,
     /// Depth-first search.
@@ -52,6 +57,7 @@ impl Default for Config {
             schedule: ScheduleSpace::Permutations,
             faults: 0,
             symmetry: false,
+            grid: false,
             por: false,
             dfs: false,
             threads: 1,
@@ -84,6 +90,42 @@ pub fn verify<C: Controller>(ctrl: &C, scenario: &Scenario, cfg: &Config) -> Rep
         ));
         symmetric = false;
     }
+    let mut grid = Vec::new();
+    if cfg.grid {
+        if !ctrl.grid_equivariant() {
+            notes.push(format!(
+                "grid symmetry off: controller {} does not declare itself equivariant under the grid's rotations and reflections",
+                ctrl.spec()
+            ));
+        } else {
+            grid = model::arena_symmetries(&scenario.arena);
+            if grid.is_empty() {
+                notes.push(
+                    "grid symmetry: the arena has no rotation or reflection onto itself".into(),
+                );
+            }
+        }
+    }
+    let canon = model::Canon {
+        bots: symmetric,
+        grid,
+    };
+    let collect = if cfg.collect_keys && canon.is_trivial() {
+        let g = model::arena_symmetries(&scenario.arena);
+        vec![
+            model::Canon::bots(),
+            model::Canon {
+                bots: false,
+                grid: g.clone(),
+            },
+            model::Canon {
+                bots: true,
+                grid: g,
+            },
+        ]
+    } else {
+        Vec::new()
+    };
     let init = model::Node {
         state: State::new(ctrl, scenario, cfg.seed),
         faults_left: cfg.faults,
@@ -94,7 +136,8 @@ pub fn verify<C: Controller>(ctrl: &C, scenario: &Scenario, cfg: &Config) -> Rep
             por: cfg.por,
             check: cfg.check,
         },
-        symmetric,
+        canon,
+        collect,
         dfs: cfg.dfs,
         threads: cfg.threads,
         max_states: cfg.max_states,

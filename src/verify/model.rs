@@ -26,7 +26,7 @@ use crate::controller::{Controller, Feedback};
 use crate::engine::{self, Bot, Event, Outcome, State, Status};
 use crate::fault::{FaultEvent, FaultKind};
 use crate::oracle::{CheckMode, Oracle};
-use crate::world::BotId;
+use crate::world::{Arena, BotId, CellId, Pos};
 use fixedbitset::FixedBitSet;
 use xxhash_rust::xxh3::xxh3_128;
 
@@ -80,25 +80,127 @@ pub struct Decision {
     pub order: Vec<BotId>,
 }
 
-/// The 128-bit key of a state and the 64-bit digest of its core.
+/// The 128-bit key of a state and the 64-bit digests of its core.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct Key {
-    /// The key of the whole state.
+    /// The key of the whole state (canonical under the search's symmetries).
     pub full: u128,
-    /// The key of the state without counters, for the core graph.
+    /// The key of the state without the judge's timers, for the core graph (canonical).
     pub core: u64,
+    /// The core of this very state, bots in id order and the grid as it is: "no decision
+    /// changes anything" compares these, since a decision that moves the state to a
+    /// symmetric image of itself does change it.
+    pub exact: u64,
 }
 
-/// Encodes keys; `buf` and `bots` are scratch space.
+/// The symmetries under which keys are canonical: a state's key is the least over its
+/// images, a canonical representative of its orbit (no permutation of the search is
+/// enumerated).
+#[derive(Clone, Debug, Default)]
+pub struct Canon {
+    /// Bots are interchangeable: they are encoded sorted by their own encodings.
+    pub bots: bool,
+    /// The arena's symmetries other than the identity: name and cell permutation
+    /// (`perm[c]` is the image of cell `c`).
+    pub grid: Vec<(&'static str, Vec<CellId>)>,
+}
+
+impl Canon {
+    /// No symmetry: keys are exact.
+    pub fn none() -> Self {
+        Canon::default()
+    }
+    /// Bot symmetry only.
+    pub fn bots() -> Self {
+        Canon {
+            bots: true,
+            grid: Vec::new(),
+        }
+    }
+    /// Whether keys are exact.
+    pub fn is_trivial(&self) -> bool {
+        !self.bots && self.grid.is_empty()
+    }
+}
+
+/// A rotation or reflection: its name and its map of (x, y).
+type Transform = (&'static str, Box<dyn Fn(u32, u32) -> (u32, u32)>);
+
+/// The rotations and reflections of a `w`×`h` grid, identity first: (name, map of x, y).
+/// The quarter turns and the diagonal reflections exist only on square grids.
+fn transforms(w: u32, h: u32) -> Vec<Transform> {
+    let (mx, my) = (w - 1, h - 1);
+    let mut v: Vec<Transform> = vec![
+        ("identity", Box::new(|x, y| (x, y))),
+        ("rotate-180", Box::new(move |x, y| (mx - x, my - y))),
+        ("mirror-x", Box::new(move |x, y| (mx - x, y))),
+        ("mirror-y", Box::new(move |x, y| (x, my - y))),
+    ];
+    if w == h {
+        v.push(("rotate-90", Box::new(move |x, y| (my - y, x))));
+        v.push(("rotate-270", Box::new(move |x, y| (y, mx - x))));
+        v.push(("transpose", Box::new(|x, y| (y, x))));
+        v.push(("anti-transpose", Box::new(move |x, y| (my - y, mx - x))));
+    }
+    v
+}
+
+/// The arena's symmetries other than the identity: the rotations and reflections of the
+/// grid that map every cell to one of the same terrain (so loading cells, which follow
+/// from the factories, map onto loading cells too). The bots' starts do not matter: a
+/// symmetry of the transition relation is enough for the quotient search (docs/VERIFY.md).
+pub fn arena_symmetries(arena: &Arena) -> Vec<(&'static str, Vec<CellId>)> {
+    let (w, h) = (arena.width(), arena.height());
+    let mut out = Vec::new();
+    for (name, f) in transforms(w, h).into_iter().skip(1) {
+        let perm: Vec<CellId> = (0..arena.len())
+            .map(|c| {
+                let p = arena.pos(c);
+                let (x, y) = f(p.x, p.y);
+                arena.id(Pos { x, y })
+            })
+            .collect();
+        let invariant =
+            (0..arena.len()).all(|c| arena.terrain(perm[c as usize]) == arena.terrain(c));
+        if invariant {
+            out.push((name, perm));
+        }
+    }
+    out
+}
+
+/// Encodes keys; the buffers are scratch space.
 #[derive(Default)]
 pub struct Keyer {
     buf: Vec<u8>,
     bots: Vec<Vec<u8>>,
+    bits: FixedBitSet,
+    cells: Vec<u32>,
 }
 
 fn put_bits(out: &mut Vec<u8>, bits: &FixedBitSet) {
     for w in bits.as_slice() {
         out.extend_from_slice(&(*w as u64).to_le_bytes());
+    }
+}
+
+/// `bits` moved by `perm` into `tmp`, encoded.
+fn put_bits_mapped(
+    out: &mut Vec<u8>,
+    bits: &FixedBitSet,
+    perm: Option<&[CellId]>,
+    tmp: &mut FixedBitSet,
+) {
+    match perm {
+        None => put_bits(out, bits),
+        Some(p) => {
+            tmp.clear();
+            tmp.grow(bits.len());
+            for c in bits.ones() {
+                tmp.insert(p[c] as usize);
+            }
+            put_bits(out, tmp);
+        }
     }
 }
 
@@ -115,25 +217,59 @@ pub fn outcome_class(o: &Outcome) -> String {
 }
 
 impl Keyer {
-    /// The key of `node`. With `symmetric`, bots are encoded in a canonical order (sorted by
-    /// their own encodings) and bot identities elsewhere are replaced by cells, so states
-    /// that differ by a renaming of bots share a key (see `reduce.rs`).
-    pub fn key<C: Controller>(&mut self, ctrl: &C, node: &Node<C::Memory>, symmetric: bool) -> Key {
+    /// The key of `node`, canonical under `canon`: with bot symmetry, bots are encoded in a
+    /// canonical order (sorted by their own encodings) and bot identities elsewhere are
+    /// replaced by cells, so states that differ by a renaming of bots share a key; with grid
+    /// symmetries, the key is the least over the state's images (see `reduce.rs`).
+    pub fn key<C: Controller>(&mut self, ctrl: &C, node: &Node<C::Memory>, canon: &Canon) -> Key {
         let st = &node.state;
-        let buf = &mut self.buf;
-        buf.clear();
         if let Some(o) = &st.outcome {
-            buf.push(0xff);
-            buf.extend_from_slice(outcome_class(o).as_bytes());
-            let full = xxh3_128(buf);
+            self.buf.clear();
+            self.buf.push(0xff);
+            self.buf.extend_from_slice(outcome_class(o).as_bytes());
+            let full = xxh3_128(&self.buf);
             return Key {
                 full,
                 core: full as u64,
+                exact: full as u64,
             };
         }
+        let (core, mut full) = self.encode(ctrl, node, None, canon.bots);
+        let mut least_core = core;
+        for (_, perm) in &canon.grid {
+            let (c, f) = self.encode(ctrl, node, Some(perm), canon.bots);
+            least_core = least_core.min(c);
+            full = full.min(f);
+        }
+        let exact = if canon.is_trivial() {
+            core
+        } else if canon.bots {
+            self.encode(ctrl, node, None, false).0
+        } else {
+            core
+        };
+        Key {
+            full,
+            core: least_core,
+            exact,
+        }
+    }
+
+    /// (core digest, full key) of `node`'s image under `perm`, bots sorted if `sort`.
+    fn encode<C: Controller>(
+        &mut self,
+        ctrl: &C,
+        node: &Node<C::Memory>,
+        perm: Option<&[CellId]>,
+        sort: bool,
+    ) -> (u64, u128) {
+        let st = &node.state;
+        let map = |c: CellId| perm.map_or(c, |p| p[c as usize]);
+        let buf = &mut self.buf;
+        buf.clear();
         let t = st.tick;
         buf.extend_from_slice(&node.faults_left.to_le_bytes());
-        put_bits(buf, st.world.blocks());
+        put_bits_mapped(buf, st.world.blocks(), perm, &mut self.bits);
         put_u64(buf, st.loaded);
         put_u64(buf, st.lost);
         // Bots.
@@ -141,10 +277,10 @@ impl Keyer {
         for (i, b) in st.bots.iter().enumerate() {
             let out = &mut self.bots[i];
             out.clear();
-            encode_bot(ctrl, b, t, out);
+            encode_bot(ctrl, b, t, perm, &mut self.bits, out);
         }
         let n = st.bots.len();
-        if symmetric {
+        if sort {
             self.bots[..n].sort_unstable();
         }
         for b in &self.bots[..n] {
@@ -160,11 +296,12 @@ impl Keyer {
             Some((bots, since)) => {
                 buf.push(1);
                 put_u64(buf, t - since);
-                if symmetric {
-                    let mut cells: Vec<u32> =
-                        bots.iter().map(|&b| st.bots[b as usize].at).collect();
-                    cells.sort_unstable();
-                    for c in cells {
+                if sort {
+                    self.cells.clear();
+                    self.cells
+                        .extend(bots.iter().map(|&b| map(st.bots[b as usize].at)));
+                    self.cells.sort_unstable();
+                    for c in &self.cells {
                         buf.extend_from_slice(&c.to_le_bytes());
                     }
                 } else {
@@ -174,16 +311,21 @@ impl Keyer {
                 }
             }
         }
-        Key {
-            full: xxh3_128(buf),
-            core,
-        }
+        (core, xxh3_128(buf))
     }
 }
 
-/// One bot, relative to tick `t`, without its counters.
-fn encode_bot<C: Controller>(ctrl: &C, b: &Bot<C::Memory>, t: u64, out: &mut Vec<u8>) {
-    out.extend_from_slice(&b.at.to_le_bytes());
+/// One bot, relative to tick `t`, without its counters, its cells moved by `perm`.
+fn encode_bot<C: Controller>(
+    ctrl: &C,
+    b: &Bot<C::Memory>,
+    t: u64,
+    perm: Option<&[CellId]>,
+    tmp: &mut FixedBitSet,
+    out: &mut Vec<u8>,
+) {
+    let map = |c: CellId| perm.map_or(c, |p| p[c as usize]);
+    out.extend_from_slice(&map(b.at).to_le_bytes());
     out.push(u8::from(b.carrying));
     let (tag, left) = match b.status {
         Status::Active => (0u8, 0u64),
@@ -195,16 +337,16 @@ fn encode_bot<C: Controller>(ctrl: &C, b: &Bot<C::Memory>, t: u64, out: &mut Vec
     out.push(tag);
     put_u64(out, left);
     put_u64(out, b.blind_until.saturating_sub(t));
-    put_bits(out, &b.known);
+    put_bits_mapped(out, &b.known, perm, tmp);
     match b.feedback {
         Feedback::None => out.push(0),
         Feedback::Done => out.push(1),
         Feedback::Bumped(c) => {
             out.push(2);
-            out.extend_from_slice(&c.to_le_bytes());
+            out.extend_from_slice(&map(c).to_le_bytes());
         }
     }
-    crate::trace::put_opt_cell(out, b.waiting_for);
+    crate::trace::put_opt_cell(out, b.waiting_for.map(map));
     ctrl.encode_memory(&b.mem, out);
 }
 

@@ -14,6 +14,17 @@
 //! engine's choice of the cycle with the smallest ids is not invariant under renaming, so
 //! the reduction is refused there.
 //!
+//! **Grid symmetry** (`--symmetry on`, where the controller declares
+//! [`crate::controller::Controller::grid_equivariant`]). A rotation or reflection `g` of the
+//! grid that maps the arena's terrain onto itself ([`super::model::arena_symmetries`])
+//! commutes with a tick when the controller is equivariant: the engine's sensing window,
+//! moves, loads, drops, bumps, wait-for graph and the oracle's connectivity invariants are
+//! all carried along by `g`, and orders and fault sets name bots, not cells. The key is the
+//! least over the group of the images' keys (with bot symmetry, over the product group), a
+//! canonical representative. "Stuck" compares exact cores, since a step to a symmetric
+//! image of the state changes it; such a step is kept as a self-loop of the core graph (a
+//! possible livelock: repeating it returns to the state without a drop).
+//!
 //! **Partial-order reduction** (`--por on`). Within a tick, bot `a` reads its sensing window
 //! (and its N4 neighbours, which the window holds at radius ≥ 1) and writes at most its own
 //! cell and one N4 neighbour (a move or a drop). Bots' cells do not change before their own

@@ -54,8 +54,10 @@ pub struct Report {
     pub controller: String,
     /// The settings.
     pub config: Config,
-    /// Whether symmetry reduction was applied.
+    /// Whether bot symmetry reduction was applied.
     pub symmetric: bool,
+    /// The grid symmetries the keys were reduced by (none: no grid reduction).
+    pub grid_symmetries: Vec<String>,
     /// The tick bound.
     pub max_ticks: u64,
     /// The verdict.
@@ -96,8 +98,13 @@ pub struct Report {
     pub peak_frontier: usize,
     /// Every state's key, when asked for.
     pub keys: Option<Vec<u128>>,
-    /// Every symmetry-reduced key, when asked for.
+    /// With `collect_keys` in an unreduced search: the reached states' canonical keys under
+    /// bot symmetry, sorted.
     pub sym_keys: Option<Vec<u128>>,
+    /// The same under the arena's grid symmetries.
+    pub grid_keys: Option<Vec<u128>>,
+    /// The same under both.
+    pub sym_grid_keys: Option<Vec<u128>>,
     /// What the user should know about the settings.
     pub notes: Vec<String>,
 }
@@ -135,6 +142,7 @@ impl Report {
             "schedule": self.config.schedule,
             "faults": self.config.faults,
             "symmetry": self.symmetric,
+            "grid_symmetries": self.grid_symmetries,
             "por": self.config.por,
             "search": if self.config.dfs { "dfs" } else { "bfs" },
             "threads": self.config.threads,
@@ -231,6 +239,16 @@ impl Report {
                 self.livelocks.iter().map(|l| l.states).max().unwrap_or(0)
             );
         }
+        if self.symmetric || !self.grid_symmetries.is_empty() {
+            let mut applied = Vec::new();
+            if self.symmetric {
+                applied.push("bots".to_string());
+            }
+            if !self.grid_symmetries.is_empty() {
+                applied.push(format!("grid ({})", self.grid_symmetries.join(", ")));
+            }
+            let _ = writeln!(s, "  symmetries applied: {}", applied.join("; "));
+        }
         for n in &self.notes {
             let _ = writeln!(s, "  note: {n}");
         }
@@ -308,7 +326,7 @@ pub(super) fn build<C: Controller>(
     scenario: &Scenario,
     cfg: &Config,
     p: &Params,
-    s: Search,
+    mut s: Search,
     seconds: f64,
     notes: Vec<String>,
 ) -> Report {
@@ -360,12 +378,14 @@ pub(super) fn build<C: Controller>(
         None
     };
     let states = s.recs.len() as u64;
+    let mut canon = std::mem::take(&mut s.canon_keys).into_iter();
     Report {
         livelock_trace,
         scenario: scenario.name.clone(),
         controller: ctrl.spec(),
         config: cfg.clone(),
-        symmetric: p.symmetric,
+        symmetric: p.canon.bots,
+        grid_symmetries: p.canon.grid.iter().map(|g| g.0.to_string()).collect(),
         max_ticks: scenario.max_ticks,
         verdict,
         failure,
@@ -383,7 +403,9 @@ pub(super) fn build<C: Controller>(
         bytes_per_state: s.stored_bytes as f64 / states.max(1) as f64,
         peak_frontier: s.peak_frontier,
         keys: s.keys,
-        sym_keys: s.sym_keys,
+        sym_keys: canon.next(),
+        grid_keys: canon.next(),
+        sym_grid_keys: canon.next(),
         notes,
     }
 }
@@ -415,7 +437,7 @@ fn livelock_decisions<C: Controller>(
             .node;
     }
     let mut keyer = Keyer::default();
-    let home = keyer.key(ctrl, &node, p.symmetric).core;
+    let home = keyer.key(ctrl, &node, &p.canon).core;
     let mut seen = HashSet::new();
     let mut queue = VecDeque::from([(node, Vec::<u32>::new())]);
     let mut lap = None;
@@ -424,7 +446,7 @@ fn livelock_decisions<C: Controller>(
             if sc.node.state.outcome.is_some() {
                 continue;
             }
-            let k = keyer.key(ctrl, &sc.node, p.symmetric);
+            let k = keyer.key(ctrl, &sc.node, &p.canon);
             let mut d2 = ds.clone();
             d2.push(i as u32);
             if k.core == home {
