@@ -6,6 +6,7 @@
 use std::path::Path;
 use swarmcheck::controller::paper::PaperMemory;
 use swarmcheck::controller::{Action, Controller, Decision, View};
+use swarmcheck::verify::ant::Ant;
 use swarmcheck::verify::{Config, Report, ScheduleSpace, verify};
 use swarmcheck::world::{Arena, BotId, CellId, Dir};
 use swarmcheck::{Paper, Scenario};
@@ -173,5 +174,56 @@ fn main() {
             &format!("open 6x6 (3 bots), walker, subsets, max_ticks 10, {red}"),
             &r,
         );
+    }
+    // The grid's symmetry, with `ant` (equivariant under it): each reduction alone and
+    // together.
+    let ant_worlds = [
+        (
+            "ring3 (2 bots, r1, permutations), ant",
+            scenario(
+                "ring3",
+                "F....\n.###.\n.#.#.\n.###.\n.....\n",
+                "bots = 2\nradius = 1",
+            ),
+            ScheduleSpace::Permutations,
+        ),
+        (
+            "sq4 (2 bots, r1, subsets, small bounds), ant",
+            scenario(
+                "sq4",
+                "F...\n.##.\n.##.\n....\n",
+                &format!("bots = 2\nradius = 1\n{small}"),
+            ),
+            ScheduleSpace::Subsets,
+        ),
+        (
+            "ring3 (2 bots, r1, subsets, small bounds), ant",
+            scenario(
+                "ring3",
+                "F....\n.###.\n.#.#.\n.###.\n.....\n",
+                &format!("bots = 2\nradius = 1\n{small}"),
+            ),
+            ScheduleSpace::Subsets,
+        ),
+    ];
+    for (label, s, sch) in &ant_worlds {
+        for (red, por, sym, grid) in [
+            ("none", false, false, false),
+            ("por", true, false, false),
+            ("sym", false, true, false),
+            ("grid", false, false, true),
+            ("sym+grid", false, true, true),
+            ("sym+grid+por", true, true, true),
+        ] {
+            let cfg = Config {
+                schedule: *sch,
+                por,
+                symmetry: sym,
+                grid,
+                ..Config::default()
+            };
+            let r = verify(&Ant, s, &cfg);
+            row(&format!("{label}, {red}"), &r);
+        }
     }
 }
