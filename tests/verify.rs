@@ -782,3 +782,91 @@ fn cli_symmetry_reports_what_it_applied() {
         "{notes}"
     );
 }
+
+/// The graph page of `--explore`: the JSON inside it, parsed.
+fn explore_page(
+    spec: &Path,
+    page: &Path,
+    extra: &[&str],
+) -> (Option<i32>, serde_json::Value, serde_json::Value) {
+    let out = bin()
+        .arg("verify")
+        .arg(spec)
+        .args(["--json", "--explore"])
+        .arg(page)
+        .args(["--corpus"])
+        .arg(page.parent().unwrap())
+        .args(extra)
+        .output()
+        .unwrap();
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let html = std::fs::read_to_string(page).unwrap();
+    let start = html
+        .find(r#"<script id="graph" type="application/json">"#)
+        .unwrap();
+    let body = &html[start..];
+    let body = &body[body.find('>').unwrap() + 1..body.find("</script>").unwrap()];
+    let g: serde_json::Value = serde_json::from_str(body).unwrap();
+    (out.status.code(), j["results"][0].clone(), g)
+}
+
+#[test]
+fn explore_writes_the_whole_graph() {
+    let d = tempfile::tempdir().unwrap();
+    // A world that holds: every transition is in the page.
+    let spec = d.path().join("line2.toml");
+    std::fs::write(
+        &spec,
+        format!("name = \"line2\"\nbots = 2\nradius = 1\n[shape]\nmap = \"\"\"\n{LINE2}\"\"\"\n"),
+    )
+    .unwrap();
+    let page = d.path().join("line2.html");
+    let (code, r, g) = explore_page(&spec, &page, &[]);
+    assert_eq!(code, Some(0));
+    assert_eq!(r["verdict"], "holds");
+    let n = g["picture"].as_array().unwrap().len();
+    assert_eq!(n as u64, r["states"].as_u64().unwrap());
+    assert_eq!(g["depth"].as_array().unwrap().len(), n);
+    let edges = g["edges"].as_array().unwrap();
+    assert_eq!(edges.len() as u64, r["transitions"].as_u64().unwrap());
+    let mut has_out = vec![false; n];
+    for e in edges {
+        let (a, b) = (
+            e[0].as_u64().unwrap() as usize,
+            e[1].as_u64().unwrap() as usize,
+        );
+        assert!(a < n && b < n);
+        assert!(e[2].as_str().unwrap().starts_with("order ["), "{e}");
+        has_out[a] = true;
+    }
+    // Every state that is not terminal was expanded; terminal ones have no successors.
+    for (i, o) in g["outcome"].as_array().unwrap().iter().enumerate() {
+        assert_eq!(has_out[i], o.is_null(), "state {i}");
+    }
+    assert!(g["failure"].is_null());
+    assert!(g["picture"][0].as_str().unwrap().starts_with("F"));
+    // The same bytes at two threads.
+    let page2 = d.path().join("line2-2.html");
+    explore_page(&spec, &page2, &["--threads", "2"]);
+    assert_eq!(
+        std::fs::read(&page).unwrap(),
+        std::fs::read(&page2).unwrap()
+    );
+    // A world that fails: the page points at the failing state.
+    let spec = d.path().join("ring3.toml");
+    std::fs::write(
+        &spec,
+        format!("name = \"ring3\"\nbots = 2\nradius = 1\n[shape]\nmap = \"\"\"\n{RING3}\"\"\"\n"),
+    )
+    .unwrap();
+    let page = d.path().join("ring3.html");
+    let (code, r, g) = explore_page(&spec, &page, &[]);
+    assert_eq!(code, Some(1));
+    let f = g["failure"].as_u64().unwrap() as usize;
+    assert_eq!(g["outcome"][f], "violation:no-enclosure");
+    assert_eq!(g["depth"][f], r["failure_depth"]);
+    assert_eq!(
+        g["picture"].as_array().unwrap().len() as u64,
+        r["states"].as_u64().unwrap()
+    );
+}

@@ -66,6 +66,11 @@ pub struct VerifyArgs {
     /// until the run ends) as a trace here (one FILE only).
     #[arg(long)]
     pub livelock_trace: Option<PathBuf>,
+    /// Write the explored state graph as a self-contained HTML page here (one FILE only):
+    /// every state's picture, its successors and the decisions that lead there. It holds
+    /// a picture per state, so keep the world tiny.
+    #[arg(long)]
+    pub explore: Option<PathBuf>,
     /// Where failing runs are saved. Default: ./corpus, unless ./corpus holds files committed
     /// to git (a checkout's corpus, which its tests replay): then target/corpus.
     #[arg(long)]
@@ -86,6 +91,9 @@ pub(super) fn cmd_verify(registry: &Registry, args: &VerifyArgs) -> Result<i32, 
     }
     if args.max_states == 0 {
         return Err("--max-states: must be at least 1".into());
+    }
+    if args.explore.is_some() && args.files.len() > 1 {
+        return Err("--explore: names one file, so give one scenario".into());
     }
     if (args.trace_out.is_some() || args.livelock_trace.is_some()) && args.files.len() > 1 {
         return Err("--trace-out: names one file, so give one scenario (or use --corpus)".into());
@@ -110,6 +118,7 @@ pub(super) fn cmd_verify(registry: &Registry, args: &VerifyArgs) -> Result<i32, 
         check: args.world.check,
         seed: args.seed,
         collect_keys: false,
+        explore: args.explore.is_some(),
     };
     let mut code = 0;
     let mut json = Vec::new();
@@ -127,6 +136,10 @@ pub(super) fn cmd_verify(registry: &Registry, args: &VerifyArgs) -> Result<i32, 
         if let (Some(p), Some(t)) = (&args.livelock_trace, &report.livelock_trace) {
             write_atomic(p, &t.encode())
                 .map_err(|e| format!("{file}: cannot write the livelock trace: {e}"))?;
+        }
+        if let (Some(p), Some(h)) = (&args.explore, &report.explore_html) {
+            write_atomic(p, h.as_bytes())
+                .map_err(|e| format!("{file}: cannot write the explorer page: {e}"))?;
         }
         code = code.max(report.exit_code());
         if args.json {

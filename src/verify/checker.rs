@@ -99,6 +99,8 @@ pub struct Search {
     pub stored_bytes: u64,
     /// The largest frontier held at once.
     pub peak_frontier: usize,
+    /// With `explore`: the graph recorded.
+    pub graph: Option<super::explore::Graph>,
 }
 
 /// How to search.
@@ -118,11 +120,14 @@ pub struct Params {
     pub max_states: u64,
     /// Keep every state's key.
     pub collect_keys: bool,
+    /// Record the graph (every state's picture, every transition) for `--explore`.
+    pub explore: bool,
 }
 
 struct Book {
     visited: IdMap<u128, u32>,
     canon_seen: Vec<std::collections::HashSet<u128>>,
+    graph: Option<super::explore::Graph>,
     core_ids: IdMap<u64, u32>,
     s: Search,
 }
@@ -145,6 +150,8 @@ struct Item<M> {
     node: Option<Node<M>>,
     /// With `collect_keys` in an unreduced search: its keys under [`Params::collect`].
     canon: Vec<u128>,
+    /// With `explore`: the decision, as a line.
+    label: Option<String>,
 }
 
 /// Keys one successor; drops its state when `known` already holds its key (not for
@@ -155,6 +162,7 @@ fn item<C: Controller>(
     node: Node<C::Memory>,
     p: &Params,
     known: Option<&IdMap<u128, u32>>,
+    decision: &super::model::Decision,
 ) -> Item<C::Memory> {
     let key = keyer.key(ctrl, &node, &p.canon);
     let canon = p
@@ -167,6 +175,7 @@ fn item<C: Controller>(
         key,
         node: (!drop).then_some(node),
         canon,
+        label: p.explore.then(|| super::explore::decision_label(decision)),
     }
 }
 
@@ -179,8 +188,8 @@ fn expand<C: Controller>(
     known: &IdMap<u128, u32>,
 ) -> Vec<Item<C::Memory>> {
     let mut out = Vec::new();
-    each_successor(ctrl, node, &p.space, &mut |_, n, _| {
-        out.push(item(ctrl, keyer, n, p, Some(known)));
+    each_successor(ctrl, node, &p.space, &mut |d, n, _| {
+        out.push(item(ctrl, keyer, n, p, Some(known), &d));
         true
     });
     out
@@ -194,6 +203,7 @@ pub fn search<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params) -> Sea
     let mut book = Book {
         visited: IdMap::default(),
         canon_seen: vec![Default::default(); p.collect.len()],
+        graph: p.explore.then(super::explore::Graph::default),
         core_ids: IdMap::default(),
         s: Search {
             recs: Vec::new(),
@@ -212,6 +222,7 @@ pub fn search<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params) -> Sea
             canon_keys: Vec::new(),
             stored_bytes: 0,
             peak_frontier: 1,
+            graph: None,
         },
     };
     book.visited.insert(k0.full, 0);
@@ -226,12 +237,16 @@ pub fn search<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params) -> Sea
         core: c0,
     });
     book.s.covered.union_with(init.state.world.blocks());
+    if let Some(g) = &mut book.graph {
+        super::explore::record_state(g, 0, &init);
+    }
     if p.dfs {
         dfs(ctrl, init, p, &mut book);
     } else {
         bfs(ctrl, init, p, &mut book);
     }
     let mut s = book.s;
+    s.graph = book.graph;
     s.cores = book.core_ids.len() as u32;
     s.core_of = book.core_ids.iter().map(|(&k, &v)| (k, v)).collect();
     s.stored_bytes = (book.visited.capacity() * (16 + 4 + 1)
@@ -321,6 +336,10 @@ impl Merge {
         }
         let key = item.key;
         let found = book.visited.get(&key.full).copied();
+        if let (Some(g), Some(j)) = (&mut book.graph, found) {
+            g.edges
+                .push((self.idx, j, item.label.clone().unwrap_or_default()));
+        }
         let Some(node) = item.node else {
             // A non-terminal state booked before: only its core edge is new.
             let j = found.expect("a key the expansion knew is in the visited set");
@@ -368,6 +387,10 @@ impl Merge {
                     core,
                 });
                 book.s.max_depth = book.s.max_depth.max(d);
+                if let Some(g) = &mut book.graph {
+                    super::explore::record_state(g, j, &node);
+                    g.edges.push((self.idx, j, item.label.unwrap_or_default()));
+                }
                 j
             }
         };
@@ -451,8 +474,8 @@ fn expand_and_merge<C: Controller>(
     let depth = book.s.recs[idx as usize].depth;
     let exact = parent_exact(ctrl, keyer, &node, p);
     let mut m = Merge::new(book, idx, depth, exact);
-    each_successor(ctrl, node, &p.space, &mut |_, n, _| {
-        let it = item(ctrl, keyer, n, p, None);
+    each_successor(ctrl, node, &p.space, &mut |d, n, _| {
+        let it = item(ctrl, keyer, n, p, None, &d);
         m.push(book, it, p, dfs, out);
         true
     });

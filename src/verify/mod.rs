@@ -11,6 +11,7 @@
 
 pub mod ant;
 pub mod checker;
+pub mod explore;
 pub mod model;
 pub mod reduce;
 pub mod report;
@@ -49,6 +50,8 @@ pub struct Config {
     pub seed: u64,
     /// Keep the sorted list of reached keys in the report (for the equivalence tests).
     pub collect_keys: bool,
+    /// Record the explored graph and write it as a page (`Report::explore_html`).
+    pub explore: bool,
 }
 
 impl Default for Config {
@@ -65,6 +68,7 @@ impl Default for Config {
             check: CheckMode::Fast,
             seed: 0,
             collect_keys: false,
+            explore: false,
         }
     }
 }
@@ -142,6 +146,7 @@ pub fn verify<C: Controller>(ctrl: &C, scenario: &Scenario, cfg: &Config) -> Rep
         threads: cfg.threads,
         max_states: cfg.max_states,
         collect_keys: cfg.collect_keys,
+        explore: cfg.explore,
     };
     let search = checker::search(ctrl, init, &params);
     let secs = started.elapsed().as_secs_f64();

@@ -107,6 +107,8 @@ pub struct Report {
     pub sym_grid_keys: Option<Vec<u128>>,
     /// What the user should know about the settings.
     pub notes: Vec<String>,
+    /// With `explore`: the explored graph as a self-contained HTML page.
+    pub explore_html: Option<String>,
 }
 
 impl Report {
@@ -379,6 +381,15 @@ pub(super) fn build<C: Controller>(
     };
     let states = s.recs.len() as u64;
     let mut canon = std::mem::take(&mut s.canon_keys).into_iter();
+    let explore_html = s.graph.as_ref().map(|g| {
+        let depths: Vec<u32> = s.recs.iter().map(|r| r.depth).collect();
+        super::explore::html(
+            &format!("{} ({})", scenario.name, ctrl.spec()),
+            g,
+            s.failure.as_ref().map(|f| f.0),
+            &depths,
+        )
+    });
     Report {
         livelock_trace,
         scenario: scenario.name.clone(),
@@ -406,6 +417,7 @@ pub(super) fn build<C: Controller>(
         sym_keys: canon.next(),
         grid_keys: canon.next(),
         sym_grid_keys: canon.next(),
+        explore_html,
         notes,
     }
 }
