@@ -7,7 +7,7 @@
 //! order and, within a state, in the canonical decision order, so counts, verdicts and the
 //! counterexample are the same at any thread count.
 
-use super::model::{Key, Keyer, Node, Space, Succ, outcome_class, successors};
+use super::model::{Canon, Key, Keyer, Node, Space, each_successor, outcome_class};
 use crate::controller::Controller;
 use crate::engine::Outcome;
 use fixedbitset::FixedBitSet;
@@ -92,21 +92,26 @@ pub struct Search {
     pub core_of: HashMap<u64, u32>,
     /// Every state's key, when asked for (tests of the reductions).
     pub keys: Option<Vec<u128>>,
-    /// With `collect_keys` in an unreduced search: the reached states' keys under bot
-    /// symmetry, sorted (what a symmetry-reduced search must reach exactly).
-    pub sym_keys: Option<Vec<u128>>,
+    /// With `collect_keys` in an unreduced search: the reached states' keys under each of
+    /// [`Params::collect`], sorted (what a search reduced by it must reach exactly).
+    pub canon_keys: Vec<Vec<u128>>,
     /// Bytes held by the visited set, the records and the core graph at the end.
     pub stored_bytes: u64,
     /// The largest frontier held at once.
     pub peak_frontier: usize,
+    /// With `explore`: the graph recorded.
+    pub graph: Option<super::explore::Graph>,
 }
 
 /// How to search.
 pub struct Params {
     /// The successor space.
     pub space: Space,
-    /// Reduce by bot symmetry.
-    pub symmetric: bool,
+    /// The symmetries keys are canonical under (none: exact keys).
+    pub canon: Canon,
+    /// With `collect_keys` in an unreduced search: symmetries to collect canonical keys
+    /// under too (for the tests of the reductions).
+    pub collect: Vec<Canon>,
     /// Depth-first instead of breadth-first.
     pub dfs: bool,
     /// Threads per breadth-first level.
@@ -115,11 +120,14 @@ pub struct Params {
     pub max_states: u64,
     /// Keep every state's key.
     pub collect_keys: bool,
+    /// Record the graph (every state's picture, every transition) for `--explore`.
+    pub explore: bool,
 }
 
 struct Book {
     visited: IdMap<u128, u32>,
-    sym_seen: std::collections::HashSet<u128>,
+    canon_seen: Vec<std::collections::HashSet<u128>>,
+    graph: Option<super::explore::Graph>,
     core_ids: IdMap<u64, u32>,
     s: Search,
 }
@@ -135,38 +143,67 @@ impl Book {
     }
 }
 
-/// An expanded state: its successors' keys, in canonical order.
-struct Expansion<M> {
-    succs: Vec<(Key, Succ<M>)>,
-    /// With `collect_keys` in an unreduced search: each successor's key under symmetry.
-    sym: Vec<u128>,
+/// A successor as the merge sees it: its key, and its state unless the expansion already
+/// knew the key (a non-terminal state reached before this level: only its key matters).
+struct Item<M> {
+    key: Key,
+    node: Option<Node<M>>,
+    /// With `collect_keys` in an unreduced search: its keys under [`Params::collect`].
+    canon: Vec<u128>,
+    /// With `explore`: the decision, as a line.
+    label: Option<String>,
 }
 
-fn expand<C: Controller>(ctrl: &C, node: &Node<C::Memory>, p: &Params) -> Expansion<C::Memory> {
-    let mut keyer = Keyer::default();
-    let succs: Vec<(Key, Succ<C::Memory>)> = successors(ctrl, node, &p.space)
-        .into_iter()
-        .map(|s| (keyer.key(ctrl, &s.node, p.symmetric), s))
+/// Keys one successor; drops its state when `known` already holds its key (not for
+/// terminal states, whose blocks count for coverage).
+fn item<C: Controller>(
+    ctrl: &C,
+    keyer: &mut Keyer,
+    node: Node<C::Memory>,
+    p: &Params,
+    known: Option<&IdMap<u128, u32>>,
+    decision: &super::model::Decision,
+) -> Item<C::Memory> {
+    let key = keyer.key(ctrl, &node, &p.canon);
+    let canon = p
+        .collect
+        .iter()
+        .map(|c| keyer.key(ctrl, &node, c).full)
         .collect();
-    let sym = if p.collect_keys && !p.symmetric {
-        succs
-            .iter()
-            .map(|(_, s)| keyer.key(ctrl, &s.node, true).full)
-            .collect()
-    } else {
-        Vec::new()
-    };
-    Expansion { succs, sym }
+    let drop = node.state.outcome.is_none() && known.is_some_and(|k| k.contains_key(&key.full));
+    Item {
+        key,
+        node: (!drop).then_some(node),
+        canon,
+        label: p.explore.then(|| super::explore::decision_label(decision)),
+    }
+}
+
+/// The successors of `node` as items, in canonical order (for the parallel expansion).
+fn expand<C: Controller>(
+    ctrl: &C,
+    keyer: &mut Keyer,
+    node: Node<C::Memory>,
+    p: &Params,
+    known: &IdMap<u128, u32>,
+) -> Vec<Item<C::Memory>> {
+    let mut out = Vec::new();
+    each_successor(ctrl, node, &p.space, &mut |d, n, _| {
+        out.push(item(ctrl, keyer, n, p, Some(known), &d));
+        true
+    });
+    out
 }
 
 /// Runs the search from `init`. `bound` is the tick limit (the state's own `max_ticks`).
 pub fn search<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params) -> Search {
     let targets = init.state.world.arena.len() as usize;
     let mut keyer = Keyer::default();
-    let k0 = keyer.key(ctrl, &init, p.symmetric);
+    let k0 = keyer.key(ctrl, &init, &p.canon);
     let mut book = Book {
         visited: IdMap::default(),
-        sym_seen: Default::default(),
+        canon_seen: vec![Default::default(); p.collect.len()],
+        graph: p.explore.then(super::explore::Graph::default),
         core_ids: IdMap::default(),
         s: Search {
             recs: Vec::new(),
@@ -182,14 +219,15 @@ pub fn search<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params) -> Sea
             core_rep: Vec::new(),
             core_of: HashMap::new(),
             keys: None,
-            sym_keys: None,
+            canon_keys: Vec::new(),
             stored_bytes: 0,
             peak_frontier: 1,
+            graph: None,
         },
     };
     book.visited.insert(k0.full, 0);
-    if p.collect_keys && !p.symmetric {
-        book.sym_seen.insert(keyer.key(ctrl, &init, true).full);
+    for (seen, c) in book.canon_seen.iter_mut().zip(&p.collect) {
+        seen.insert(keyer.key(ctrl, &init, c).full);
     }
     let c0 = book.core_id(k0.core, 0);
     book.s.recs.push(Rec {
@@ -199,12 +237,16 @@ pub fn search<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params) -> Sea
         core: c0,
     });
     book.s.covered.union_with(init.state.world.blocks());
+    if let Some(g) = &mut book.graph {
+        super::explore::record_state(g, 0, &init);
+    }
     if p.dfs {
         dfs(ctrl, init, p, &mut book);
     } else {
         bfs(ctrl, init, p, &mut book);
     }
     let mut s = book.s;
+    s.graph = book.graph;
     s.cores = book.core_ids.len() as u32;
     s.core_of = book.core_ids.iter().map(|(&k, &v)| (k, v)).collect();
     s.stored_bytes = (book.visited.capacity() * (16 + 4 + 1)
@@ -216,62 +258,119 @@ pub fn search<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params) -> Sea
         let mut keys: Vec<u128> = book.visited.keys().copied().collect();
         keys.sort_unstable();
         s.keys = Some(keys);
-        if !p.symmetric {
-            let mut sk: Vec<u128> = book.sym_seen.iter().copied().collect();
+        for seen in &book.canon_seen {
+            let mut sk: Vec<u128> = seen.iter().copied().collect();
             sk.sort_unstable();
-            s.sym_keys = Some(sk);
+            s.canon_keys.push(sk);
         }
     }
     s
 }
 
-/// Books the successors of state `idx` (its core `core`); returns the new non-terminal
-/// states to explore (index and node), or stops at a failure.
-fn merge<M>(
-    book: &mut Book,
+/// The booking of one expanded state's successors, one at a time in canonical order.
+struct Merge {
     idx: u32,
     depth: u32,
-    exp: Expansion<M>,
-    p: &Params,
-    dfs: bool,
-    out: &mut Vec<(u32, Node<M>)>,
-) {
-    let parent_core = book.s.recs[idx as usize].core;
-    let mut all_same = !exp.succs.is_empty();
-    book.s.transitions += exp.succs.len() as u64;
-    book.sym_seen.extend(exp.sym.iter().copied());
-    for (dec, (key, succ)) in exp.succs.into_iter().enumerate() {
-        let st = &succ.node.state;
+    parent_core: u32,
+    /// The next successor's index in the canonical order.
+    dec: u32,
+    /// Every successor so far has the parent's core (no decision changes anything).
+    all_same: bool,
+    /// A failure or the state limit stopped the search: later successors are counted only.
+    stopped: bool,
+    /// Where this state's core edges start in `core_edges`.
+    edges_from: usize,
+    /// Under a symmetry reduction, the parent's exact core (see [`Key::exact`]).
+    parent_exact: Option<u64>,
+}
+
+impl Merge {
+    fn new(book: &Book, idx: u32, depth: u32, parent_exact: Option<u64>) -> Self {
+        Merge {
+            idx,
+            depth,
+            parent_core: book.s.recs[idx as usize].core,
+            dec: 0,
+            all_same: true,
+            stopped: false,
+            edges_from: book.s.core_edges.len(),
+            parent_exact,
+        }
+    }
+
+    /// A non-terminal successor with canonical core `c` and exact core `exact`. Without a
+    /// reduction, it changed the state exactly when its core differs; under one, when its
+    /// exact core does: a successor that is a symmetric image of its parent (same
+    /// canonical core) is a real step, kept as a self-loop of the core graph, since
+    /// repeating it returns to the parent (the symmetries form a finite group) without a
+    /// drop: a possible livelock.
+    fn edge(&mut self, book: &mut Book, c: u32, exact: u64) {
+        let moved = match self.parent_exact {
+            None => c != self.parent_core,
+            Some(pe) => exact != pe,
+        };
+        if moved {
+            self.all_same = false;
+            book.s.core_edges.push((self.parent_core, c));
+        }
+    }
+
+    /// Books one successor; a new non-terminal state (or, depth-first, one reached again
+    /// by a shorter path) goes to `out`.
+    fn push<M>(
+        &mut self,
+        book: &mut Book,
+        item: Item<M>,
+        p: &Params,
+        dfs: bool,
+        out: &mut Vec<(u32, Node<M>)>,
+    ) {
+        book.s.transitions += 1;
+        for (seen, &k) in book.canon_seen.iter_mut().zip(&item.canon) {
+            seen.insert(k);
+        }
+        let dec = self.dec;
+        self.dec += 1;
+        if self.stopped {
+            return;
+        }
+        let key = item.key;
+        let found = book.visited.get(&key.full).copied();
+        if let (Some(g), Some(j)) = (&mut book.graph, found) {
+            g.edges
+                .push((self.idx, j, item.label.clone().unwrap_or_default()));
+        }
+        let Some(node) = item.node else {
+            // A non-terminal state booked before: only its core edge is new.
+            let j = found.expect("a key the expansion knew is in the visited set");
+            let c = book.s.recs[j as usize].core;
+            self.edge(book, c, key.exact);
+            return;
+        };
+        let st = &node.state;
         book.s.covered.union_with(st.world.blocks());
         let terminal = st.outcome.is_some();
         if terminal {
-            all_same = false;
+            self.all_same = false;
         }
-        let d = depth + 1;
-        let found = book.visited.get(&key.full).copied();
+        let d = self.depth + 1;
         let new_idx = match found {
             Some(j) => {
                 if dfs && !terminal && book.s.recs[j as usize].depth > d {
                     let r = &mut book.s.recs[j as usize];
-                    r.parent = idx;
-                    r.decision = dec as u32;
+                    r.parent = self.idx;
+                    r.decision = dec;
                     r.depth = d;
                     let c = r.core;
-                    if c != parent_core {
-                        all_same = false;
-                        book.s.core_edges.push((parent_core, c));
-                    }
-                    out.push((j, succ.node));
-                    continue;
+                    self.edge(book, c, key.exact);
+                    out.push((j, node));
+                    return;
                 }
                 if !terminal {
                     let c = book.s.recs[j as usize].core;
-                    if c != parent_core {
-                        all_same = false;
-                        book.s.core_edges.push((parent_core, c));
-                    }
+                    self.edge(book, c, key.exact);
                 }
-                continue;
+                return;
             }
             None => {
                 let j = book.s.recs.len() as u32;
@@ -282,12 +381,16 @@ fn merge<M>(
                     book.core_id(key.core, j)
                 };
                 book.s.recs.push(Rec {
-                    parent: idx,
-                    decision: dec as u32,
+                    parent: self.idx,
+                    decision: dec,
                     depth: d,
                     core,
                 });
                 book.s.max_depth = book.s.max_depth.max(d);
+                if let Some(g) = &mut book.graph {
+                    super::explore::record_state(g, j, &node);
+                    g.edges.push((self.idx, j, item.label.unwrap_or_default()));
+                }
                 j
             }
         };
@@ -298,23 +401,39 @@ fn merge<M>(
             }
             if counts_as_failure(o, p) && book.s.failure.is_none() {
                 book.s.failure = Some((new_idx, FailureKind::Outcome(outcome_class(o))));
-                return;
+                self.stopped = true;
             }
-            continue;
-        }
-        let c = book.s.recs[new_idx as usize].core;
-        if c != parent_core {
-            all_same = false;
-            book.s.core_edges.push((parent_core, c));
-        }
-        if book.s.recs.len() as u64 >= p.max_states {
-            book.s.hit_state_limit = true;
             return;
         }
-        out.push((new_idx, succ.node));
+        let c = book.s.recs[new_idx as usize].core;
+        self.edge(book, c, key.exact);
+        if book.s.recs.len() as u64 >= p.max_states {
+            book.s.hit_state_limit = true;
+            self.stopped = true;
+            return;
+        }
+        out.push((new_idx, node));
     }
-    if all_same && book.s.failure.is_none() {
-        book.s.failure = Some((idx, FailureKind::StuckState));
+
+    /// After the last successor: a state whose every successor has its core is stuck.
+    /// Returns whether the search must stop.
+    fn finish(self, book: &mut Book) -> bool {
+        // Several decisions often lead to the same core: keep each edge once (the cycle
+        // search dedups them anyway; this only saves memory).
+        let mine = &mut book.s.core_edges[self.edges_from..];
+        mine.sort_unstable();
+        let mut kept = 0;
+        for i in 0..mine.len() {
+            if i == 0 || mine[i] != mine[kept - 1] {
+                mine[kept] = mine[i];
+                kept += 1;
+            }
+        }
+        book.s.core_edges.truncate(self.edges_from + kept);
+        if !self.stopped && self.dec > 0 && self.all_same && book.s.failure.is_none() {
+            book.s.failure = Some((self.idx, FailureKind::StuckState));
+        }
+        book.s.failure.is_some() || book.s.hit_state_limit
     }
 }
 
@@ -329,30 +448,94 @@ fn counts_as_failure(o: &Outcome, p: &Params) -> bool {
     }
 }
 
+/// Under a symmetry reduction, the exact core of a state about to be expanded.
+fn parent_exact<C: Controller>(
+    ctrl: &C,
+    keyer: &mut Keyer,
+    node: &Node<C::Memory>,
+    p: &Params,
+) -> Option<u64> {
+    (!p.canon.is_trivial()).then(|| keyer.key(ctrl, node, &Canon::none()).core)
+}
+
+/// Frontier states expanded in parallel before their successors are booked.
+const CHUNK: usize = 4096;
+
+/// Expands `node` and books its successors as they come. Returns whether to stop.
+fn expand_and_merge<C: Controller>(
+    ctrl: &C,
+    keyer: &mut Keyer,
+    book: &mut Book,
+    (idx, node): (u32, Node<C::Memory>),
+    p: &Params,
+    dfs: bool,
+    out: &mut Vec<(u32, Node<C::Memory>)>,
+) -> bool {
+    let depth = book.s.recs[idx as usize].depth;
+    let exact = parent_exact(ctrl, keyer, &node, p);
+    let mut m = Merge::new(book, idx, depth, exact);
+    each_successor(ctrl, node, &p.space, &mut |d, n, _| {
+        let it = item(ctrl, keyer, n, p, None, &d);
+        m.push(book, it, p, dfs, out);
+        true
+    });
+    m.finish(book)
+}
+
 fn bfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Book) {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(p.threads.max(1))
-        .build()
-        .ok();
+    let pool = (p.threads > 1)
+        .then(|| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(p.threads)
+                .build()
+                .ok()
+        })
+        .flatten();
+    let mut keyer = Keyer::default();
     let mut frontier = vec![(0u32, init)];
     let mut depth = 0u32;
     while !frontier.is_empty() {
         book.s.peak_frontier = book.s.peak_frontier.max(frontier.len());
-        let work = || -> Vec<Expansion<C::Memory>> {
-            frontier
-                .par_iter()
-                .map(|(_, n)| expand(ctrl, n, p))
-                .collect()
-        };
-        let exps = match (&pool, p.threads) {
-            (Some(pool), t) if t > 1 => pool.install(work),
-            _ => frontier.iter().map(|(_, n)| expand(ctrl, n, p)).collect(),
-        };
         let mut next = Vec::new();
-        for ((idx, _), exp) in frontier.iter().zip(exps) {
-            merge(book, *idx, depth, exp, p, false, &mut next);
-            if book.s.failure.is_some() || book.s.hit_state_limit {
-                return;
+        match &pool {
+            None => {
+                for job in frontier {
+                    if expand_and_merge(ctrl, &mut keyer, book, job, p, false, &mut next) {
+                        return;
+                    }
+                }
+            }
+            Some(pool) => {
+                // Expanded in parallel chunk by chunk, booked in frontier order: the same
+                // bookings as one thread makes. A successor whose key was booked before
+                // its chunk is dropped by the worker (the merge would drop it too).
+                let mut jobs = frontier.into_iter();
+                loop {
+                    let chunk: Vec<(u32, Node<C::Memory>)> = jobs.by_ref().take(CHUNK).collect();
+                    if chunk.is_empty() {
+                        break;
+                    }
+                    let known = &book.visited;
+                    type Exp<M> = (u32, Option<u64>, Vec<Item<M>>);
+                    let exps: Vec<Exp<C::Memory>> = pool.install(|| {
+                        chunk
+                            .into_par_iter()
+                            .map_init(Keyer::default, |k, (idx, node)| {
+                                let exact = parent_exact(ctrl, k, &node, p);
+                                (idx, exact, expand(ctrl, k, node, p, known))
+                            })
+                            .collect()
+                    });
+                    for (idx, exact, items) in exps {
+                        let mut m = Merge::new(book, idx, depth, exact);
+                        for it in items {
+                            m.push(book, it, p, false, &mut next);
+                        }
+                        if m.finish(book) {
+                            return;
+                        }
+                    }
+                }
             }
         }
         frontier = next;
@@ -361,15 +544,13 @@ fn bfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Bo
 }
 
 fn dfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Book) {
+    let mut keyer = Keyer::default();
     let mut stack = vec![(0u32, init)];
     let mut next = Vec::new();
-    while let Some((idx, node)) = stack.pop() {
+    while let Some(job) = stack.pop() {
         book.s.peak_frontier = book.s.peak_frontier.max(stack.len() + 1);
-        let depth = book.s.recs[idx as usize].depth;
-        let exp = expand(ctrl, &node, p);
         next.clear();
-        merge(book, idx, depth, exp, p, true, &mut next);
-        if book.s.failure.is_some() || book.s.hit_state_limit {
+        if expand_and_merge(ctrl, &mut keyer, book, job, p, true, &mut next) {
             return;
         }
         // Explore in canonical order: the first successor on top.
@@ -400,9 +581,11 @@ pub fn core_cycles(s: &Search) -> Vec<Vec<u32>> {
     edges.sort_unstable();
     edges.dedup();
     g.extend_with_edges(&edges);
+    let looped: std::collections::BTreeSet<u32> =
+        edges.iter().filter(|e| e.0 == e.1).map(|e| e.0).collect();
     let mut out: Vec<Vec<u32>> = petgraph::algo::tarjan_scc(&g)
         .into_iter()
-        .filter(|c| c.len() > 1)
+        .filter(|c| c.len() > 1 || looped.contains(&(c[0].index() as u32)))
         .map(|c| {
             let mut v: Vec<u32> = c.into_iter().map(|n| n.index() as u32).collect();
             v.sort_unstable();
