@@ -437,7 +437,9 @@ pub struct World {
     /// The static part, the same that every bot is given. Public because it never changes
     /// during a run; the dynamic layer is private, changed by the engine (and by
     /// [`World::put_block`] in worlds built by hand).
-    pub arena: Arena,
+    /// Shared, not copied: a cloned world (every state `verify` explores) costs only its
+    /// dynamic layer.
+    pub arena: std::sync::Arc<Arena>,
     blocks: FixedBitSet,
     occupant: Vec<BotId>,
     placed: u32,
@@ -446,7 +448,8 @@ pub struct World {
 impl World {
     /// The world at the start of a run: no blocks and no bots placed. The engine marks the
     /// bots' cells when it builds a [`State`](crate::engine::State).
-    pub fn new(arena: Arena) -> Self {
+    pub fn new(arena: impl Into<std::sync::Arc<Arena>>) -> Self {
+        let arena = arena.into();
         let n = arena.len() as usize;
         World {
             arena,
