@@ -93,10 +93,11 @@ fn assert_no_failure(r: &Report, what: &str) {
 }
 
 /// At 1 and 4 bots `safe` completes every spec under every schedule. At 16 bots it never
-/// fails but does not always complete (docs/SAFE.md, "What is not proved"): crowded bots
-/// give up and park, and sixteen bots through the corridor's one 13-cell passage always
-/// jam and end `incomplete`. The test asserts no failure everywhere, completion at 1 and 4
-/// bots, and at 16 bots completion in most runs of every spec but the corridor (3 of 20).
+/// fails but does not always complete (docs/SAFE.md, "What is not proved"): bots crowding
+/// a one-cell slot of the shape can give up and finish there. The corridor's 13-cell
+/// passage is a lane (docs/SAFE.md, "Lanes"), and its runs complete. The test asserts no
+/// failure everywhere, completion at 1 and 4 bots and on the corridor at 16, and at 16 bots
+/// completion in most runs of every spec.
 #[test]
 fn every_spec_every_schedule_no_failure_and_complete() {
     for bots in [1, 4, 16] {
@@ -108,9 +109,9 @@ fn every_spec_every_schedule_no_failure_and_complete() {
             for (scenario, counts) in outcomes(&r) {
                 let complete = counts.get("complete").copied().unwrap_or(0);
                 let runs: u64 = counts.values().sum();
-                if bots <= 4 {
+                if bots <= 4 || scenario == "corridor.toml" {
                     assert_eq!(complete, runs, "{what}: {scenario}: {counts:?}");
-                } else if scenario != "corridor.toml" {
+                } else {
                     assert!(2 * complete >= runs, "{what}: {scenario}: {counts:?}");
                 }
             }
@@ -398,23 +399,24 @@ const SQ4: &str = "F...\n.##.\n.##.\n....\n";
 /// allow. The counts are pinned: a change of the controller's decisions shows here.
 const PINNED: &[(&str, u32, u32, u32, u64)] = &[
     // (world, bots, radius, faults, states)
-    ("ring3", 2, 1, 0, 59),
-    ("ring3", 2, 2, 0, 81),
-    ("ring3", 2, 1, 1, 5502),
-    ("ring3", 2, 2, 1, 7743),
-    ("line2", 2, 1, 1, 90),
-    ("line2", 2, 2, 1, 90),
-    ("ell3", 2, 1, 1, 244),
-    ("ell3", 2, 2, 1, 308),
-    ("sq4", 2, 1, 1, 726),
-    ("sq4", 2, 2, 1, 922),
-    ("line2", 3, 1, 0, 127),
-    ("sq4", 3, 1, 0, 33732),
+    ("ring3", 2, 1, 0, 67),
+    ("ring3", 2, 2, 0, 109),
+    ("ring3", 2, 1, 1, 6379),
+    ("ring3", 2, 2, 1, 11044),
+    ("line2", 2, 1, 1, 97),
+    ("line2", 2, 2, 1, 114),
+    ("ell3", 2, 1, 1, 285),
+    ("ell3", 2, 2, 1, 365),
+    ("sq4", 2, 1, 1, 845),
+    ("sq4", 2, 2, 1, 1143),
+    ("line2", 3, 1, 0, 298),
+    ("sq4", 3, 1, 0, 111843),
 ];
 
 #[test]
 fn verify_holds_on_tiny_worlds() {
-    for &(world, bots, radius, faults, states) in PINNED {
+    let mut got = Vec::new();
+    for &(world, bots, radius, faults, _) in PINNED {
         let map = match world {
             "ring3" => RING3,
             "line2" => LINE2,
@@ -438,8 +440,82 @@ fn verify_holds_on_tiny_worlds() {
         );
         assert!(!r.bounded, "{world}: every reachable state explored");
         assert!(r.complete_reached, "{world}");
-        if states > 0 {
-            assert_eq!(r.states, states, "{world} {bots} bots r{radius} f{faults}");
-        }
+        got.push((world, bots, radius, faults, r.states));
     }
+    // All counts at once, so a re-pin sees every change.
+    assert_eq!(
+        got, PINNED,
+        "state counts (world, bots, radius, faults, states)"
+    );
+}
+
+/// The corridor's passage is one lane of 13 cells between (19, 3) and (5, 3), the only lane
+/// of that spec; a step along it, into it and out of it has a direction, and the timetable
+/// gives each direction its turn, entries only early in the turn.
+#[test]
+fn the_corridor_passage_is_one_lane_with_a_timetable() {
+    let s = specs()
+        .into_iter()
+        .find(|(n, _)| n == "corridor.toml")
+        .unwrap()
+        .1;
+    let a = &s.arena;
+    let plan = Plan::new(a);
+    let at = |x, y| a.id(swarmcheck::world::Pos { x, y });
+    assert_eq!(plan.lanes().len(), 1, "{:?}", plan.lanes());
+    let lane = plan.lanes()[0];
+    assert_eq!(lane.len, 13);
+    // The chain is walked from (6, 3) rightwards first, so its first end is (18, 3).
+    assert_eq!(lane.mouth, [at(19, 3), at(5, 3)]);
+    for x in 6..=18 {
+        assert_eq!(plan.lane(at(x, 3)).map(|(l, _)| l), Some(0), "x {x}");
+    }
+    assert!(plan.lane(at(5, 3)).is_none() && plan.lane(at(19, 3)).is_none());
+    assert_eq!(plan.heading(at(19, 3), at(18, 3)), Some((0, 0, true)));
+    assert_eq!(plan.heading(at(5, 3), at(6, 3)), Some((0, 1, true)));
+    assert_eq!(plan.heading(at(9, 3), at(8, 3)), Some((0, 0, false)));
+    assert_eq!(plan.heading(at(9, 3), at(10, 3)), Some((0, 1, false)));
+    assert_eq!(plan.heading(at(6, 3), at(5, 3)), Some((0, 0, false)));
+    assert_eq!(plan.heading(at(18, 3), at(19, 3)), Some((0, 1, false)));
+    assert_eq!(plan.heading(at(1, 1), at(2, 1)), None);
+    let half = lane.half();
+    for t in 0..4 * half {
+        let d = ((t / half) % 2) as u8;
+        assert!(lane.privileged(d, t) && !lane.privileged(1 - d, t));
+        assert_eq!(lane.open(d, t), t % half < lane.window(), "tick {t}");
+        assert!(!lane.open(1 - d, t));
+    }
+    // Open space has no lanes.
+    let sq = specs()
+        .into_iter()
+        .find(|(n, _)| n == "square.toml")
+        .unwrap()
+        .1;
+    assert!(Plan::new(&sq.arena).lanes().is_empty());
+}
+
+/// The bots of a run share one plan (docs/SAFE.md, "Memory"): every memory of a state holds
+/// the same `Arc`, and a plan for a different arena is a different one.
+#[test]
+fn the_bots_of_a_run_share_one_plan() {
+    let all = specs();
+    let mut s = all[0].1.clone();
+    s.set_bots(6).unwrap();
+    let sim = Sim::new(
+        &Safe,
+        &s,
+        Box::new(Shuffle::new(0)),
+        FaultPlan::default(),
+        0,
+    );
+    let plans: Vec<_> = sim.state.bots.iter().map(|b| b.mem.plan.ptr()).collect();
+    assert!(plans.iter().all(|&p| p == plans[0]), "{plans:?}");
+    let other = Sim::new(
+        &Safe,
+        &all[1].1,
+        Box::new(Shuffle::new(0)),
+        FaultPlan::default(),
+        0,
+    );
+    assert_ne!(other.state.bots[0].mem.plan.ptr(), plans[0]);
 }

@@ -25,7 +25,7 @@ use fixedbitset::FixedBitSet;
 use plan::{Plan, Zone};
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, Weak};
 
 /// Waits in a row with a bot on the next step, and no detour, after which a loaded bot
 /// yields: it walks back to a roomy cell and holds there. In a one-cell passage the bots
@@ -38,8 +38,12 @@ pub const LOADED_PATIENCE: u32 = 3;
 /// them.
 pub const EMPTY_PATIENCE: u32 = 16;
 
-/// The longest a bot holds still after stepping aside or finding nothing to drop.
+/// The longest a bot holds still after stepping aside or finding nothing to drop, before
+/// back-off (see [`SafeMemory::backoff`]).
 pub const HOLD_MAX: u64 = 6;
+
+/// The most doublings of [`HOLD_MAX`] by back-off.
+pub const BACKOFF_MAX: u32 = 4;
 
 /// The `safe` controller. It has no options.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -70,9 +74,11 @@ pub mod tally {
     pub const PARKED: usize = 9;
     /// A bot finished where it stood (no parking cell reachable, or the work is done).
     pub const FINISHED_IN_PLACE: usize = 10;
+    /// A bot waited at a lane's mouth for its direction's turn (docs/SAFE.md, "Lanes").
+    pub const LANE_WAITS: usize = 11;
     /// The names, by slot, as they appear in `run --json` (`rules`) and in a `check`
     /// report.
-    pub const NAMES: [&str; 11] = [
+    pub const NAMES: [&str; 12] = [
         "choices",
         "child_waits",
         "renewals",
@@ -84,6 +90,7 @@ pub mod tally {
         "escapes",
         "parked",
         "finished_in_place",
+        "lane_waits",
     ];
 }
 
@@ -108,12 +115,39 @@ impl std::fmt::Debug for PlanRef {
     }
 }
 
+/// The plans in use, by arena, so that the bots of a run (and runs on the same arena at the
+/// same time) share one instead of each keeping a copy (about 16 bytes per cell per bot).
+/// A cache of a pure function of the arena: which entry is found never changes a decision.
+/// Entries are weak, so a plan goes when its last memory does.
+static PLANS: Mutex<Vec<Weak<Plan>>> = Mutex::new(Vec::new());
+
+/// The plan of `arena`: a live one made for an equal arena if there is one, else a new one.
+fn shared_plan(arena: &Arena) -> Arc<Plan> {
+    let mut plans = PLANS.lock().unwrap_or_else(|e| e.into_inner());
+    plans.retain(|w| w.strong_count() > 0);
+    if let Some(p) = plans
+        .iter()
+        .filter_map(Weak::upgrade)
+        .find(|p| p.made_for(arena))
+    {
+        return p;
+    }
+    let p = Arc::new(Plan::new(arena));
+    plans.push(Arc::downgrade(&p));
+    p
+}
+
 impl PlanRef {
+    /// The address of the plan held, if any: for telling shared plans from copies.
+    pub fn ptr(&self) -> Option<*const Plan> {
+        self.0.as_ref().map(Arc::as_ptr)
+    }
+
     fn get(&mut self, arena: &Arena) -> Arc<Plan> {
         match &self.0 {
             Some(p) if p.fits(arena) => p.clone(),
             _ => {
-                let p = Arc::new(Plan::new(arena));
+                let p = shared_plan(arena);
                 self.0 = Some(p.clone());
                 p
             }
@@ -191,6 +225,13 @@ pub struct SafeMemory {
     pub idle: u32,
     /// The map's block count at the last activation.
     pub known: u32,
+    /// A digest of the cells of the bots seen at the last activation: when it changes, the
+    /// traffic round this bot moves, so it is not stuck.
+    pub seen: u64,
+    /// Yields and waits for nothing droppable since this bot's last drop: each one doubles
+    /// the longest hold (up to [`BACKOFF_MAX`] doublings), so bots that keep meeting in the
+    /// same passage or crowd spread out in time (exponential back-off).
+    pub backoff: u32,
     /// Activations spent in [`Mode::Leave`] without reaching a parking cell.
     pub leaving: u32,
     /// A stream seeded by the run's seed and the start cell (not the bot's id), for the
@@ -259,7 +300,10 @@ impl Controller for Safe {
             }
             work(view, mem, &plan, &mut dec, stall)
         };
-        if !matches!(action, Action::Move(_) | Action::Load | Action::Drop(_)) {
+        // Waiting for a lane's turn is bounded by its timetable, not a stall.
+        if !matches!(action, Action::Move(_) | Action::Load | Action::Drop(_))
+            && dec.tally.0[tally::LANE_WAITS] == 0
+        {
             mem.stalls += 1;
         }
         mem.last = Some(action);
@@ -274,6 +318,7 @@ fn learn(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan) {
     match mem.last {
         Some(Action::Drop(_)) if !bumped => {
             mem.drop_at = None;
+            mem.backoff = 0;
             mem.rejected.clear();
             mem.path.clear();
             mem.goal = Goal::None;
@@ -298,6 +343,15 @@ fn learn(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan) {
     // New blocks in view: the work goes on round this bot, so it is not stuck.
     if view.known_count != mem.known {
         mem.known = view.known_count;
+        mem.stalls = 0;
+    }
+    // Bots in view moved: the traffic round this bot goes on, so it is not wedged.
+    let seen = view
+        .bots_seen
+        .iter()
+        .fold(0u64, |h, &c| h.wrapping_add(mix(u64::from(c))));
+    if seen != mem.seen {
+        mem.seen = seen;
         mem.stalls = 0;
     }
     if mem.path.last() == Some(&view.at) {
@@ -339,7 +393,7 @@ fn work(
             mem.mode = Mode::Work;
             mem.path.clear();
             mem.goal = Goal::None;
-            mem.hold = mem.rng.below(HOLD_MAX) as u32 + 1;
+            mem.hold = hold(mem, view.arena);
             return Action::Wait;
         }
         return step_to(view, mem, plan, Goal::Roomy, dec, false);
@@ -381,7 +435,7 @@ fn deliver(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan, dec: &mut Decisio
                 mem.mode = Mode::Yield;
                 if roomy(view, plan, view.at) {
                     mem.mode = Mode::Work;
-                    mem.hold = mem.rng.below(HOLD_MAX) as u32 + 1;
+                    mem.hold = hold(mem, view.arena);
                     return Action::Wait;
                 }
                 return step_to(view, mem, plan, Goal::Roomy, dec, false);
@@ -463,7 +517,9 @@ fn reached(view: &View<'_>, plan: &Plan, goal: Goal, c: CellId) -> bool {
         Goal::Beside(d) => arena.adjacent(c, d),
         Goal::Roomy => roomy(view, plan, c) && !view.sees_bot_at(c),
         Goal::Park => plan.is_park(c) && !view.sees_bot_at(c),
-        Goal::Off => plan.zone(c) == Zone::Exterior && !view.sees_bot_at(c),
+        Goal::Off => {
+            plan.zone(c) == Zone::Exterior && plan.lane(c).is_none() && !view.sees_bot_at(c)
+        }
         Goal::OutOfHole => plan.zone(c) != Zone::Hole,
         Goal::None => false,
     }
@@ -529,29 +585,55 @@ fn step_to(
         }
     }
     let next = *mem.path.last().expect("a planned path has a step");
+    let heading = plan.heading(at, next);
     if !view.sees_bot_at(next) {
+        if let Some((l, dir, true)) = heading {
+            if !plan.lanes()[l as usize].open(dir, view.tick) {
+                // Not this direction's turn in the lane: wait at the mouth.
+                dec.tally.bump(tally::LANE_WAITS);
+                mem.waits = 0;
+                return Action::Wait;
+            }
+        }
         mem.waits = 0;
         return arena.dir_to(at, next).map_or(Action::Wait, Action::Move);
     }
     // Rule 1: a bot on the next step; plan round the bots in view.
     dec.replans += 1;
     if plan_path(view, mem, plan, goal, holes, true) {
-        dec.tally.bump(tally::REROUTES);
         let next = *mem.path.last().expect("a planned path has a step");
-        mem.waits = 0;
-        return arena.dir_to(at, next).map_or(Action::Wait, Action::Move);
+        let gated = matches!(plan.heading(at, next), Some((l, dir, true))
+            if !plan.lanes()[l as usize].open(dir, view.tick));
+        if !gated {
+            dec.tally.bump(tally::REROUTES);
+            mem.waits = 0;
+            return arena.dir_to(at, next).map_or(Action::Wait, Action::Move);
+        }
     }
-    // No way round: wait for the cell, and after a while yield. A loaded bot yields
-    // first: an empty one is on its way out, which frees the passage.
+    // No way round: wait for the cell, and after a while yield.
     mem.waits += 1;
     dec.wants = Some(next);
-    // A loaded bot yields at once (three waits tell a stand-off from a leader that is
-    // merely slow to move on); an empty one, heading out, much later and on a coin flip,
-    // which settles the rarer stand-offs of two empty bots.
-    let yields = if view.carrying || mem.mode == Mode::Leave {
-        mem.waits >= LOADED_PATIENCE
-    } else {
-        mem.waits >= EMPTY_PATIENCE && mem.rng.below(2) == 1
+    let yields = match heading {
+        // About to enter a lane whose first cell holds a bot: the lane is in use towards
+        // this bot, or by one just ahead; out of the mouth at once, so whoever comes out
+        // can.
+        Some((_, _, true)) => true,
+        // In a lane: the direction whose turn it is keeps on (waiting for the bot ahead,
+        // or for the one in the way to back out), the other backs out at once. A step out
+        // through the mouth waits for the bot there, which gives way as above.
+        Some((l, dir, false)) => {
+            let lane = &plan.lanes()[l as usize];
+            if plan.lane(next).is_none() || lane.privileged(dir, view.tick) {
+                mem.waits >= EMPTY_PATIENCE && mem.rng.below(2) == 1
+            } else {
+                true
+            }
+        }
+        // A loaded bot yields at once (three waits tell a stand-off from a leader that is
+        // merely slow to move on); an empty one, heading out, much later and on a coin
+        // flip, which settles the rarer stand-offs of two empty bots.
+        None if view.carrying || mem.mode == Mode::Leave => mem.waits >= LOADED_PATIENCE,
+        None => mem.waits >= EMPTY_PATIENCE && mem.rng.below(2) == 1,
     };
     if yields {
         mem.waits = 0;
@@ -571,7 +653,7 @@ fn give_way(
     blocked: CellId,
 ) -> Action {
     let arena = view.arena;
-    if mem.mode == Mode::Work {
+    if matches!(mem.mode, Mode::Work | Mode::Yield) {
         let keep = (mem.path.clone(), mem.goal);
         if plan_path(view, mem, plan, Goal::Roomy, false, true) {
             dec.tally.bump(tally::YIELDS);
@@ -594,7 +676,12 @@ fn give_way(
     let to = free[mem.rng.below(free.len() as u64) as usize];
     mem.path.clear();
     mem.goal = Goal::None;
-    mem.hold = mem.rng.below(HOLD_MAX) as u32 + 1;
+    // Never hold inside a lane: the bots it backs away from need it to move on.
+    mem.hold = if plan.lane(to).is_some() {
+        0
+    } else {
+        hold(mem, view.arena)
+    };
     arena.dir_to(view.at, to).map_or(Action::Wait, Action::Move)
 }
 
@@ -639,9 +726,28 @@ fn leave(
         );
         if to_park { Goal::Park } else { Goal::Off }
     };
-    if goal == Goal::Off && plan.zone(view.at) == Zone::Exterior {
+    if goal == Goal::Off && plan.zone(view.at) == Zone::Exterior && plan.lane(view.at).is_none() {
         dec.tally.bump(tally::FINISHED_IN_PLACE);
         return Action::Finish;
     }
     step_to(view, mem, plan, goal, dec, false)
+}
+
+/// An order-free digest term of one cell (SplitMix64's finaliser).
+fn mix(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// A random hold after a yield, a sidestep or finding nothing droppable: 1 to
+/// `HOLD_MAX · 2^backoff` activations, but never more than a quarter of the give-up bound
+/// `stall` (so that holding alone never makes a bot give up, and bots holding together stay
+/// well inside the engine's no-progress bound); one more doubling for next time.
+fn hold(mem: &mut SafeMemory, arena: &Arena) -> u32 {
+    let cap = u64::from(limits(arena).0 / 4).max(HOLD_MAX);
+    let max = (HOLD_MAX << mem.backoff.min(BACKOFF_MAX)).min(cap);
+    mem.backoff = mem.backoff.saturating_add(1);
+    mem.rng.below(max) as u32 + 1
 }

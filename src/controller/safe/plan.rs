@@ -61,6 +61,50 @@ pub struct Plan {
     /// shape is finished no loading cell is left, so no controller can finish it without
     /// enclosing every bot. `safe` then never drops.
     pub no_exterior: bool,
+    /// The lane of each cell ([`Plan::lane`]), `NONE` off the lanes.
+    lane_of: Vec<u32>,
+    /// Each lane cell's place along its lane, from 0 at the end beside `mouth[0]`.
+    lane_pos: Vec<u32>,
+    /// The lanes: one-cell passages of `E` used one way at a time.
+    lanes: Vec<Lane>,
+    /// The arena the plan was made for, so that bots share a plan only for an equal arena
+    /// ([`Plan::made_for`]).
+    arena: Arena,
+}
+
+/// A one-cell passage of the exterior (docs/SAFE.md, "Lanes"): a maximal chain of cells of
+/// `E` each with exactly two walkable side neighbours that are not joined round it (a
+/// straight piece or a bend of a corridor one cell wide), with a walkable cell off the
+/// chain at each end, its mouths. Used one way at a time, by a static timetable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Lane {
+    /// Cells in the chain.
+    pub len: u32,
+    /// The cells just outside its two ends; direction 0 runs from `mouth[0]` to `mouth[1]`.
+    pub mouth: [CellId; 2],
+}
+
+impl Lane {
+    /// Ticks of each half of the timetable: direction `d` has the lane in halves
+    /// `d, d + 2, …`. Entries are allowed in the first [`Lane::window`] ticks of a half, and
+    /// the rest (about twice the lane's length) lets the bots inside get out, even those
+    /// acting in only 70 % of the ticks.
+    pub fn half(&self) -> u64 {
+        3 * u64::from(self.len) + 12
+    }
+    /// Ticks at the start of a half in which a bot may enter the lane in that half's
+    /// direction.
+    pub fn window(&self) -> u64 {
+        u64::from(self.len) + 4
+    }
+    /// Whether direction `dir` has the lane at `tick` (the other direction gives way).
+    pub fn privileged(&self, dir: u8, tick: u64) -> bool {
+        (tick / self.half()) % 2 == u64::from(dir)
+    }
+    /// Whether a bot may enter the lane in direction `dir` at `tick`.
+    pub fn open(&self, dir: u8, tick: u64) -> bool {
+        self.privileged(dir, tick) && tick % self.half() < self.window()
+    }
 }
 
 impl Plan {
@@ -144,7 +188,12 @@ impl Plan {
                 park.insert(c as usize);
             }
         }
+        let (lane_of, lane_pos, lanes) = lanes(arena, &zone);
         Plan {
+            arena: arena.clone(),
+            lane_of,
+            lane_pos,
+            lanes,
             width: arena.width(),
             height: arena.height(),
             zone,
@@ -162,6 +211,12 @@ impl Plan {
     /// none and builds it again).
     pub fn fits(&self, arena: &Arena) -> bool {
         self.width == arena.width() && self.height == arena.height()
+    }
+
+    /// Whether this plan was made for an arena equal to `arena` (terrain and all): O(cells),
+    /// for sharing one plan between bots; [`Plan::fits`] is the O(1) check of a plan in use.
+    pub fn made_for(&self, arena: &Arena) -> bool {
+        self.arena == *arena
     }
 
     /// What `c` is to the plan. Static: a zone never changes during a run (a filled target is
@@ -215,6 +270,153 @@ impl Plan {
             && !known.contains(c as usize)
             && self.children(c).iter().all(|&k| known.contains(k as usize))
     }
+}
+
+impl Plan {
+    /// The lane `c` belongs to, if any.
+    pub fn lane(&self, c: CellId) -> Option<(u32, &Lane)> {
+        let l = self.lane_of[c as usize];
+        (l != NONE).then(|| (l, &self.lanes[l as usize]))
+    }
+
+    /// The lanes of the plan.
+    pub fn lanes(&self) -> &[Lane] {
+        &self.lanes
+    }
+
+    /// Which lane a step from `at` to the side neighbour `next` runs along, and in which
+    /// direction (0 towards `mouth[1]`), with whether it enters the lane from outside: for a
+    /// step into, along or out of a lane; `None` for a step touching no lane.
+    pub fn heading(&self, at: CellId, next: CellId) -> Option<(u32, u8, bool)> {
+        let (la, ln) = (self.lane_of[at as usize], self.lane_of[next as usize]);
+        if ln != NONE {
+            let lane = &self.lanes[ln as usize];
+            if la == ln {
+                let fwd = self.lane_pos[next as usize] > self.lane_pos[at as usize];
+                return Some((ln, u8::from(!fwd), false));
+            }
+            // Entering: from mouth 0 runs forwards, from mouth 1 backwards.
+            let dir = if lane.len == 1 {
+                u8::from(at != lane.mouth[0])
+            } else {
+                u8::from(self.lane_pos[next as usize] != 0)
+            };
+            return Some((ln, dir, true));
+        }
+        if la != NONE {
+            let lane = &self.lanes[la as usize];
+            // Leaving through mouth 1 runs forwards.
+            return Some((la, u8::from(next != lane.mouth[1]), false));
+        }
+        None
+    }
+}
+
+/// The lanes of the exterior: candidate cells (in `E`, two walkable side neighbours not
+/// joined through their shared corner) chained along their side neighbours; a chain that
+/// closes on itself has no mouths and is no lane.
+fn lanes(arena: &Arena, zone: &[Zone]) -> (Vec<u32>, Vec<u32>, Vec<Lane>) {
+    let n = arena.len() as usize;
+    let walk = |c: CellId| {
+        matches!(
+            zone[c as usize],
+            Zone::Exterior | Zone::Target | Zone::HoleNode
+        )
+    };
+    let nbrs = |c: CellId| -> Vec<CellId> { arena.n4(c).filter(|&m| walk(m)).collect() };
+    let candidate = |c: CellId| -> bool {
+        if zone[c as usize] != Zone::Exterior {
+            return false;
+        }
+        let ns = nbrs(c);
+        if ns.len() != 2 {
+            return false;
+        }
+        let (p, a, b) = (arena.pos(c), arena.pos(ns[0]), arena.pos(ns[1]));
+        if a.x == b.x || a.y == b.y {
+            return true; // straight
+        }
+        // A bend: a passage only if the shared corner is no way round.
+        let (x, y) = (
+            i64::from(a.x) + i64::from(b.x) - i64::from(p.x),
+            i64::from(a.y) + i64::from(b.y) - i64::from(p.y),
+        );
+        !(arena.contains(x, y)
+            && walk(arena.id(crate::world::Pos {
+                x: x as u32,
+                y: y as u32,
+            })))
+    };
+    let cand: Vec<bool> = (0..arena.len()).map(candidate).collect();
+    // Waiting at a mouth for the timetable lasts up to `2·half − window` = 5·len + 20 ticks;
+    // lanes longer than that bound allows stay out, so that bots all waiting for lanes stay
+    // inside the engine's no-progress bound `2·(w + h) + 64`.
+    let longest = (2 * (arena.width() + arena.height()) + 12) / 5;
+    let mut lane_of = vec![NONE; n];
+    let mut lane_pos = vec![0u32; n];
+    let mut lanes = Vec::new();
+    let mut done = vec![false; n];
+    let step = |cur: CellId, prev: CellId| -> Option<CellId> {
+        nbrs(cur)
+            .into_iter()
+            .find(|&m| cand[m as usize] && m != prev)
+    };
+    for c in 0..arena.len() {
+        if !cand[c as usize] || done[c as usize] {
+            continue;
+        }
+        // Walk to one end of the chain; a ring comes back to `c`.
+        let (mut prev, mut cur) = (NONE, c);
+        let mut ring = false;
+        while let Some(m) = step(cur, prev) {
+            if m == c {
+                ring = true;
+                break;
+            }
+            (prev, cur) = (cur, m);
+        }
+        let mut chain = vec![cur];
+        let mut p = NONE;
+        let mut k = cur;
+        while let Some(m) = step(k, p) {
+            if m == chain[0] {
+                break;
+            }
+            chain.push(m);
+            (p, k) = (k, m);
+        }
+        for &x in &chain {
+            done[x as usize] = true;
+        }
+        let len = chain.len() as u32;
+        if ring || len > longest {
+            continue;
+        }
+        let outside = |end: CellId, inner: Option<CellId>| -> Vec<CellId> {
+            nbrs(end)
+                .into_iter()
+                .filter(|&m| Some(m) != inner)
+                .collect()
+        };
+        let mouth = if len == 1 {
+            let ns = outside(chain[0], None);
+            [ns[0], ns[1]]
+        } else {
+            let a = outside(chain[0], Some(chain[1]));
+            let b = outside(chain[len as usize - 1], Some(chain[len as usize - 2]));
+            [a[0], b[0]]
+        };
+        if mouth[0] == mouth[1] {
+            continue;
+        }
+        let id = lanes.len() as u32;
+        for (i, &x) in chain.iter().enumerate() {
+            lane_of[x as usize] = id;
+            lane_pos[x as usize] = i as u32;
+        }
+        lanes.push(Lane { len, mouth });
+    }
+    (lane_of, lane_pos, lanes)
 }
 
 /// The breadth-first forest from `E` over the targets (and, with `holes`, the hole cells):
