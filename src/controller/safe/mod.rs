@@ -587,13 +587,11 @@ fn step_to(
     let next = *mem.path.last().expect("a planned path has a step");
     let heading = plan.heading(at, next);
     if !view.sees_bot_at(next) {
-        if let Some((l, dir, true)) = heading {
-            if !plan.lanes()[l as usize].open(dir, view.tick) {
-                // Not this direction's turn in the lane: wait at the mouth.
-                dec.tally.bump(tally::LANE_WAITS);
-                mem.waits = 0;
-                return Action::Wait;
-            }
+        if gated(view, plan, at, next) {
+            // Not this direction's turn in the lane: wait at the mouth.
+            dec.tally.bump(tally::LANE_WAITS);
+            mem.waits = 0;
+            return Action::Wait;
         }
         mem.waits = 0;
         return arena.dir_to(at, next).map_or(Action::Wait, Action::Move);
@@ -602,9 +600,7 @@ fn step_to(
     dec.replans += 1;
     if plan_path(view, mem, plan, goal, holes, true) {
         let next = *mem.path.last().expect("a planned path has a step");
-        let gated = matches!(plan.heading(at, next), Some((l, dir, true))
-            if !plan.lanes()[l as usize].open(dir, view.tick));
-        if !gated {
+        if !gated(view, plan, at, next) {
             dec.tally.bump(tally::REROUTES);
             mem.waits = 0;
             return arena.dir_to(at, next).map_or(Action::Wait, Action::Move);
@@ -641,6 +637,15 @@ fn step_to(
         return give_way(view, mem, plan, dec, next);
     }
     Action::Wait
+}
+
+/// Whether the step from `at` to `next` enters a lane out of its direction's turn, with
+/// another bot in view (a bot that sees nobody goes in at any time: should it meet a bot
+/// whose turn it is, it backs out, see `step_to`).
+fn gated(view: &View<'_>, plan: &Plan, at: CellId, next: CellId) -> bool {
+    !view.bots_seen.is_empty()
+        && matches!(plan.heading(at, next), Some((l, dir, true))
+            if !plan.lanes()[l as usize].open(dir, view.tick))
 }
 
 /// Backs out of a stand-off: towards a roomy cell round the bots in view when one can be
