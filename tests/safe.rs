@@ -92,12 +92,11 @@ fn assert_no_failure(r: &Report, what: &str) {
     assert!(bad.is_empty(), "{what}: {bad:#?}");
 }
 
-/// At 1 and 4 bots `safe` completes every spec under every schedule. At 16 bots it never
-/// fails but does not always complete (docs/SAFE.md, "What is not proved"): bots crowding
-/// a one-cell slot of the shape can give up and finish there. The corridor's 13-cell
-/// passage is a lane (docs/SAFE.md, "Lanes"), and its runs complete. The test asserts no
-/// failure everywhere, completion at 1 and 4 bots and on the corridor at 16, and at 16 bots
-/// completion in most runs of every spec.
+/// `safe` completes every spec under every schedule at 1, 4 and 16 bots in these seeds.
+/// At 16 bots that is not true of every seed (docs/SAFE.md, "What is not proved"): over
+/// seeds 0..30, fig2 ends `incomplete` in 3 of 90 runs (shuffle seed 7, pct:3 seeds 4 and
+/// 7; its last two cells lie at the bottom of a one-cell slot, and bots that wait for them
+/// longer than the idle bound give up); every other spec completes in all 90.
 #[test]
 fn every_spec_every_schedule_no_failure_and_complete() {
     for bots in [1, 4, 16] {
@@ -109,11 +108,7 @@ fn every_spec_every_schedule_no_failure_and_complete() {
             for (scenario, counts) in outcomes(&r) {
                 let complete = counts.get("complete").copied().unwrap_or(0);
                 let runs: u64 = counts.values().sum();
-                if bots <= 4 || scenario == "corridor.toml" {
-                    assert_eq!(complete, runs, "{what}: {scenario}: {counts:?}");
-                } else {
-                    assert!(2 * complete >= runs, "{what}: {scenario}: {counts:?}");
-                }
+                assert_eq!(complete, runs, "{what}: {scenario}: {counts:?}");
             }
         }
     }

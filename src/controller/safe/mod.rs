@@ -609,34 +609,77 @@ fn step_to(
     // No way round: wait for the cell, and after a while yield.
     mem.waits += 1;
     dec.wants = Some(next);
-    let yields = match heading {
-        // About to enter a lane whose first cell holds a bot: the lane is in use towards
-        // this bot, or by one just ahead; out of the mouth at once, so whoever comes out
-        // can.
-        Some((_, _, true)) => true,
-        // In a lane: the direction whose turn it is keeps on (waiting for the bot ahead,
-        // or for the one in the way to back out), the other backs out at once. A step out
-        // through the mouth waits for the bot there, which gives way as above.
-        Some((l, dir, false)) => {
-            let lane = &plan.lanes()[l as usize];
-            if plan.lane(next).is_none() || lane.privileged(dir, view.tick) {
-                mem.waits >= EMPTY_PATIENCE && mem.rng.below(2) == 1
-            } else {
-                true
-            }
-        }
-        // A loaded bot yields at once (three waits tell a stand-off from a leader that is
-        // merely slow to move on); an empty one, heading out, much later and on a coin
-        // flip, which settles the rarer stand-offs of two empty bots.
-        None if view.carrying || mem.mode == Mode::Leave => mem.waits >= LOADED_PATIENCE,
-        None => mem.waits >= EMPTY_PATIENCE && mem.rng.below(2) == 1,
-    };
+    // The bot in the way is in a pocket of the map (no cell of `E` off the lanes beyond it
+    // but through this bot's cell): this bot stands in its only way out, so it backs out at
+    // once, and the deeper bot has the way (the bot in the pocket, seeing `E` beyond this
+    // one, waits).
+    // A bot that is itself in such a pocket has the way: it waits.
+    let inside = pocket(view, plan, next, at);
+    let yields = !inside
+        && (pocket(view, plan, at, next)
+            || match heading {
+                // About to enter a lane whose first cell holds a bot: the lane is in use towards
+                // this bot, or by one just ahead; out of the mouth at once, so whoever comes out
+                // can.
+                Some((_, _, true)) => true,
+                // In a lane: the direction whose turn it is keeps on (waiting for the bot ahead,
+                // or for the one in the way to back out), the other backs out at once. A step out
+                // through the mouth waits for the bot there, which gives way as above.
+                Some((l, dir, false)) => {
+                    let lane = &plan.lanes()[l as usize];
+                    if plan.lane(next).is_none() || lane.privileged(dir, view.tick) {
+                        mem.waits >= EMPTY_PATIENCE && mem.rng.below(2) == 1
+                    } else {
+                        true
+                    }
+                }
+                // A loaded bot yields at once (three waits tell a stand-off from a leader that is
+                // merely slow to move on); an empty one, heading out, much later and on a coin
+                // flip, which settles the rarer stand-offs of two empty bots.
+                None if view.carrying || mem.mode == Mode::Leave => mem.waits >= LOADED_PATIENCE,
+                None => mem.waits >= EMPTY_PATIENCE && mem.rng.below(2) == 1,
+            });
     if yields {
         mem.waits = 0;
         dec.wants = None;
         return give_way(view, mem, plan, dec, next);
     }
     Action::Wait
+}
+
+/// Whether the cells joined to `next` on the map without passing `at` hold no cell of `E`
+/// off the lanes: a pocket whose only way out is `at`. A breadth-first search over walkable cells not
+/// known filled (bots are no walls), cut off after `64 + 2·(w + h)` cells (then: no pocket).
+fn pocket(view: &View<'_>, plan: &Plan, at: CellId, next: CellId) -> bool {
+    let (arena, known) = (view.arena, view.known_blocks);
+    let open_exterior = |c: CellId| plan.zone(c) == Zone::Exterior && plan.lane(c).is_none();
+    if open_exterior(next) {
+        return false;
+    }
+    let budget = 64 + 2 * (arena.width() + arena.height()) as usize;
+    let mut seen = FixedBitSet::with_capacity(arena.len() as usize);
+    let mut queue = VecDeque::new();
+    seen.insert(at as usize);
+    seen.insert(next as usize);
+    queue.push_back(next);
+    let mut count = 1;
+    while let Some(c) = queue.pop_front() {
+        for m in arena.n4(c) {
+            if seen.contains(m as usize) || !plan.walkable(m) || !nav::open(arena, known, m) {
+                continue;
+            }
+            if open_exterior(m) {
+                return false;
+            }
+            count += 1;
+            if count > budget {
+                return false;
+            }
+            seen.insert(m as usize);
+            queue.push_back(m);
+        }
+    }
+    true
 }
 
 /// Whether the step from `at` to `next` enters a lane out of its direction's turn, with
