@@ -334,7 +334,10 @@ fn learn(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan) {
             mem.stalls = 0;
         }
         Some(Action::Move(_)) if bumped => {
+            // A move that failed is no success: a blind bot bumping into a bot it cannot
+            // see is as stuck as one that waits.
             mem.path.clear();
+            mem.stalls += 1;
         }
         Some(Action::Move(_)) => mem.stalls = 0,
         _ => {}
@@ -345,12 +348,14 @@ fn learn(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan) {
         mem.known = view.known_count;
         mem.stalls = 0;
     }
-    // Bots in view moved: the traffic round this bot goes on, so it is not wedged.
+    // Bots in view moved: the traffic round this bot goes on, so it is not wedged. Seeing
+    // nobody (alone, or blind) tells nothing and keeps the last digest, so that blindness
+    // coming and going is no news.
     let seen = view
         .bots_seen
         .iter()
         .fold(0u64, |h, &c| h.wrapping_add(mix(u64::from(c))));
-    if seen != mem.seen {
+    if !view.bots_seen.is_empty() && seen != mem.seen {
         mem.seen = seen;
         mem.stalls = 0;
     }
