@@ -312,11 +312,7 @@ impl Arena {
 
     /// Cells within Chebyshev distance `r` of `c`, in row-major order (the sensing window).
     pub fn window(&self, c: CellId, r: u32) -> impl Iterator<Item = CellId> + '_ {
-        let p = self.pos(c);
-        let x0 = p.x.saturating_sub(r);
-        let y0 = p.y.saturating_sub(r);
-        let x1 = p.x.saturating_add(r).min(self.width - 1);
-        let y1 = p.y.saturating_add(r).min(self.height - 1);
+        let (x0, y0, x1, y1) = self.window_box(c, r);
         (y0..=y1).flat_map(move |y| (x0..=x1).map(move |x| y * self.width + x))
     }
 }

@@ -413,6 +413,17 @@ fn faults_find_failures_a_fault_free_search_cannot() {
     );
 }
 
+/// Writes a 2-bot, radius-1 scenario of `map` named `name` into `dir`, for the CLI tests.
+fn spec_file(dir: &std::path::Path, name: &str, map: &str) -> std::path::PathBuf {
+    let spec = dir.join(format!("{name}.toml"));
+    std::fs::write(
+        &spec,
+        format!("name = \"{name}\"\nbots = 2\nradius = 1\n[shape]\nmap = \"\"\"\n{map}\"\"\"\n"),
+    )
+    .unwrap();
+    spec
+}
+
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_swarmcheck"))
 }
@@ -420,12 +431,7 @@ fn bin() -> Command {
 #[test]
 fn cli_verify_json_and_trace() {
     let d = tempfile::tempdir().unwrap();
-    let spec = d.path().join("ring3.toml");
-    std::fs::write(
-        &spec,
-        format!("name = \"ring3\"\nbots = 2\nradius = 1\n[shape]\nmap = \"\"\"\n{RING3}\"\"\"\n"),
-    )
-    .unwrap();
+    let spec = spec_file(d.path(), "ring3", RING3);
     let out_trace = d.path().join("cx.trace");
     let out = bin()
         .arg("verify")
@@ -759,12 +765,7 @@ fn grid_symmetry_reaches_the_canonical_states() {
 #[test]
 fn cli_symmetry_reports_what_it_applied() {
     let d = tempfile::tempdir().unwrap();
-    let spec = d.path().join("ring3.toml");
-    std::fs::write(
-        &spec,
-        format!("name = \"ring3\"\nbots = 2\nradius = 1\n[shape]\nmap = \"\"\"\n{RING3}\"\"\"\n"),
-    )
-    .unwrap();
+    let spec = spec_file(d.path(), "ring3", RING3);
     let out = bin()
         .arg("verify")
         .arg(&spec)
@@ -814,12 +815,7 @@ fn explore_page(
 fn explore_writes_the_whole_graph() {
     let d = tempfile::tempdir().unwrap();
     // A world that holds: every transition is in the page.
-    let spec = d.path().join("line2.toml");
-    std::fs::write(
-        &spec,
-        format!("name = \"line2\"\nbots = 2\nradius = 1\n[shape]\nmap = \"\"\"\n{LINE2}\"\"\"\n"),
-    )
-    .unwrap();
+    let spec = spec_file(d.path(), "line2", LINE2);
     let page = d.path().join("line2.html");
     let (code, r, g) = explore_page(&spec, &page, &[]);
     assert_eq!(code, Some(0));
@@ -853,12 +849,7 @@ fn explore_writes_the_whole_graph() {
         std::fs::read(&page2).unwrap()
     );
     // A world that fails: the page points at the failing state.
-    let spec = d.path().join("ring3.toml");
-    std::fs::write(
-        &spec,
-        format!("name = \"ring3\"\nbots = 2\nradius = 1\n[shape]\nmap = \"\"\"\n{RING3}\"\"\"\n"),
-    )
-    .unwrap();
+    let spec = spec_file(d.path(), "ring3", RING3);
     let page = d.path().join("ring3.html");
     let (code, r, g) = explore_page(&spec, &page, &[]);
     assert_eq!(code, Some(1));

@@ -647,14 +647,7 @@ impl Scratch {
                 }
             }
         }
-        while let Some(c) = self.queue.pop_front() {
-            for n in arena.n4(c) {
-                if usable(n) && self.seen[n as usize] != st {
-                    self.seen[n as usize] = st;
-                    self.queue.push_back(n);
-                }
-            }
-        }
+        self.flood(arena, usable);
     }
 
     /// Floods the map from `from` through open cells (`from` itself need not be open):
@@ -662,12 +655,18 @@ impl Scratch {
     /// no allocation once the buffers have grown.
     pub fn flood_from(&mut self, arena: &Arena, known: &FixedBitSet, from: CellId) {
         self.begin(arena.len() as usize);
-        let st = self.stamp;
-        self.seen[from as usize] = st;
+        self.seen[from as usize] = self.stamp;
         self.queue.push_back(from);
+        self.flood(arena, |c| open(arena, known, c));
+    }
+
+    /// Empties the queue breadth-first through `usable` cells, marking each under the
+    /// current stamp: the part the floods share once they have marked their seeds.
+    fn flood(&mut self, arena: &Arena, usable: impl Fn(CellId) -> bool) {
+        let st = self.stamp;
         while let Some(c) = self.queue.pop_front() {
             for n in arena.n4(c) {
-                if self.seen[n as usize] != st && open(arena, known, n) {
+                if self.seen[n as usize] != st && usable(n) {
                     self.seen[n as usize] = st;
                     self.queue.push_back(n);
                 }

@@ -724,6 +724,7 @@ fn deliver(
                     Placement::CentreOut => placement::next_position_searched(
                         arena,
                         known,
+                        view.known_count,
                         view.at,
                         &mem.remembered,
                         ex,

@@ -196,10 +196,13 @@ pub fn next_position(
 /// without a search (the usual unreachable candidate: four known block neighbours).
 ///
 /// The candidates come from the scratch's [`nav::Frontier`], which the caller has brought
-/// up to date ([`nav::Frontier::sync`]) after sensing.
+/// up to date ([`nav::Frontier::sync`]) after sensing; `known_count` is the map's size
+/// (the engine keeps it as the map grows).
+#[allow(clippy::too_many_arguments)]
 pub fn next_position_searched(
     arena: &Arena,
     known: &FixedBitSet,
+    known_count: u32,
     from: CellId,
     remembered: &[CellId],
     excluded: &[CellId],
@@ -253,9 +256,8 @@ pub fn next_position_searched(
             return found;
         }
     }
-    let count = known.count_ones(..) as u32;
     if let Some((c, k, ex, found)) = &s.new_piece {
-        if *c == from && *k == count && ex.as_slice() == excluded {
+        if *c == from && *k == known_count && ex.as_slice() == excluded {
             return *found;
         }
     }
@@ -263,7 +265,7 @@ pub fn next_position_searched(
     let mut ex = s.new_piece.take().map(|m| m.2).unwrap_or_default();
     ex.clear();
     ex.extend_from_slice(excluded);
-    s.new_piece = Some((from, count, ex, found));
+    s.new_piece = Some((from, known_count, ex, found));
     found
 }
 
@@ -524,7 +526,7 @@ mod tests {
             let mut s = nav::Scratch::default();
             let count = known.count_ones(..) as u32;
             s.frontier.sync(&a, &known, count, from, 2);
-            let searched = next_position_searched(&a, &known, from, &rem, &ex, &mut s);
+            let searched = next_position_searched(&a, &known, count, from, &rem, &ex, &mut s);
             assert_eq!(searched, reference, "placement from {from} on {w}x{h}");
             let bots: Vec<CellId> = (0..rng.below(4))
                 .map(|_| open[rng.below(open.len() as u64) as usize])
@@ -615,7 +617,7 @@ mod tests {
                 remember_after_drop(&a, &known, at, &mut rem);
                 let reference =
                     next_position(&a, &known, &nav::distances(&a, &known, at), &rem, &[]);
-                let searched = next_position_searched(&a, &known, at, &rem, &[], &mut s);
+                let searched = next_position_searched(&a, &known, count, at, &rem, &[], &mut s);
                 assert_eq!(searched, reference, "placement from {at} on {w}x{h}");
                 compared += 1;
                 let steps: Vec<CellId> = a.n4(at).filter(|&n| nav::open(&a, &known, n)).collect();

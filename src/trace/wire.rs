@@ -26,42 +26,33 @@ pub fn put_varint(out: &mut Vec<u8>, v: u64) {
     }
 }
 
-/// An [`Event`] as bincode encodes it.
+/// An [`Event`] as bincode encodes it: tick, bot, the kind's variant index, then its one
+/// field, if any (a fault kind is itself a variant index and an optional count).
 pub fn put_event(out: &mut Vec<u8>, e: &Event) {
     put_varint(out, e.tick);
     put_varint(out, u64::from(e.bot));
-    match e.kind {
-        EventKind::Move { to } => {
-            out.push(0);
-            put_varint(out, u64::from(to));
-        }
-        EventKind::Load { factory } => {
-            out.push(1);
-            put_varint(out, u64::from(factory));
-        }
-        EventKind::Drop { at } => {
-            out.push(2);
-            put_varint(out, u64::from(at));
-        }
-        EventKind::Bump { at } => {
-            out.push(3);
-            put_varint(out, u64::from(at));
-        }
-        EventKind::Finish => out.push(4),
-        EventKind::Fault(k) => {
-            out.push(5);
-            match k {
-                FaultKind::Crash => out.push(0),
-                FaultKind::Remove => out.push(1),
-                FaultKind::Pause(n) => {
-                    out.push(2);
-                    put_varint(out, u64::from(n));
-                }
-                FaultKind::Blind(n) => {
-                    out.push(3);
-                    put_varint(out, u64::from(n));
-                }
-            }
+    let (variant, field) = match e.kind {
+        EventKind::Move { to } => (0, Some(to)),
+        EventKind::Load { factory } => (1, Some(factory)),
+        EventKind::Drop { at } => (2, Some(at)),
+        EventKind::Bump { at } => (3, Some(at)),
+        EventKind::Finish => (4, None),
+        EventKind::Fault(_) => (5, None),
+    };
+    out.push(variant);
+    if let Some(v) = field {
+        put_varint(out, u64::from(v));
+    }
+    if let EventKind::Fault(k) = e.kind {
+        let (variant, ticks) = match k {
+            FaultKind::Crash => (0, None),
+            FaultKind::Remove => (1, None),
+            FaultKind::Pause(n) => (2, Some(n)),
+            FaultKind::Blind(n) => (3, Some(n)),
+        };
+        out.push(variant);
+        if let Some(n) = ticks {
+            put_varint(out, u64::from(n));
         }
     }
 }
