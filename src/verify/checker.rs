@@ -7,7 +7,7 @@
 //! order and, within a state, in the canonical decision order, so counts, verdicts and the
 //! counterexample are the same at any thread count.
 
-use super::model::{Canon, Key, Keyer, Node, Space, each_successor, outcome_class};
+use super::model::{Canon, Key, Keyer, Node, Space, Spares, Work, each_successor, outcome_class};
 use crate::controller::Controller;
 use crate::engine::Outcome;
 use fixedbitset::FixedBitSet;
@@ -154,14 +154,12 @@ struct Item<M> {
     label: Option<String>,
 }
 
-/// Keys one successor; drops its state when `known` already holds its key (not for
-/// terminal states, whose blocks count for coverage).
+/// Keys one successor.
 fn item<C: Controller>(
     ctrl: &C,
     keyer: &mut Keyer,
     node: Node<C::Memory>,
     p: &Params,
-    known: Option<&IdMap<u128, u32>>,
     decision: &super::model::Decision,
 ) -> Item<C::Memory> {
     let key = keyer.key(ctrl, &node, &p.canon);
@@ -170,26 +168,34 @@ fn item<C: Controller>(
         .iter()
         .map(|c| keyer.key(ctrl, &node, c).full)
         .collect();
-    let drop = node.state.outcome.is_none() && known.is_some_and(|k| k.contains_key(&key.full));
     Item {
         key,
-        node: (!drop).then_some(node),
+        node: Some(node),
         canon,
         label: p.explore.then(|| super::explore::decision_label(decision)),
     }
 }
 
-/// The successors of `node` as items, in canonical order (for the parallel expansion).
+/// The successors of `node` as items, in canonical order (for the parallel expansion). A
+/// successor whose key `known` holds is spent (not a terminal state, whose blocks count for
+/// coverage): the merge needs only its key.
 fn expand<C: Controller>(
     ctrl: &C,
     keyer: &mut Keyer,
     node: Node<C::Memory>,
     p: &Params,
     known: &IdMap<u128, u32>,
+    work: &mut Work<C::Memory>,
 ) -> Vec<Item<C::Memory>> {
     let mut out = Vec::new();
-    each_successor(ctrl, node, &p.space, &mut |d, n, _| {
-        out.push(item(ctrl, keyer, n, p, Some(known), &d));
+    each_successor(ctrl, node, &p.space, work, &mut |d, n, _, spares| {
+        let mut it = item(ctrl, keyer, n, p, d);
+        if it.node.as_ref().is_some_and(|n| n.state.outcome.is_none())
+            && known.contains_key(&it.key.full)
+        {
+            spares.spend(it.node.take().expect("just checked").state);
+        }
+        out.push(it);
         true
     });
     out
@@ -316,15 +322,30 @@ impl Merge {
     }
 
     /// Books one successor; a new non-terminal state (or, depth-first, one reached again
-    /// by a shorter path) goes to `out`.
-    fn push<M>(
+    /// by a shorter path) goes to `out`, any other state to `spares`.
+    fn push<M: Clone>(
         &mut self,
         book: &mut Book,
-        item: Item<M>,
+        mut item: Item<M>,
         p: &Params,
         dfs: bool,
         out: &mut Vec<(u32, Node<M>)>,
+        spares: &mut Spares<M>,
     ) {
+        if let Some(node) = self.book(book, &mut item, p, dfs, out) {
+            spares.spend(node.state);
+        }
+    }
+
+    /// [`Merge::push`], returning the state when it is not kept.
+    fn book<M>(
+        &mut self,
+        book: &mut Book,
+        item: &mut Item<M>,
+        p: &Params,
+        dfs: bool,
+        out: &mut Vec<(u32, Node<M>)>,
+    ) -> Option<Node<M>> {
         book.s.transitions += 1;
         for (seen, &k) in book.canon_seen.iter_mut().zip(&item.canon) {
             seen.insert(k);
@@ -332,7 +353,7 @@ impl Merge {
         let dec = self.dec;
         self.dec += 1;
         if self.stopped {
-            return;
+            return item.node.take();
         }
         let key = item.key;
         let found = book.visited.get(&key.full).copied();
@@ -340,12 +361,12 @@ impl Merge {
             g.edges
                 .push((self.idx, j, item.label.clone().unwrap_or_default()));
         }
-        let Some(node) = item.node else {
+        let Some(node) = item.node.take() else {
             // A non-terminal state booked before: only its core edge is new.
             let j = found.expect("a key the expansion knew is in the visited set");
             let c = book.s.recs[j as usize].core;
             self.edge(book, c, key.exact);
-            return;
+            return None;
         };
         let st = &node.state;
         book.s.covered.union_with(st.world.blocks());
@@ -364,13 +385,13 @@ impl Merge {
                     let c = r.core;
                     self.edge(book, c, key.exact);
                     out.push((j, node));
-                    return;
+                    return None;
                 }
                 if !terminal {
                     let c = book.s.recs[j as usize].core;
                     self.edge(book, c, key.exact);
                 }
-                return;
+                return Some(node);
             }
             None => {
                 let j = book.s.recs.len() as u32;
@@ -389,7 +410,8 @@ impl Merge {
                 book.s.max_depth = book.s.max_depth.max(d);
                 if let Some(g) = &mut book.graph {
                     super::explore::record_state(g, j, &node);
-                    g.edges.push((self.idx, j, item.label.unwrap_or_default()));
+                    g.edges
+                        .push((self.idx, j, item.label.take().unwrap_or_default()));
                 }
                 j
             }
@@ -403,16 +425,17 @@ impl Merge {
                 book.s.failure = Some((new_idx, FailureKind::Outcome(outcome_class(o))));
                 self.stopped = true;
             }
-            return;
+            return Some(node);
         }
         let c = book.s.recs[new_idx as usize].core;
         self.edge(book, c, key.exact);
         if book.s.recs.len() as u64 >= p.max_states {
             book.s.hit_state_limit = true;
             self.stopped = true;
-            return;
+            return Some(node);
         }
         out.push((new_idx, node));
+        None
     }
 
     /// After the last successor: a state whose every successor has its core is stuck.
@@ -462,9 +485,11 @@ fn parent_exact<C: Controller>(
 const CHUNK: usize = 4096;
 
 /// Expands `node` and books its successors as they come. Returns whether to stop.
+#[allow(clippy::too_many_arguments)]
 fn expand_and_merge<C: Controller>(
     ctrl: &C,
     keyer: &mut Keyer,
+    work: &mut Work<C::Memory>,
     book: &mut Book,
     (idx, node): (u32, Node<C::Memory>),
     p: &Params,
@@ -474,9 +499,9 @@ fn expand_and_merge<C: Controller>(
     let depth = book.s.recs[idx as usize].depth;
     let exact = parent_exact(ctrl, keyer, &node, p);
     let mut m = Merge::new(book, idx, depth, exact);
-    each_successor(ctrl, node, &p.space, &mut |d, n, _| {
-        let it = item(ctrl, keyer, n, p, None, &d);
-        m.push(book, it, p, dfs, out);
+    each_successor(ctrl, node, &p.space, work, &mut |d, n, _, spares| {
+        let it = item(ctrl, keyer, n, p, d);
+        m.push(book, it, p, dfs, out, spares);
         true
     });
     m.finish(book)
@@ -492,6 +517,7 @@ fn bfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Bo
         })
         .flatten();
     let mut keyer = Keyer::default();
+    let mut work = Work::default();
     let mut frontier = vec![(0u32, init)];
     let mut depth = 0u32;
     while !frontier.is_empty() {
@@ -500,7 +526,8 @@ fn bfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Bo
         match &pool {
             None => {
                 for job in frontier {
-                    if expand_and_merge(ctrl, &mut keyer, book, job, p, false, &mut next) {
+                    if expand_and_merge(ctrl, &mut keyer, &mut work, book, job, p, false, &mut next)
+                    {
                         return;
                     }
                 }
@@ -520,16 +547,19 @@ fn bfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Bo
                     let exps: Vec<Exp<C::Memory>> = pool.install(|| {
                         chunk
                             .into_par_iter()
-                            .map_init(Keyer::default, |k, (idx, node)| {
-                                let exact = parent_exact(ctrl, k, &node, p);
-                                (idx, exact, expand(ctrl, k, node, p, known))
-                            })
+                            .map_init(
+                                || (Keyer::default(), Work::default()),
+                                |(k, w), (idx, node)| {
+                                    let exact = parent_exact(ctrl, k, &node, p);
+                                    (idx, exact, expand(ctrl, k, node, p, known, w))
+                                },
+                            )
                             .collect()
                     });
                     for (idx, exact, items) in exps {
                         let mut m = Merge::new(book, idx, depth, exact);
                         for it in items {
-                            m.push(book, it, p, false, &mut next);
+                            m.push(book, it, p, false, &mut next, &mut work.spares);
                         }
                         if m.finish(book) {
                             return;
@@ -545,12 +575,13 @@ fn bfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Bo
 
 fn dfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Book) {
     let mut keyer = Keyer::default();
+    let mut work = Work::default();
     let mut stack = vec![(0u32, init)];
     let mut next = Vec::new();
     while let Some(job) = stack.pop() {
         book.s.peak_frontier = book.s.peak_frontier.max(stack.len() + 1);
         next.clear();
-        if expand_and_merge(ctrl, &mut keyer, book, job, p, true, &mut next) {
+        if expand_and_merge(ctrl, &mut keyer, &mut work, book, job, p, true, &mut next) {
             return;
         }
         // Explore in canonical order: the first successor on top.

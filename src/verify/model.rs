@@ -480,34 +480,180 @@ pub fn successors<C: Controller>(
     space: &Space,
 ) -> Vec<Succ<C::Memory>> {
     let mut out = Vec::new();
-    each_successor(ctrl, node.clone(), space, &mut |decision, node, events| {
-        out.push(Succ {
-            decision,
-            node,
-            events: events.to_vec(),
-        });
-        true
-    });
+    let mut work = Work::default();
+    each_successor(
+        ctrl,
+        node.clone(),
+        space,
+        &mut work,
+        &mut |decision, node, events, _| {
+            out.push(Succ {
+                decision: decision.clone(),
+                node,
+                events: events.to_vec(),
+            });
+            true
+        },
+    );
     out
 }
 
 /// What [`each_successor`] calls with each successor: the decision, the state, the tick's
-/// events; it returns whether to go on.
-pub type OnSuccessor<'a, M> = dyn FnMut(Decision, Node<M>, &[Event]) -> bool + 'a;
+/// events, and the spare states (where a successor that is not kept may be put back, see
+/// [`Spares::spend`]); it returns whether to go on.
+pub type OnSuccessor<'a, M> = dyn FnMut(&Decision, Node<M>, &[Event], &mut Spares<M>) -> bool + 'a;
+
+/// The most spent states kept for reuse.
+const SPARES: usize = 8;
+
+/// Scratch space of the successor function, one per search (per worker with threads): spent
+/// states kept for their allocations, the activation orders of each set of active bots,
+/// and the tick's buffers. None of it is part of any state: a successor made from a spare
+/// equals the clone it replaces (checked in debug builds).
+pub struct Work<M> {
+    /// Spent states.
+    pub spares: Spares<M>,
+    /// Without partial-order reduction, the orders over a set of active bots depend on the
+    /// set alone (and the schedule space, fixed per search): by bit mask of the set.
+    orders: std::collections::HashMap<u64, Vec<Vec<BotId>>>,
+    decision: Decision,
+    plan: Vec<FaultEvent>,
+    events: Vec<Event>,
+    ev: Vec<Event>,
+    active: Vec<BotId>,
+}
+
+impl<M> Default for Work<M> {
+    fn default() -> Self {
+        Work {
+            spares: Spares(Vec::new()),
+            orders: Default::default(),
+            decision: Decision {
+                faults: Vec::new(),
+                order: Vec::new(),
+            },
+            plan: Vec::new(),
+            events: Vec::new(),
+            ev: Vec::new(),
+            active: Vec::new(),
+        }
+    }
+}
+
+/// States no longer needed, kept for their allocations (at most [`SPARES`]).
+pub struct Spares<M>(Vec<State<M>>);
+
+impl<M: Clone> Spares<M> {
+    /// Keeps a state that is no longer needed, for the allocations of its next use.
+    pub fn spend(&mut self, st: State<M>) {
+        if self.0.len() < SPARES {
+            self.0.push(st);
+        }
+    }
+
+    /// A copy of `src`, in a spare state's allocations when there is one.
+    fn copy(&mut self, src: &State<M>) -> State<M>
+    where
+        M: PartialEq + std::fmt::Debug,
+    {
+        match self.0.pop() {
+            None => src.clone(),
+            Some(mut st) => {
+                copy_state(&mut st, src);
+                debug_assert_eq!(st, *src, "a copied state differs from its source");
+                st
+            }
+        }
+    }
+}
+
+/// Makes `dst` equal to `src` as `src.clone()` would (the engine's buffers, which hold
+/// nothing between ticks, are kept), reusing `dst`'s allocations where the fields allow
+/// (`clone_from`). The destructuring names every field, so a field added to [`State`] or
+/// [`Bot`] fails to compile here instead of going uncopied.
+fn copy_state<M: Clone>(dst: &mut State<M>, src: &State<M>) {
+    let State {
+        tick,
+        world,
+        bots,
+        radius,
+        max_ticks,
+        bounds,
+        loaded,
+        lost,
+        last_progress,
+        last_drop,
+        cycle,
+        outcome,
+        buffers: _,
+    } = src;
+    dst.tick = *tick;
+    dst.world.clone_from(world);
+    if dst.bots.len() == bots.len() {
+        for (d, s) in dst.bots.iter_mut().zip(bots) {
+            copy_bot(d, s);
+        }
+    } else {
+        dst.bots.clone_from(bots);
+    }
+    dst.radius = *radius;
+    dst.max_ticks = *max_ticks;
+    dst.bounds.clone_from(bounds);
+    dst.loaded = *loaded;
+    dst.lost = *lost;
+    dst.last_progress = *last_progress;
+    dst.last_drop = *last_drop;
+    dst.cycle.clone_from(cycle);
+    dst.outcome.clone_from(outcome);
+}
+
+fn copy_bot<M: Clone>(dst: &mut Bot<M>, src: &Bot<M>) {
+    let Bot {
+        at,
+        carrying,
+        status,
+        blind_until,
+        known,
+        known_count,
+        known_digest,
+        feedback,
+        waiting_for,
+        stats,
+        mem,
+    } = src;
+    dst.at = *at;
+    dst.carrying = *carrying;
+    dst.status = *status;
+    dst.blind_until = *blind_until;
+    dst.known.clone_from(known);
+    dst.known_count = *known_count;
+    dst.known_digest = *known_digest;
+    dst.feedback = *feedback;
+    dst.waiting_for = *waiting_for;
+    dst.stats.clone_from(stats);
+    dst.mem.clone_from(mem);
+}
+
+/// The bit mask of a set of bot ids, if every id is below 64.
+fn mask(ids: &[BotId]) -> Option<u64> {
+    ids.iter()
+        .try_fold(0u64, |m, &b| (b < 64).then(|| m | 1 << b))
+}
 
 /// Calls `f` with every successor of `node` in the canonical decision order (fault sets,
 /// then orders), handing over each successor state and its tick's events (a buffer reused
 /// from one successor to the next). `f` returns whether to go on.
 ///
-/// `node` is consumed: its state becomes the last successor instead of being cloned once
-/// more (the others are clones). That is the same as the engine's own runs, where a bot's
-/// memory, search buffers included, goes on from tick to tick; a clone starts with empty
-/// buffers, which decide nothing either way (`nav::Scratch`). Returns the number of
-/// successors visited.
+/// `node` is consumed: its state becomes the last successor instead of being copied once
+/// more (the others are copies, made in spare states when `work` has some). That is the
+/// same as the engine's own runs, where a bot's memory, search buffers included, goes on
+/// from tick to tick; a clone starts with empty buffers, which decide nothing either way
+/// (`nav::Scratch`). Returns the number of successors visited.
 pub fn each_successor<C: Controller>(
     ctrl: &C,
     node: Node<C::Memory>,
     space: &Space,
+    work: &mut Work<C::Memory>,
     f: &mut OnSuccessor<'_, C::Memory>,
 ) -> usize {
     if node.state.outcome.is_some() {
@@ -518,82 +664,106 @@ pub fn each_successor<C: Controller>(
     let last_choice = choices.len() - 1;
     let faults_left = node.faults_left;
     let mut parent = Some(node.state);
-    let mut events = Vec::new();
-    let mut ev = Vec::new();
-    let mut active = Vec::new();
+    let mut events = std::mem::take(&mut work.events);
+    let mut ev = std::mem::take(&mut work.ev);
+    let mut active = std::mem::take(&mut work.active);
+    let mut plan = std::mem::take(&mut work.plan);
+    let mut decision = std::mem::replace(
+        &mut work.decision,
+        Decision {
+            faults: Vec::new(),
+            order: Vec::new(),
+        },
+    );
     let mut n = 0;
-    for (ci, faults) in choices.into_iter().enumerate() {
-        let plan: Vec<FaultEvent> = faults
-            .iter()
-            .map(|&(bot, kind)| FaultEvent { tick: t, bot, kind })
-            .collect();
+    'choices: for (ci, faults) in choices.into_iter().enumerate() {
+        plan.clear();
+        plan.extend(
+            faults
+                .iter()
+                .map(|&(bot, kind)| FaultEvent { tick: t, bot, kind }),
+        );
         let mut after = if ci == last_choice {
             parent
                 .take()
                 .expect("the parent is taken by its last fault choice only")
         } else {
-            parent.as_ref().expect("not yet taken").clone()
+            work.spares.copy(parent.as_ref().expect("not yet taken"))
         };
         events.clear();
         let mut oracle = Oracle::new(space.check);
         engine::begin_tick(&mut after, &plan, &mut events, &mut oracle);
         let left = faults_left - faults.len() as u32;
+        decision.faults.clone_from(&faults);
         if after.outcome.is_some() {
             n += 1;
+            decision.order.clear();
             let go = f(
-                Decision {
-                    faults,
-                    order: Vec::new(),
-                },
+                &decision,
                 Node {
                     state: after,
                     faults_left: left,
                 },
                 &events,
+                &mut work.spares,
             );
             if !go {
-                return n;
+                break 'choices;
             }
             continue;
         }
         after.active_ids_into(&mut active);
-        let regions = space
-            .por
-            .then(|| super::reduce::Regions::new(&after, &active));
-        let ind = regions
-            .as_ref()
-            .map(|r| move |a: BotId, b: BotId| r.independent(a, b));
-        let ind_dyn: Option<&dyn Fn(BotId, BotId) -> bool> =
-            ind.as_ref().map(|f| f as &dyn Fn(BotId, BotId) -> bool);
-        let all = orders(&active, space.schedule, ind_dyn);
+        let computed;
+        let all: &[Vec<BotId>] = match (space.por, mask(&active)) {
+            (false, Some(m)) => work
+                .orders
+                .entry(m)
+                .or_insert_with(|| orders(&active, space.schedule, None)),
+            _ => {
+                let regions = space
+                    .por
+                    .then(|| super::reduce::Regions::new(&after, &active));
+                let ind = regions
+                    .as_ref()
+                    .map(|r| move |a: BotId, b: BotId| r.independent(a, b));
+                let ind_dyn: Option<&dyn Fn(BotId, BotId) -> bool> =
+                    ind.as_ref().map(|f| f as &dyn Fn(BotId, BotId) -> bool);
+                computed = orders(&active, space.schedule, ind_dyn);
+                &computed
+            }
+        };
         let last_order = all.len() - 1;
         let mut after = Some(after);
-        for (oi, order) in all.into_iter().enumerate() {
+        for (oi, order) in all.iter().enumerate() {
             let mut st = if oi == last_order {
                 after.take().expect("taken by the last order only")
             } else {
-                after.as_ref().expect("not yet taken").clone()
+                work.spares.copy(after.as_ref().expect("not yet taken"))
             };
             ev.clear();
             ev.extend_from_slice(&events);
             let mut oracle = Oracle::new(space.check);
-            engine::act(ctrl, &mut st, &order, &mut ev, &mut oracle);
+            engine::act(ctrl, &mut st, order, &mut ev, &mut oracle);
             n += 1;
+            decision.order.clone_from(order);
             let go = f(
-                Decision {
-                    faults: faults.clone(),
-                    order,
-                },
+                &decision,
                 Node {
                     state: st,
                     faults_left: left,
                 },
                 &ev,
+                &mut work.spares,
             );
             if !go {
-                return n;
+                break 'choices;
             }
         }
     }
+    work.events = events;
+    work.ev = ev;
+    work.active = active;
+    work.plan = plan;
+    work.decision = decision;
     n
 }
