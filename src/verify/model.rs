@@ -272,22 +272,35 @@ impl Keyer {
         put_bits_mapped(buf, st.world.blocks(), perm, &mut self.bits);
         put_u64(buf, st.loaded);
         put_u64(buf, st.lost);
-        // Bots.
-        self.bots.resize_with(st.bots.len(), Vec::new);
-        for (i, b) in st.bots.iter().enumerate() {
-            let out = &mut self.bots[i];
-            out.clear();
-            encode_bot(ctrl, b, t, perm, &mut self.bits, out);
-        }
-        let n = st.bots.len();
+        // Bots, each as its length and its encoding; sorted by their encodings under bot
+        // symmetry, else written in place (the same bytes as through `self.bots`).
         if sort {
+            self.bots.resize_with(st.bots.len(), Vec::new);
+            for (i, b) in st.bots.iter().enumerate() {
+                let out = &mut self.bots[i];
+                out.clear();
+                encode_bot(ctrl, b, t, perm, &mut self.bits, out);
+            }
+            let n = st.bots.len();
             self.bots[..n].sort_unstable();
+            for b in &self.bots[..n] {
+                buf.extend_from_slice(&(b.len() as u32).to_le_bytes());
+                buf.extend_from_slice(b);
+            }
+        } else {
+            for b in &st.bots {
+                let at = buf.len();
+                buf.extend_from_slice(&[0; 4]);
+                encode_bot(ctrl, b, t, perm, &mut self.bits, buf);
+                let len = (buf.len() - at - 4) as u32;
+                buf[at..at + 4].copy_from_slice(&len.to_le_bytes());
+            }
         }
-        for b in &self.bots[..n] {
-            buf.extend_from_slice(&(b.len() as u32).to_le_bytes());
-            buf.extend_from_slice(b);
-        }
-        let core = xxh3_128(buf) as u64;
+        // The full key hashes the core's 128-bit digest with the judge's timers, so that
+        // the core's bytes are hashed once.
+        let core = xxh3_128(buf);
+        buf.clear();
+        buf.extend_from_slice(&core.to_le_bytes());
         // The judge's timers.
         put_u64(buf, t - st.last_progress);
         put_u64(buf, t - st.last_drop);
@@ -311,7 +324,7 @@ impl Keyer {
                 }
             }
         }
-        (core, xxh3_128(buf))
+        (core as u64, xxh3_128(buf))
     }
 }
 
