@@ -608,12 +608,15 @@ pub fn core_cycles(s: &Search) -> Vec<Vec<u32>> {
     for _ in 0..s.cores {
         g.add_node(());
     }
-    let mut edges = s.core_edges.clone();
-    edges.sort_unstable();
-    edges.dedup();
-    g.extend_with_edges(&edges);
-    let looped: std::collections::BTreeSet<u32> =
-        edges.iter().filter(|e| e.0 == e.1).map(|e| e.0).collect();
+    // Repeated edges (from different parents) change no component, and the components
+    // are sorted below: no sort of the edges is needed.
+    g.extend_with_edges(&s.core_edges);
+    let looped: std::collections::BTreeSet<u32> = s
+        .core_edges
+        .iter()
+        .filter(|e| e.0 == e.1)
+        .map(|e| e.0)
+        .collect();
     let mut out: Vec<Vec<u32>> = petgraph::algo::tarjan_scc(&g)
         .into_iter()
         .filter(|c| c.len() > 1 || looped.contains(&(c[0].index() as u32)))

@@ -534,6 +534,9 @@ pub struct Work<M> {
     events: Vec<Event>,
     ev: Vec<Event>,
     active: Vec<BotId>,
+    /// The fault choices depend only on the budget and on which bots are removed, crashed
+    /// or active: by (budget, two bits per bot), for up to 32 bots.
+    choices: std::collections::HashMap<(u32, u64), Vec<FaultSet>>,
 }
 
 impl<M> Default for Work<M> {
@@ -549,6 +552,7 @@ impl<M> Default for Work<M> {
             events: Vec::new(),
             ev: Vec::new(),
             active: Vec::new(),
+            choices: Default::default(),
         }
     }
 }
@@ -647,6 +651,25 @@ fn copy_bot<M: Clone>(dst: &mut Bot<M>, src: &Bot<M>) {
     dst.mem.clone_from(mem);
 }
 
+/// One tick's fault events (bot, kind).
+type FaultSet = Vec<(BotId, FaultKind)>;
+
+/// What [`fault_choices`] reads of a state: two bits per bot (removed, crashed, active,
+/// other), if there are at most 32 bots.
+fn fault_class<M>(st: &State<M>) -> Option<u64> {
+    (st.bots.len() <= 32).then(|| {
+        st.bots.iter().enumerate().fold(0u64, |m, (i, b)| {
+            let c = match b.status {
+                Status::Removed => 0u64,
+                Status::Crashed => 1,
+                Status::Active => 2,
+                _ => 3,
+            };
+            m | c << (2 * i)
+        })
+    })
+}
+
 /// The bit mask of a set of bot ids, if every id is below 64.
 fn mask(ids: &[BotId]) -> Option<u64> {
     ids.iter()
@@ -673,7 +696,17 @@ pub fn each_successor<C: Controller>(
         return 0;
     }
     let t = node.state.tick;
-    let choices = fault_choices(&node.state, node.faults_left);
+    let computed;
+    let choices: &[FaultSet] = match fault_class(&node.state) {
+        Some(c) => work
+            .choices
+            .entry((node.faults_left, c))
+            .or_insert_with(|| fault_choices(&node.state, node.faults_left)),
+        None => {
+            computed = fault_choices(&node.state, node.faults_left);
+            &computed
+        }
+    };
     let last_choice = choices.len() - 1;
     let faults_left = node.faults_left;
     let mut parent = Some(node.state);
@@ -689,7 +722,7 @@ pub fn each_successor<C: Controller>(
         },
     );
     let mut n = 0;
-    'choices: for (ci, faults) in choices.into_iter().enumerate() {
+    'choices: for (ci, faults) in choices.iter().enumerate() {
         plan.clear();
         plan.extend(
             faults
@@ -707,7 +740,7 @@ pub fn each_successor<C: Controller>(
         let mut oracle = Oracle::new(space.check);
         engine::begin_tick(&mut after, &plan, &mut events, &mut oracle);
         let left = faults_left - faults.len() as u32;
-        decision.faults.clone_from(&faults);
+        decision.faults.clone_from(faults);
         if after.outcome.is_some() {
             n += 1;
             decision.order.clear();
