@@ -33,6 +33,8 @@ pub struct Scratch {
     pub tmp: Vec<CellId>,
     /// Candidates for a tie in [`closest_of`].
     tmp_cells: Vec<CellId>,
+    /// A piece of the map flooded by [`Scratch::closed_piece`].
+    tmp_cells_piece: Vec<CellId>,
     /// A rule-1 search that found no way round: (cell, map size, goal key, seen bots), so
     /// that the same failed search is not repeated while nothing it read has changed.
     pub failed: Option<(CellId, u32, u64, Vec<CellId>)>,
@@ -151,6 +153,11 @@ impl Frontier {
         for &c in cells {
             self.dead.insert(c as usize);
         }
+    }
+
+    /// Whether a search proved `c` unreachable (false before the first [`Frontier::sync`]).
+    pub fn is_dead(&self, c: CellId) -> bool {
+        self.dead.contains(c as usize)
     }
 }
 
@@ -503,7 +510,12 @@ pub fn bfs_path_into(
 /// `d`; those are tried in index order, each by a search directed at it alone that gives up
 /// beyond `d`, and the first that is `d` away wins. (Settling every cell whose estimate is
 /// `d` instead would cost the whole rectangle between the bot and the targets on open
-/// ground: every cell of every shortest path.)
+/// ground: every cell of every shortest path.) A tie is first flooded from its own side
+/// for a few cells: most ties that fail sit in a small pocket closed off on the map, and
+/// that is proved for the pocket's cost, not the cost of everything within `d` of `from`.
+///
+/// `from` must be where the bot that owns `s` stands: a pocket proved closed off from it is
+/// buried in its [`Frontier`], which holds for good only for the bot's own cell.
 pub fn closest_of(
     arena: &Arena,
     known: &FixedBitSet,
@@ -526,7 +538,7 @@ pub fn closest_of(
     for &t in targets {
         s.target[t as usize] = next;
     }
-    let first = search(
+    let Some(first) = search(
         arena,
         known,
         from,
@@ -535,7 +547,12 @@ pub fn closest_of(
         |_| false,
         u32::MAX,
         s,
-    )?;
+    ) else {
+        // The search settled everything the bot can reach: a candidate it missed is out of
+        // reach for good.
+        s.bury_unreached();
+        return None;
+    };
     let d = s.g[first as usize];
     let mut ties = std::mem::take(&mut s.tmp_cells);
     ties.clear();
@@ -548,6 +565,13 @@ pub fn closest_of(
     ties.sort_unstable();
     let mut best = first;
     for &t in &ties {
+        // Most ties that fail lie in a small piece of the map that the bot cannot reach
+        // at all (a pocket closed on its map). Flooding that piece from its side costs the
+        // pocket; the bounded search from the bot costs everything within `d` on the way.
+        // The proof is permanent (see [`Frontier`]), so the piece is buried.
+        if s.frontier.is_dead(t) || s.closed_piece(arena, known, t, from, POCKET_BUDGET) {
+            continue;
+        }
         let hit = search(
             arena,
             known,
@@ -566,6 +590,10 @@ pub fn closest_of(
     s.tmp_cells = ties;
     Some(best)
 }
+
+/// How far [`closest_of`] floods a tie's piece of the map to prove it closed off from the
+/// bot before it searches from the bot instead.
+const POCKET_BUDGET: usize = 256;
 
 /// Passable on a bot's map: open terrain with no known block.
 #[inline]
@@ -672,6 +700,65 @@ impl Scratch {
                 }
             }
         }
+    }
+
+    /// Buries every candidate of the frontier (if it is in use) that the last search did
+    /// not settle. Sound only after a search from the bot's own cell that ran out of cells.
+    fn bury_unreached(&mut self) {
+        if self.frontier.dead.len() != self.closed.len() {
+            return;
+        }
+        let st = self.stamp;
+        let f = &mut self.frontier;
+        for &c in &f.cells {
+            if self.closed[c as usize] != st {
+                f.dead.insert(c as usize);
+            }
+        }
+    }
+
+    /// Whether `t` lies in a piece of the map (open cells joined N4) of at most `budget`
+    /// cells that `from` cannot step into: flooded from `t`, giving up past `budget`
+    /// cells (then false: unknown). When true, the piece is buried in the frontier, if it
+    /// is in use: its cells are unreachable from `from`, the bot's own cell, for good.
+    fn closed_piece(
+        &mut self,
+        arena: &Arena,
+        known: &FixedBitSet,
+        t: CellId,
+        from: CellId,
+        budget: usize,
+    ) -> bool {
+        self.begin(arena.len() as usize);
+        let st = self.stamp;
+        self.seen[t as usize] = st;
+        let mut piece = std::mem::take(&mut self.tmp_cells_piece);
+        piece.clear();
+        piece.push(t);
+        let mut at = 0;
+        let closed = loop {
+            let Some(&c) = piece.get(at) else {
+                break true;
+            };
+            at += 1;
+            let mut into_from = false;
+            for n in arena.n4(c) {
+                if n == from {
+                    into_from = true;
+                } else if self.seen[n as usize] != st && open(arena, known, n) {
+                    self.seen[n as usize] = st;
+                    piece.push(n);
+                }
+            }
+            if into_from || piece.len() > budget {
+                break false;
+            }
+        };
+        if closed && self.frontier.dead.len() == arena.len() as usize {
+            self.frontier.bury(&piece);
+        }
+        self.tmp_cells_piece = piece;
+        closed
     }
 
     /// Whether the last [`Scratch::flood_from_loading`] or [`Scratch::flood_from`] reached
