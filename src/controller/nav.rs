@@ -20,11 +20,10 @@ const UNSEEN: u32 = u32::MAX;
 #[derive(Default)]
 pub struct Scratch {
     stamp: u32,
-    seen: Vec<u32>,
-    g: Vec<u32>,
-    parent: Vec<CellId>,
+    /// Per cell, what a search knows of it: one record, so a neighbour costs one bounds
+    /// check and one cache line rather than four.
+    node: Vec<Node>,
     target: Vec<u32>,
-    closed: Vec<u32>,
     queue: VecDeque<CellId>,
     /// The open list of the goal-directed search: three stacks for the lowest estimate and
     /// the two above it (see [`search`]).
@@ -56,6 +55,16 @@ pub struct Scratch {
     /// Step 1's centroid cell of the whole target, for the arena it was computed on
     /// (cells, width, target cells): it depends on nothing else.
     pub centroid: Option<((u32, u32, usize), Option<CellId>)>,
+}
+
+/// A search's record of one cell. `seen` and `closed` hold the stamp of the search that
+/// reached or settled it; `g` and `parent` are meaningful only under the current stamp.
+#[derive(Clone, Copy, Default)]
+struct Node {
+    seen: u32,
+    closed: u32,
+    g: u32,
+    parent: CellId,
 }
 
 /// Placement's step 3 kept incrementally: the empty target cells on the map with a known
@@ -184,19 +193,15 @@ impl std::fmt::Debug for Scratch {
 impl Scratch {
     /// Starts a search over `n` cells.
     fn begin(&mut self, n: usize) {
-        if self.seen.len() != n {
-            self.seen = vec![0; n];
-            self.g = vec![0; n];
-            self.parent = vec![0; n];
+        if self.node.len() != n {
+            self.node = vec![Node::default(); n];
             self.target = vec![0; n];
-            self.closed = vec![0; n];
             self.stamp = 0;
         }
         self.stamp = self.stamp.wrapping_add(1);
         if self.stamp == 0 {
-            self.seen.fill(0);
+            self.node.fill(Node::default());
             self.target.fill(0);
-            self.closed.fill(0);
             self.stamp = 1;
         }
         self.queue.clear();
@@ -331,7 +336,7 @@ impl<'a> Est<'a> {
 /// (docs/CHOICES.md, "Which shortest path"; docs/FINDINGS.md, issue 9). Pushed in forward
 /// order, ties went Left first, which lost completed runs on fig2, square and pentagram.
 ///
-/// Returns the nearest goal; its path length is in `s.g`, its path through `s.parent`.
+/// Returns the nearest goal; its path length is in its `node.g`, its path through `node.parent`.
 #[allow(clippy::too_many_arguments)]
 fn search(
     arena: &Arena,
@@ -347,25 +352,27 @@ fn search(
     let (w, h) = (arena.width(), arena.height());
     let est = Est::new(&bound, w);
     let stamp = s.stamp;
-    s.seen[from as usize] = stamp;
-    s.g[from as usize] = 0;
+    s.node[from as usize].seen = stamp;
+    s.node[from as usize].g = 0;
     let f0 = est.at(from % w, from / w);
     if f0 > limit {
         return None;
     }
-    s.buckets[(f0 % 3) as usize].push((from, 0));
+    // `buckets[k]` holds the open cells whose estimate is `f + k`.
+    s.buckets[0].push((from, 0));
     let (mut f, mut open_count) = (f0, 1usize);
     while open_count > 0 {
-        let Some((c, gc)) = s.buckets[(f % 3) as usize].pop() else {
+        let Some((c, gc)) = s.buckets[0].pop() else {
             f += 1;
+            s.buckets.rotate_left(1);
             continue;
         };
         open_count -= 1;
-        let ci = c as usize;
-        if s.closed[ci] == stamp {
+        let settled = &mut s.node[c as usize].closed;
+        if *settled == stamp {
             continue;
         }
-        s.closed[ci] = stamp;
+        *settled = stamp;
         if goal(s, c) {
             for b in &mut s.buckets {
                 b.clear();
@@ -379,18 +386,19 @@ fn search(
         macro_rules! relax {
             ($n:expr, $nx:expr, $ny:expr) => {{
                 let n: CellId = $n;
-                let ni = n as usize;
-                if !(s.closed[ni] == stamp
-                    || (s.seen[ni] == stamp && s.g[ni] <= ng)
+                let node = &mut s.node[n as usize];
+                if !(node.closed == stamp
+                    || (node.seen == stamp && node.g <= ng)
                     || !open(arena, known, n)
                     || blocked(n))
                 {
                     let fe = ng + est.at($nx, $ny);
                     if fe <= limit {
-                        s.seen[ni] = stamp;
-                        s.g[ni] = ng;
-                        s.parent[ni] = c;
-                        s.buckets[(fe % 3) as usize].push((n, ng));
+                        node.seen = stamp;
+                        node.g = ng;
+                        node.parent = c;
+                        // A consistent bound: `fe` is `f`, `f + 1` or `f + 2`.
+                        s.buckets[(fe - f) as usize].push((n, ng));
                         open_count += 1;
                     }
                 }
@@ -451,7 +459,7 @@ pub fn path_into(
     let mut p = end;
     while p != from {
         out.push(p);
-        p = s.parent[p as usize];
+        p = s.node[p as usize].parent;
     }
     true
 }
@@ -475,22 +483,22 @@ pub fn bfs_path_into(
     }
     s.begin(arena.len() as usize);
     let stamp = s.stamp;
-    s.seen[from as usize] = stamp;
+    s.node[from as usize].seen = stamp;
     s.queue.push_back(from);
     while let Some(c) = s.queue.pop_front() {
         for n in arena.n4(c) {
             let ni = n as usize;
-            if s.seen[ni] == stamp || !open(arena, known, n) || blocked(n) {
+            if s.node[ni].seen == stamp || !open(arena, known, n) || blocked(n) {
                 continue;
             }
-            s.seen[ni] = stamp;
-            s.parent[ni] = c;
+            s.node[ni].seen = stamp;
+            s.node[ni].parent = c;
             if goal(n) {
                 out.push(n);
                 let mut p = c;
                 while p != from {
                     out.push(p);
-                    p = s.parent[p as usize];
+                    p = s.node[p as usize].parent;
                 }
                 s.queue.clear();
                 return true;
@@ -553,7 +561,7 @@ pub fn closest_of(
         s.bury_unreached();
         return None;
     };
-    let d = s.g[first as usize];
+    let d = s.node[first as usize].g;
     let mut ties = std::mem::take(&mut s.tmp_cells);
     ties.clear();
     ties.extend(
@@ -669,8 +677,8 @@ impl Scratch {
         let usable = |c: CellId| c != extra && open(arena, known, c);
         for &f in arena.factories() {
             for n in arena.n4(f) {
-                if usable(n) && self.seen[n as usize] != st {
-                    self.seen[n as usize] = st;
+                if usable(n) && self.node[n as usize].seen != st {
+                    self.node[n as usize].seen = st;
                     self.queue.push_back(n);
                 }
             }
@@ -683,7 +691,7 @@ impl Scratch {
     /// no allocation once the buffers have grown.
     pub fn flood_from(&mut self, arena: &Arena, known: &FixedBitSet, from: CellId) {
         self.begin(arena.len() as usize);
-        self.seen[from as usize] = self.stamp;
+        self.node[from as usize].seen = self.stamp;
         self.queue.push_back(from);
         self.flood(arena, |c| open(arena, known, c));
     }
@@ -694,8 +702,8 @@ impl Scratch {
         let st = self.stamp;
         while let Some(c) = self.queue.pop_front() {
             for n in arena.n4(c) {
-                if self.seen[n as usize] != st && usable(n) {
-                    self.seen[n as usize] = st;
+                if self.node[n as usize].seen != st && usable(n) {
+                    self.node[n as usize].seen = st;
                     self.queue.push_back(n);
                 }
             }
@@ -705,13 +713,13 @@ impl Scratch {
     /// Buries every candidate of the frontier (if it is in use) that the last search did
     /// not settle. Sound only after a search from the bot's own cell that ran out of cells.
     fn bury_unreached(&mut self) {
-        if self.frontier.dead.len() != self.closed.len() {
+        if self.frontier.dead.len() != self.node.len() {
             return;
         }
         let st = self.stamp;
         let f = &mut self.frontier;
         for &c in &f.cells {
-            if self.closed[c as usize] != st {
+            if self.node[c as usize].closed != st {
                 f.dead.insert(c as usize);
             }
         }
@@ -731,7 +739,7 @@ impl Scratch {
     ) -> bool {
         self.begin(arena.len() as usize);
         let st = self.stamp;
-        self.seen[t as usize] = st;
+        self.node[t as usize].seen = st;
         let mut piece = std::mem::take(&mut self.tmp_cells_piece);
         piece.clear();
         piece.push(t);
@@ -745,8 +753,8 @@ impl Scratch {
             for n in arena.n4(c) {
                 if n == from {
                     into_from = true;
-                } else if self.seen[n as usize] != st && open(arena, known, n) {
-                    self.seen[n as usize] = st;
+                } else if self.node[n as usize].seen != st && open(arena, known, n) {
+                    self.node[n as usize].seen = st;
                     piece.push(n);
                 }
             }
@@ -764,7 +772,7 @@ impl Scratch {
     /// Whether the last [`Scratch::flood_from_loading`] or [`Scratch::flood_from`] reached
     /// `c`.
     pub fn reached(&self, c: CellId) -> bool {
-        self.seen.get(c as usize) == Some(&self.stamp)
+        self.node.get(c as usize).map(|n| n.seen) == Some(self.stamp)
     }
 }
 
