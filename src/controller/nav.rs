@@ -46,6 +46,10 @@ pub struct Scratch {
     /// flood of its map, cannot change while those are the same (a map only grows, so its
     /// size names it).
     pub new_piece: Option<(CellId, u32, Vec<CellId>, Option<CellId>)>,
+    /// [`Bound::Factories`] for every cell of the arena it was made for (cells, width,
+    /// factories): the bound of every plan back to a factory, looked up instead of
+    /// evaluated per neighbour. Made once per bot and arena.
+    loading: LoadingBound,
     /// Placement's candidates, kept as blocks become known (see [`Frontier`]).
     pub frontier: Frontier,
     /// Placement's candidates by score level, reused.
@@ -55,6 +59,14 @@ pub struct Scratch {
     /// Step 1's centroid cell of the whole target, for the arena it was computed on
     /// (cells, width, target cells): it depends on nothing else.
     pub centroid: Option<((u32, u32, usize), Option<CellId>)>,
+}
+
+/// The table behind [`Est::Table`] and the arena it was made for.
+#[derive(Default)]
+struct LoadingBound {
+    /// Cells, width and factories of the arena.
+    key: Option<(u32, u32, Vec<CellId>)>,
+    table: Vec<u32>,
 }
 
 /// A search's record of one cell. `seen` and `closed` hold the stamp of the search that
@@ -272,6 +284,8 @@ enum Est<'a> {
     Point(u32, u32),
     Beside(u32, u32),
     Box(u32, u32, u32, u32),
+    /// [`Est::Factories`] looked up by cell (see [`Scratch::loading_bound`]).
+    Table(&'a [u32]),
 }
 
 impl<'a> Est<'a> {
@@ -293,9 +307,10 @@ impl<'a> Est<'a> {
     }
 
     #[inline(always)]
-    fn at(&self, x: u32, y: u32) -> u32 {
+    fn at(&self, c: CellId, x: u32, y: u32) -> u32 {
         match self {
             Est::Zero => 0,
+            Est::Table(t) => t[c as usize],
             Est::Factories(fs, n) => fs[..*n]
                 .iter()
                 .map(|&(fx, fy)| fx.abs_diff(x) + fy.abs_diff(y))
@@ -348,13 +363,48 @@ fn search(
     limit: u32,
     s: &mut Scratch,
 ) -> Option<CellId> {
+    match bound {
+        Bound::Factories(fs) if fs.len() <= MAX_FACTORY_BOUND => {
+            let table = s.loading_bound(arena, fs);
+            let found = search_est(
+                arena,
+                known,
+                from,
+                goal,
+                Est::Table(&table),
+                blocked,
+                limit,
+                s,
+            );
+            s.loading.table = table;
+            found
+        }
+        _ => {
+            let est = Est::new(&bound, arena.width());
+            search_est(arena, known, from, goal, est, blocked, limit, s)
+        }
+    }
+}
+
+/// [`search`] with its bound prepared.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn search_est(
+    arena: &Arena,
+    known: &FixedBitSet,
+    from: CellId,
+    goal: impl Fn(&Scratch, CellId) -> bool,
+    est: Est<'_>,
+    blocked: impl Fn(CellId) -> bool,
+    limit: u32,
+    s: &mut Scratch,
+) -> Option<CellId> {
     s.begin(arena.len() as usize);
     let (w, h) = (arena.width(), arena.height());
-    let est = Est::new(&bound, w);
     let stamp = s.stamp;
     s.node[from as usize].seen = stamp;
     s.node[from as usize].g = 0;
-    let f0 = est.at(from % w, from / w);
+    let f0 = est.at(from, from % w, from / w);
     if f0 > limit {
         return None;
     }
@@ -392,7 +442,7 @@ fn search(
                     || !open(arena, known, n)
                     || blocked(n))
                 {
-                    let fe = ng + est.at($nx, $ny);
+                    let fe = ng + est.at(n, $nx, $ny);
                     if fe <= limit {
                         node.seen = stamp;
                         node.g = ng;
@@ -708,6 +758,22 @@ impl Scratch {
                 }
             }
         }
+    }
+
+    /// The table of [`Bound::Factories`] for `factories` on `arena`, taken out of the
+    /// scratch (the caller puts it back), made if it is not the one kept.
+    fn loading_bound(&mut self, arena: &Arena, factories: &[CellId]) -> Vec<u32> {
+        let (n, w) = (arena.len(), arena.width());
+        let mut table = std::mem::take(&mut self.loading.table);
+        let fresh = matches!(&self.loading.key, Some((kn, kw, kf))
+            if *kn == n && *kw == w && kf.as_slice() == factories);
+        if !fresh {
+            let est = Est::new(&Bound::Factories(factories), w);
+            table.clear();
+            table.extend((0..n).map(|c| est.at(c, c % w, c / w)));
+            self.loading.key = Some((n, w, factories.to_vec()));
+        }
+        table
     }
 
     /// Buries every candidate of the frontier (if it is in use) that the last search did
