@@ -20,11 +20,10 @@ const UNSEEN: u32 = u32::MAX;
 #[derive(Default)]
 pub struct Scratch {
     stamp: u32,
-    seen: Vec<u32>,
-    g: Vec<u32>,
-    parent: Vec<CellId>,
+    /// Per cell, what a search knows of it: one record, so a neighbour costs one bounds
+    /// check and one cache line rather than four.
+    node: Vec<Node>,
     target: Vec<u32>,
-    closed: Vec<u32>,
     queue: VecDeque<CellId>,
     /// The open list of the goal-directed search: three stacks for the lowest estimate and
     /// the two above it (see [`search`]).
@@ -33,6 +32,8 @@ pub struct Scratch {
     pub tmp: Vec<CellId>,
     /// Candidates for a tie in [`closest_of`].
     tmp_cells: Vec<CellId>,
+    /// A piece of the map flooded by [`Scratch::closed_piece`].
+    tmp_cells_piece: Vec<CellId>,
     /// A rule-1 search that found no way round: (cell, map size, goal key, seen bots), so
     /// that the same failed search is not repeated while nothing it read has changed.
     pub failed: Option<(CellId, u32, u64, Vec<CellId>)>,
@@ -45,6 +46,10 @@ pub struct Scratch {
     /// flood of its map, cannot change while those are the same (a map only grows, so its
     /// size names it).
     pub new_piece: Option<(CellId, u32, Vec<CellId>, Option<CellId>)>,
+    /// [`Bound::Factories`] for every cell of the arena it was made for (cells, width,
+    /// factories): the bound of every plan back to a factory, looked up instead of
+    /// evaluated per neighbour. Made once per bot and arena.
+    loading: LoadingBound,
     /// Placement's candidates, kept as blocks become known (see [`Frontier`]).
     pub frontier: Frontier,
     /// Placement's candidates by score level, reused.
@@ -54,6 +59,24 @@ pub struct Scratch {
     /// Step 1's centroid cell of the whole target, for the arena it was computed on
     /// (cells, width, target cells): it depends on nothing else.
     pub centroid: Option<((u32, u32, usize), Option<CellId>)>,
+}
+
+/// The table behind [`Est::Table`] and the arena it was made for.
+#[derive(Default)]
+struct LoadingBound {
+    /// Cells, width and factories of the arena.
+    key: Option<(u32, u32, Vec<CellId>)>,
+    table: Vec<u32>,
+}
+
+/// A search's record of one cell. `seen` and `closed` hold the stamp of the search that
+/// reached or settled it; `g` and `parent` are meaningful only under the current stamp.
+#[derive(Clone, Copy, Default)]
+struct Node {
+    seen: u32,
+    closed: u32,
+    g: u32,
+    parent: CellId,
 }
 
 /// Placement's step 3 kept incrementally: the empty target cells on the map with a known
@@ -152,6 +175,11 @@ impl Frontier {
             self.dead.insert(c as usize);
         }
     }
+
+    /// Whether a search proved `c` unreachable (false before the first [`Frontier::sync`]).
+    pub fn is_dead(&self, c: CellId) -> bool {
+        self.dead.contains(c as usize)
+    }
 }
 
 impl Clone for Scratch {
@@ -177,19 +205,15 @@ impl std::fmt::Debug for Scratch {
 impl Scratch {
     /// Starts a search over `n` cells.
     fn begin(&mut self, n: usize) {
-        if self.seen.len() != n {
-            self.seen = vec![0; n];
-            self.g = vec![0; n];
-            self.parent = vec![0; n];
+        if self.node.len() != n {
+            self.node = vec![Node::default(); n];
             self.target = vec![0; n];
-            self.closed = vec![0; n];
             self.stamp = 0;
         }
         self.stamp = self.stamp.wrapping_add(1);
         if self.stamp == 0 {
-            self.seen.fill(0);
+            self.node.fill(Node::default());
             self.target.fill(0);
-            self.closed.fill(0);
             self.stamp = 1;
         }
         self.queue.clear();
@@ -260,6 +284,8 @@ enum Est<'a> {
     Point(u32, u32),
     Beside(u32, u32),
     Box(u32, u32, u32, u32),
+    /// [`Est::Factories`] looked up by cell (see [`Scratch::loading_bound`]).
+    Table(&'a [u32]),
 }
 
 impl<'a> Est<'a> {
@@ -281,9 +307,10 @@ impl<'a> Est<'a> {
     }
 
     #[inline(always)]
-    fn at(&self, x: u32, y: u32) -> u32 {
+    fn at(&self, c: CellId, x: u32, y: u32) -> u32 {
         match self {
             Est::Zero => 0,
+            Est::Table(t) => t[c as usize],
             Est::Factories(fs, n) => fs[..*n]
                 .iter()
                 .map(|&(fx, fy)| fx.abs_diff(x) + fy.abs_diff(y))
@@ -324,7 +351,7 @@ impl<'a> Est<'a> {
 /// (docs/CHOICES.md, "Which shortest path"; docs/FINDINGS.md, issue 9). Pushed in forward
 /// order, ties went Left first, which lost completed runs on fig2, square and pentagram.
 ///
-/// Returns the nearest goal; its path length is in `s.g`, its path through `s.parent`.
+/// Returns the nearest goal; its path length is in its `node.g`, its path through `node.parent`.
 #[allow(clippy::too_many_arguments)]
 fn search(
     arena: &Arena,
@@ -336,29 +363,66 @@ fn search(
     limit: u32,
     s: &mut Scratch,
 ) -> Option<CellId> {
+    match bound {
+        Bound::Factories(fs) if fs.len() <= MAX_FACTORY_BOUND => {
+            let table = s.loading_bound(arena, fs);
+            let found = search_est(
+                arena,
+                known,
+                from,
+                goal,
+                Est::Table(&table),
+                blocked,
+                limit,
+                s,
+            );
+            s.loading.table = table;
+            found
+        }
+        _ => {
+            let est = Est::new(&bound, arena.width());
+            search_est(arena, known, from, goal, est, blocked, limit, s)
+        }
+    }
+}
+
+/// [`search`] with its bound prepared.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn search_est(
+    arena: &Arena,
+    known: &FixedBitSet,
+    from: CellId,
+    goal: impl Fn(&Scratch, CellId) -> bool,
+    est: Est<'_>,
+    blocked: impl Fn(CellId) -> bool,
+    limit: u32,
+    s: &mut Scratch,
+) -> Option<CellId> {
     s.begin(arena.len() as usize);
     let (w, h) = (arena.width(), arena.height());
-    let est = Est::new(&bound, w);
     let stamp = s.stamp;
-    s.seen[from as usize] = stamp;
-    s.g[from as usize] = 0;
-    let f0 = est.at(from % w, from / w);
+    s.node[from as usize].seen = stamp;
+    s.node[from as usize].g = 0;
+    let f0 = est.at(from, from % w, from / w);
     if f0 > limit {
         return None;
     }
-    s.buckets[(f0 % 3) as usize].push((from, 0));
+    // `buckets[k]` holds the open cells whose estimate is `f + k`.
+    s.buckets[0].push((from, 0));
     let (mut f, mut open_count) = (f0, 1usize);
     while open_count > 0 {
-        let Some((c, gc)) = s.buckets[(f % 3) as usize].pop() else {
+        let Some((c, gc)) = s.buckets[0].pop() else {
             f += 1;
+            s.buckets.rotate_left(1);
             continue;
         };
         open_count -= 1;
-        let ci = c as usize;
-        if s.closed[ci] == stamp {
+        let settled = &mut s.node[c as usize].closed;
+        if *settled == stamp {
             continue;
         }
-        s.closed[ci] = stamp;
+        *settled = stamp;
         if goal(s, c) {
             for b in &mut s.buckets {
                 b.clear();
@@ -372,18 +436,19 @@ fn search(
         macro_rules! relax {
             ($n:expr, $nx:expr, $ny:expr) => {{
                 let n: CellId = $n;
-                let ni = n as usize;
-                if !(s.closed[ni] == stamp
-                    || (s.seen[ni] == stamp && s.g[ni] <= ng)
+                let node = &mut s.node[n as usize];
+                if !(node.closed == stamp
+                    || (node.seen == stamp && node.g <= ng)
                     || !open(arena, known, n)
                     || blocked(n))
                 {
-                    let fe = ng + est.at($nx, $ny);
+                    let fe = ng + est.at(n, $nx, $ny);
                     if fe <= limit {
-                        s.seen[ni] = stamp;
-                        s.g[ni] = ng;
-                        s.parent[ni] = c;
-                        s.buckets[(fe % 3) as usize].push((n, ng));
+                        node.seen = stamp;
+                        node.g = ng;
+                        node.parent = c;
+                        // A consistent bound: `fe` is `f`, `f + 1` or `f + 2`.
+                        s.buckets[(fe - f) as usize].push((n, ng));
                         open_count += 1;
                     }
                 }
@@ -444,7 +509,7 @@ pub fn path_into(
     let mut p = end;
     while p != from {
         out.push(p);
-        p = s.parent[p as usize];
+        p = s.node[p as usize].parent;
     }
     true
 }
@@ -468,22 +533,22 @@ pub fn bfs_path_into(
     }
     s.begin(arena.len() as usize);
     let stamp = s.stamp;
-    s.seen[from as usize] = stamp;
+    s.node[from as usize].seen = stamp;
     s.queue.push_back(from);
     while let Some(c) = s.queue.pop_front() {
         for n in arena.n4(c) {
             let ni = n as usize;
-            if s.seen[ni] == stamp || !open(arena, known, n) || blocked(n) {
+            if s.node[ni].seen == stamp || !open(arena, known, n) || blocked(n) {
                 continue;
             }
-            s.seen[ni] = stamp;
-            s.parent[ni] = c;
+            s.node[ni].seen = stamp;
+            s.node[ni].parent = c;
             if goal(n) {
                 out.push(n);
                 let mut p = c;
                 while p != from {
                     out.push(p);
-                    p = s.parent[p as usize];
+                    p = s.node[p as usize].parent;
                 }
                 s.queue.clear();
                 return true;
@@ -503,7 +568,12 @@ pub fn bfs_path_into(
 /// `d`; those are tried in index order, each by a search directed at it alone that gives up
 /// beyond `d`, and the first that is `d` away wins. (Settling every cell whose estimate is
 /// `d` instead would cost the whole rectangle between the bot and the targets on open
-/// ground: every cell of every shortest path.)
+/// ground: every cell of every shortest path.) A tie is first flooded from its own side
+/// for a few cells: most ties that fail sit in a small pocket closed off on the map, and
+/// that is proved for the pocket's cost, not the cost of everything within `d` of `from`.
+///
+/// `from` must be where the bot that owns `s` stands: a pocket proved closed off from it is
+/// buried in its [`Frontier`], which holds for good only for the bot's own cell.
 pub fn closest_of(
     arena: &Arena,
     known: &FixedBitSet,
@@ -526,7 +596,7 @@ pub fn closest_of(
     for &t in targets {
         s.target[t as usize] = next;
     }
-    let first = search(
+    let Some(first) = search(
         arena,
         known,
         from,
@@ -535,8 +605,13 @@ pub fn closest_of(
         |_| false,
         u32::MAX,
         s,
-    )?;
-    let d = s.g[first as usize];
+    ) else {
+        // The search settled everything the bot can reach: a candidate it missed is out of
+        // reach for good.
+        s.bury_unreached();
+        return None;
+    };
+    let d = s.node[first as usize].g;
     let mut ties = std::mem::take(&mut s.tmp_cells);
     ties.clear();
     ties.extend(
@@ -548,6 +623,13 @@ pub fn closest_of(
     ties.sort_unstable();
     let mut best = first;
     for &t in &ties {
+        // Most ties that fail lie in a small piece of the map that the bot cannot reach
+        // at all (a pocket closed on its map). Flooding that piece from its side costs the
+        // pocket; the bounded search from the bot costs everything within `d` on the way.
+        // The proof is permanent (see [`Frontier`]), so the piece is buried.
+        if s.frontier.is_dead(t) || s.closed_piece(arena, known, t, from, POCKET_BUDGET) {
+            continue;
+        }
         let hit = search(
             arena,
             known,
@@ -566,6 +648,10 @@ pub fn closest_of(
     s.tmp_cells = ties;
     Some(best)
 }
+
+/// How far [`closest_of`] floods a tie's piece of the map to prove it closed off from the
+/// bot before it searches from the bot instead.
+const POCKET_BUDGET: usize = 256;
 
 /// Passable on a bot's map: open terrain with no known block.
 #[inline]
@@ -641,8 +727,8 @@ impl Scratch {
         let usable = |c: CellId| c != extra && open(arena, known, c);
         for &f in arena.factories() {
             for n in arena.n4(f) {
-                if usable(n) && self.seen[n as usize] != st {
-                    self.seen[n as usize] = st;
+                if usable(n) && self.node[n as usize].seen != st {
+                    self.node[n as usize].seen = st;
                     self.queue.push_back(n);
                 }
             }
@@ -655,7 +741,7 @@ impl Scratch {
     /// no allocation once the buffers have grown.
     pub fn flood_from(&mut self, arena: &Arena, known: &FixedBitSet, from: CellId) {
         self.begin(arena.len() as usize);
-        self.seen[from as usize] = self.stamp;
+        self.node[from as usize].seen = self.stamp;
         self.queue.push_back(from);
         self.flood(arena, |c| open(arena, known, c));
     }
@@ -666,18 +752,93 @@ impl Scratch {
         let st = self.stamp;
         while let Some(c) = self.queue.pop_front() {
             for n in arena.n4(c) {
-                if self.seen[n as usize] != st && usable(n) {
-                    self.seen[n as usize] = st;
+                if self.node[n as usize].seen != st && usable(n) {
+                    self.node[n as usize].seen = st;
                     self.queue.push_back(n);
                 }
             }
         }
     }
 
+    /// The table of [`Bound::Factories`] for `factories` on `arena`, taken out of the
+    /// scratch (the caller puts it back), made if it is not the one kept.
+    fn loading_bound(&mut self, arena: &Arena, factories: &[CellId]) -> Vec<u32> {
+        let (n, w) = (arena.len(), arena.width());
+        let mut table = std::mem::take(&mut self.loading.table);
+        let fresh = matches!(&self.loading.key, Some((kn, kw, kf))
+            if *kn == n && *kw == w && kf.as_slice() == factories);
+        if !fresh {
+            let est = Est::new(&Bound::Factories(factories), w);
+            table.clear();
+            table.extend((0..n).map(|c| est.at(c, c % w, c / w)));
+            self.loading.key = Some((n, w, factories.to_vec()));
+        }
+        table
+    }
+
+    /// Buries every candidate of the frontier (if it is in use) that the last search did
+    /// not settle. Sound only after a search from the bot's own cell that ran out of cells.
+    fn bury_unreached(&mut self) {
+        if self.frontier.dead.len() != self.node.len() {
+            return;
+        }
+        let st = self.stamp;
+        let f = &mut self.frontier;
+        for &c in &f.cells {
+            if self.node[c as usize].closed != st {
+                f.dead.insert(c as usize);
+            }
+        }
+    }
+
+    /// Whether `t` lies in a piece of the map (open cells joined N4) of at most `budget`
+    /// cells that `from` cannot step into: flooded from `t`, giving up past `budget`
+    /// cells (then false: unknown). When true, the piece is buried in the frontier, if it
+    /// is in use: its cells are unreachable from `from`, the bot's own cell, for good.
+    fn closed_piece(
+        &mut self,
+        arena: &Arena,
+        known: &FixedBitSet,
+        t: CellId,
+        from: CellId,
+        budget: usize,
+    ) -> bool {
+        self.begin(arena.len() as usize);
+        let st = self.stamp;
+        self.node[t as usize].seen = st;
+        let mut piece = std::mem::take(&mut self.tmp_cells_piece);
+        piece.clear();
+        piece.push(t);
+        let mut at = 0;
+        let closed = loop {
+            let Some(&c) = piece.get(at) else {
+                break true;
+            };
+            at += 1;
+            let mut into_from = false;
+            for n in arena.n4(c) {
+                if n == from {
+                    into_from = true;
+                } else if self.node[n as usize].seen != st && open(arena, known, n) {
+                    self.node[n as usize].seen = st;
+                    piece.push(n);
+                }
+            }
+            if into_from || piece.len() > budget {
+                break false;
+            }
+        };
+        if closed && self.frontier.dead.len() == arena.len() as usize {
+            self.frontier.bury(&piece);
+        }
+        self.tmp_cells_piece = piece;
+        closed
+    }
+
     /// Whether the last [`Scratch::flood_from_loading`] or [`Scratch::flood_from`] reached
     /// `c`.
     pub fn reached(&self, c: CellId) -> bool {
-        self.seen.get(c as usize) == Some(&self.stamp)
+        self.node.get(c as usize).map(|n| n.seen) == Some(self.stamp)
     }
 }
 
