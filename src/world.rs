@@ -428,7 +428,7 @@ pub const NO_BOT: BotId = BotId::MAX;
 
 /// The dynamic world: which target cells hold blocks and which cell each bot occupies.
 /// Only the engine writes it; bots read only the window their sensing gives them.
-#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct World {
     /// The static part, the same that every bot is given. Public because it never changes
     /// during a run; the dynamic layer is private, changed by the engine (and by
@@ -439,6 +439,38 @@ pub struct World {
     blocks: FixedBitSet,
     occupant: Vec<BotId>,
     placed: u32,
+}
+
+/// By hand for `clone_from`, which reuses the destination's bit set and occupancy array:
+/// `verify` makes most successors in the allocations of spent states.
+impl Clone for World {
+    fn clone(&self) -> Self {
+        let World {
+            arena,
+            blocks,
+            occupant,
+            placed,
+        } = self;
+        World {
+            arena: arena.clone(),
+            blocks: blocks.clone(),
+            occupant: occupant.clone(),
+            placed: *placed,
+        }
+    }
+
+    fn clone_from(&mut self, src: &Self) {
+        let World {
+            arena,
+            blocks,
+            occupant,
+            placed,
+        } = src;
+        self.arena.clone_from(arena);
+        self.blocks.clone_from(blocks);
+        self.occupant.clone_from(occupant);
+        self.placed = *placed;
+    }
 }
 
 impl World {

@@ -203,6 +203,23 @@ impl std::fmt::Debug for Scratch {
 }
 
 impl Scratch {
+    /// Forgets every cache (what a clone starts without), keeping the buffers.
+    pub fn forget(&mut self) {
+        let Scratch {
+            failed,
+            failed_plan,
+            new_piece,
+            frontier,
+            centroid,
+            ..
+        } = self;
+        *failed = None;
+        *failed_plan = None;
+        *new_piece = None;
+        *frontier = Frontier::default();
+        *centroid = None;
+    }
+
     /// Starts a search over `n` cells.
     fn begin(&mut self, n: usize) {
         if self.node.len() != n {

@@ -262,7 +262,7 @@ pub enum Goal {
 }
 
 /// One bot's memory beyond its map of blocks (which the engine keeps, as sensing does).
-#[derive(Clone, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct PaperMemory {
     /// The planned drop cell ("next position").
     pub drop_at: Option<CellId>,
@@ -295,6 +295,49 @@ pub struct PaperMemory {
     /// Search buffers: no part of the state (ignored by equality, hashing and serde).
     #[serde(skip)]
     pub scratch: nav::Scratch,
+}
+
+/// By hand for `clone_from`, which reuses the destination's lists and search buffers
+/// (its caches forgotten, as a clone starts without them): `verify` makes most successors
+/// in the allocations of spent states. The destructuring names every field, so a new one
+/// fails to compile here rather than going uncopied.
+impl Clone for PaperMemory {
+    fn clone(&self) -> Self {
+        let mut m = PaperMemory::default();
+        m.clone_from(self);
+        m
+    }
+
+    fn clone_from(&mut self, src: &Self) {
+        let PaperMemory {
+            drop_at,
+            path,
+            path_goal,
+            remembered,
+            excluded,
+            last,
+            waits,
+            stuck,
+            leaving,
+            hold,
+            rng,
+            order_seed,
+            scratch: _,
+        } = src;
+        self.drop_at = *drop_at;
+        self.path.clone_from(path);
+        self.path_goal = *path_goal;
+        self.remembered.clone_from(remembered);
+        self.excluded.clone_from(excluded);
+        self.last = *last;
+        self.waits = *waits;
+        self.stuck = *stuck;
+        self.leaving = *leaving;
+        self.hold = *hold;
+        self.rng = rng.clone();
+        self.order_seed = *order_seed;
+        self.scratch.forget();
+    }
 }
 
 /// The result of checking rules 3 and 4 for one drop on the bot's map.

@@ -232,6 +232,15 @@ impl Oracle {
         }
     }
 
+    /// The judge of a new run in `mode`, as [`Oracle::new`] makes it, keeping the buffers of
+    /// the wait-for graph (they hold nothing between ticks): `verify` judges every
+    /// successor with one oracle instead of building one per successor.
+    pub fn reset(&mut self, mode: CheckMode) {
+        self.mode = mode;
+        self.stats = OracleStats::default();
+        self.verified = false;
+    }
+
     /// Judges a successful drop into `d` by `bot`.
     pub fn after_drop<M>(&mut self, st: &State<M>, bot: BotId, d: CellId) -> Option<Finding> {
         self.stats.drops += 1;

@@ -534,6 +534,8 @@ pub struct Work<M> {
     events: Vec<Event>,
     ev: Vec<Event>,
     active: Vec<BotId>,
+    /// The judge of every successor, reset before each (it keeps only buffers).
+    oracle: Oracle,
     /// The fault choices depend only on the budget and on which bots are removed, crashed
     /// or active: by (budget, two bits per bot), for up to 32 bots.
     choices: std::collections::HashMap<(u32, u64), Vec<FaultSet>>,
@@ -552,6 +554,7 @@ impl<M> Default for Work<M> {
             events: Vec::new(),
             ev: Vec::new(),
             active: Vec::new(),
+            oracle: Oracle::default(),
             choices: Default::default(),
         }
     }
@@ -737,8 +740,8 @@ pub fn each_successor<C: Controller>(
             work.spares.copy(parent.as_ref().expect("not yet taken"))
         };
         events.clear();
-        let mut oracle = Oracle::new(space.check);
-        engine::begin_tick(&mut after, &plan, &mut events, &mut oracle);
+        work.oracle.reset(space.check);
+        engine::begin_tick(&mut after, &plan, &mut events, &mut work.oracle);
         let left = faults_left - faults.len() as u32;
         decision.faults.clone_from(faults);
         if after.outcome.is_some() {
@@ -788,8 +791,8 @@ pub fn each_successor<C: Controller>(
             };
             ev.clear();
             ev.extend_from_slice(&events);
-            let mut oracle = Oracle::new(space.check);
-            engine::act(ctrl, &mut st, order, &mut ev, &mut oracle);
+            work.oracle.reset(space.check);
+            engine::act(ctrl, &mut st, order, &mut ev, &mut work.oracle);
             n += 1;
             decision.order.clone_from(order);
             let go = f(
