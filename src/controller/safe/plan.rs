@@ -419,26 +419,96 @@ fn lanes(arena: &Arena, zone: &[Zone]) -> (Vec<u32>, Vec<u32>, Vec<Lane>) {
     (lane_of, lane_pos, lanes)
 }
 
-/// The breadth-first forest from `E` over the targets (and, with `holes`, the hole cells):
-/// parents and depths (depth 0 and no parent where not reached).
+/// How far each cell of `E` lies inside a one-cell-wide part of `E`: 0 for a cell in some
+/// 2×2 block of four cells of `E` (room for bots to pass), else one more than its nearest
+/// neighbour in `E`, by a breadth-first search within `E` (cells of `E` that reach no such
+/// block keep `NONE`). A bot standing on such a cell to drop blocks everyone behind it.
+fn narrowness(arena: &Arena, zone: &[Zone]) -> Vec<u32> {
+    let n = arena.len() as usize;
+    let ext = |x: i64, y: i64| {
+        arena.contains(x, y)
+            && zone[arena.id(crate::world::Pos {
+                x: x as u32,
+                y: y as u32,
+            }) as usize]
+                == Zone::Exterior
+    };
+    let mut far = vec![NONE; n];
+    let mut queue = VecDeque::new();
+    for c in 0..arena.len() {
+        if zone[c as usize] != Zone::Exterior {
+            continue;
+        }
+        let p = arena.pos(c);
+        let (x, y) = (i64::from(p.x), i64::from(p.y));
+        let roomy = [(-1, -1), (-1, 1), (1, -1), (1, 1)]
+            .iter()
+            .any(|&(dx, dy)| ext(x + dx, y) && ext(x, y + dy) && ext(x + dx, y + dy));
+        if roomy {
+            far[c as usize] = 0;
+            queue.push_back(c);
+        }
+    }
+    while let Some(c) = queue.pop_front() {
+        for m in arena.n4(c) {
+            if zone[m as usize] == Zone::Exterior && far[m as usize] == NONE {
+                far[m as usize] = far[c as usize] + 1;
+                queue.push_back(m);
+            }
+        }
+    }
+    far
+}
+
+/// The forest from `E` over the targets (and, with `holes`, the hole cells): parents and
+/// depths (depth 0 and no parent where not reached). A breadth-first search in which each
+/// cell of `E` starts late by its [`narrowness`] (cells settled in order of that start plus
+/// their distance; at equal times cells of `E` first, in cell order, then targets in the
+/// order they were reached; neighbours in `Dir::ALL` order), so that a target beside a
+/// one-cell slot of `E` hangs from the open side where it can: the cells filled last (the
+/// roots) are then those bots reach through open space, not from the bottom of a slot.
+/// Where every cell of `E` has room this is the plain breadth-first forest from all of `E`.
+/// Any forest whose roots touch `E` and whose edges join side neighbours keeps the
+/// argument of docs/SAFE.md; this choice is about speed only.
 fn forest(arena: &Arena, zone: &[Zone], holes: bool) -> (Vec<u32>, Vec<u32>) {
     let n = arena.len() as usize;
     let mut parent = vec![NONE; n];
     let mut depth = vec![0u32; n];
     let mut seen = FixedBitSet::with_capacity(n);
-    let mut queue = VecDeque::new();
-    for c in 0..arena.len() {
-        if zone[c as usize] == Zone::Exterior {
-            seen.insert(c as usize);
-            queue.push_back(c);
-        }
+    let far = narrowness(arena, zone);
+    // The cells of `E` by start (those that reach no room last), then cell order; the
+    // targets in the order they are reached, which is by time too (each is one after the
+    // cell it is reached from). Merging the two settles cells in order of time, a cell of
+    // `E` before a target of the same time.
+    let mut sources: Vec<CellId> = (0..arena.len())
+        .filter(|&c| zone[c as usize] == Zone::Exterior)
+        .collect();
+    sources.sort_by_key(|&c| far[c as usize]);
+    let mut time = vec![0u32; n];
+    for &c in &sources {
+        seen.insert(c as usize);
+        time[c as usize] = far[c as usize];
     }
     let node = |c: CellId| match zone[c as usize] {
         Zone::Target => true,
         Zone::Hole | Zone::HoleNode => holes,
         _ => false,
     };
-    while let Some(c) = queue.pop_front() {
+    let mut queue = VecDeque::new();
+    let mut next_source = 0;
+    loop {
+        let c = match (sources.get(next_source), queue.front()) {
+            (Some(&e), Some(&t)) if time[e as usize] > time[t as usize] => {
+                queue.pop_front();
+                t
+            }
+            (Some(&e), _) => {
+                next_source += 1;
+                e
+            }
+            (None, Some(_)) => queue.pop_front().expect("a front"),
+            (None, None) => break,
+        };
         for m in arena.n4(c) {
             if seen.contains(m as usize) || !node(m) {
                 continue;
@@ -448,6 +518,7 @@ fn forest(arena: &Arena, zone: &[Zone], holes: bool) -> (Vec<u32>, Vec<u32>) {
                 parent[m as usize] = c;
             }
             depth[m as usize] = depth[c as usize] + 1;
+            time[m as usize] = time[c as usize].saturating_add(1);
             queue.push_back(m);
         }
     }
