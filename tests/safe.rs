@@ -514,3 +514,69 @@ fn the_bots_of_a_run_share_one_plan() {
     );
     assert_ne!(other.state.bots[0].mem.plan.ptr(), plans[0]);
 }
+
+/// Whether `c` is a cell of `E` in some 2×2 block of four cells of `E` (room to pass).
+fn roomy_exterior(arena: &Arena, plan: &Plan, c: CellId) -> bool {
+    let p = arena.pos(c);
+    let ext = |x: i64, y: i64| {
+        arena.contains(x, y)
+            && plan.zone(arena.id(swarmcheck::world::Pos {
+                x: x as u32,
+                y: y as u32,
+            })) == Zone::Exterior
+    };
+    let (x, y) = (i64::from(p.x), i64::from(p.y));
+    ext(x, y)
+        && [(-1, -1), (-1, 1), (1, -1), (1, 1)]
+            .iter()
+            .any(|&(dx, dy)| ext(x + dx, y) && ext(x, y + dy) && ext(x + dx, y + dy))
+}
+
+/// The forest hangs the targets beside fig2's one-cell slots from the open side: every root
+/// of `T` (a cell filled last in its subtree) touches a cell of `E` with room round it, so
+/// no bot has to go down a slot for the last cells. A plain breadth-first forest from all of
+/// `E` makes the cells at the slots' bottoms roots (they touch the slot), and 16 bots then
+/// queue in the slots for them (docs/FINDINGS.md, "`safe`"). Where `E` has room everywhere
+/// (the square), every root touches `E` with room anyway.
+#[test]
+fn roots_of_the_forest_touch_open_exterior() {
+    for name in ["fig2.toml", "square.toml", "u-trap.toml"] {
+        let s = specs().into_iter().find(|(n, _)| n == name).unwrap().1;
+        let (a, plan) = (&s.arena, Plan::new(&s.arena));
+        let mut roots = 0;
+        for &t in a.targets() {
+            assert!(plan.depth(t) > 0, "{name}: every target is in T");
+            match plan.parent(t) {
+                Some(p) => assert!(a.adjacent(t, p) && plan.depth(p) + 1 == plan.depth(t)),
+                None => {
+                    roots += 1;
+                    assert!(
+                        a.n4(t).any(|m| roomy_exterior(a, &plan, m)),
+                        "{name}: root {:?} touches only narrow exterior",
+                        a.pos(t)
+                    );
+                }
+            }
+        }
+        assert!(roots > 0, "{name}");
+    }
+    // fig2's slots are one cell wide and four deep: the cell beside the bottom of a slot is
+    // no root, and hangs from above.
+    let s = specs()
+        .into_iter()
+        .find(|(n, _)| n == "fig2.toml")
+        .unwrap()
+        .1;
+    let (a, plan) = (&s.arena, Plan::new(&s.arena));
+    let slot_bottoms: Vec<CellId> = (0..a.len())
+        .filter(|&c| {
+            plan.zone(c) == Zone::Exterior && a.n4(c).filter(|&m| a.is_target(m)).count() == 3
+        })
+        .collect();
+    assert_eq!(slot_bottoms.len(), 3, "fig2 has three slots");
+    for b in slot_bottoms {
+        for m in a.n4(b).filter(|&m| a.is_target(m)) {
+            assert!(plan.parent(m).is_some(), "{:?} is a root", a.pos(m));
+        }
+    }
+}
