@@ -94,9 +94,10 @@ fn assert_no_failure(r: &Report, what: &str) {
 
 /// `safe` completes every spec under every schedule at 1, 4 and 16 bots in these seeds.
 /// At 16 bots that is not true of every seed (docs/SAFE.md, "What is not proved"): over
-/// seeds 0..30, fig2 ends `incomplete` in 3 of 90 runs (shuffle seed 7, pct:3 seeds 4 and
-/// 7; its last two cells lie at the bottom of a one-cell slot, and bots that wait for them
-/// longer than the idle bound give up); every other spec completes in all 90.
+/// seeds 0..100, pentagram ends `incomplete` in 1 of 300 runs (lag:0.3 seed 88: 457 of 458
+/// placed, the bots gave up); every other spec completes in all 300. (fig2 missed 3 of 90
+/// over seeds 0..30 while its last cells lay at the bottoms of its slots; it misses none
+/// since the forest hangs them from the open side.)
 #[test]
 fn every_spec_every_schedule_no_failure_and_complete() {
     for bots in [1, 4, 16] {
@@ -356,6 +357,35 @@ fn a_bot_starting_in_a_hole_escapes() {
         let out = sim.run(|_, _| {}).clone();
         assert_eq!(out, Outcome::Complete, "seed {seed}");
         assert!(sim.state.totals().tally[tally::ESCAPES] > 0);
+    }
+}
+
+/// The one case the argument does not cover (docs/SAFE.md, "Why a crash inside a hole is
+/// not avoided"): the bot that starts inside the 5×3 hole crashes at tick 0 or 1, before
+/// it can walk out, and the drop that closes the ring walls it in. Pinned so that the page
+/// is changed with the behaviour: if this starts to pass without a violation, the limit
+/// is gone and docs/SAFE.md must say how.
+#[test]
+fn a_crash_inside_a_hole_is_the_documented_limit() {
+    let map = "F.........F\n...........\n..#######..\n..#.....#..\n..#..B..#..\n..#.....#..\n..#######..\n...........\nF.........F\n";
+    let text = format!("bots = 3\n[shape]\nmap = \"\"\"\n{map}\"\"\"\n");
+    let s = Scenario::from_toml("t.toml", &text, Path::new("."), "t".into()).unwrap();
+    let inside = s.arena.id(s.starts[0]);
+    assert_eq!(Plan::new(&s.arena).zone(inside), Zone::Hole);
+    for at in [0u64, 1] {
+        for seed in 0..3 {
+            let f = FaultPlan::new(vec![FaultEvent {
+                tick: at,
+                bot: 0,
+                kind: FaultKind::Crash,
+            }]);
+            let mut sim = Sim::new(&Safe, &s, Box::new(Shuffle::new(seed)), f, seed);
+            let out = sim.run(|_, _| {}).clone();
+            assert!(
+                matches!(&out, Outcome::Violation { invariant, .. } if invariant == "no-enclosure"),
+                "crash at {at}, seed {seed}: {out:?}"
+            );
+        }
     }
 }
 
