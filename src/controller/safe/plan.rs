@@ -7,9 +7,10 @@
 //! - *Holes*: the other non-target open cells. Once the shape is finished they are walled
 //!   off; a bot standing in one then would be enclosed. Bots never enter them.
 //! - A spanning forest `T` of the targets, by a multi-source breadth-first search from `E`
-//!   (every cell of `E` at distance 0, queued in cell order, neighbours in `Dir::ALL`
-//!   order): each target's parent is a neighbour one step nearer to `E` (or `None` for a
-//!   target next to `E`, a root). The drop rule of `safe` (fill a cell only when every
+//!   in which each cell of `E` starts late by how far it lies inside a one-cell-wide part
+//!   of `E` (see `forest`): each target's parent is the side neighbour it was reached from
+//!   (or `None` for a target reached from `E`, a root), so roots touch open space where
+//!   they can. The drop rule of `safe` (fill a cell only when every
 //!   child is known filled) keeps every empty target joined to `E` through empty targets.
 
 use crate::world::{Arena, CellId};
@@ -48,7 +49,7 @@ pub struct Plan {
     /// Children of cell `c`: `kids[start[c]..start[c + 1]]`, in cell order.
     start: Vec<u32>,
     kids: Vec<CellId>,
-    /// Distance from `E` in `T` (1 for a root), 0 off the targets.
+    /// Cells of `T` from each target up to its root (1 for a root), 0 off the targets.
     depth: Vec<u32>,
     /// Where a finished bot may stand for good: in `E`, no loading cell, no target beside
     /// it, and not a passage of the finished structure (its open neighbours stay joined
