@@ -609,4 +609,12 @@ fn roots_of_the_forest_touch_open_exterior() {
             assert!(plan.parent(m).is_some(), "{:?} is a root", a.pos(m));
         }
     }
+    // Of the tiny worlds of `verify`, only ell3 has a 2×2 block of `E` (its bottom right):
+    // there (1, 1), beside the narrow cells (1, 0) and (0, 1), hangs from (2, 1), which
+    // touches the block; in the plain forest all three targets were roots.
+    let s = tiny(ELL3, 2, 1);
+    let (a, plan) = (&s.arena, Plan::new(&s.arena));
+    let at = |x, y| a.id(swarmcheck::world::Pos { x, y });
+    assert_eq!(plan.parent(at(1, 1)), Some(at(2, 1)));
+    assert_eq!((plan.parent(at(2, 1)), plan.parent(at(1, 2))), (None, None));
 }
