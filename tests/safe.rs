@@ -94,9 +94,10 @@ fn assert_no_failure(r: &Report, what: &str) {
 
 /// `safe` completes every spec under every schedule at 1, 4 and 16 bots in these seeds.
 /// At 16 bots that is not true of every seed (docs/SAFE.md, "What is not proved"): over
-/// seeds 0..30, fig2 ends `incomplete` in 3 of 90 runs (shuffle seed 7, pct:3 seeds 4 and
-/// 7; its last two cells lie at the bottom of a one-cell slot, and bots that wait for them
-/// longer than the idle bound give up); every other spec completes in all 90.
+/// seeds 0..100, pentagram ends `incomplete` in 1 of 300 runs (lag:0.3 seed 88: 457 of 458
+/// placed, the bots gave up); every other spec completes in all 300. (fig2 missed 3 of 90
+/// over seeds 0..30 while its last cells lay at the bottoms of its slots; it misses none
+/// since the forest hangs them from the open side.)
 #[test]
 fn every_spec_every_schedule_no_failure_and_complete() {
     for bots in [1, 4, 16] {
@@ -359,6 +360,35 @@ fn a_bot_starting_in_a_hole_escapes() {
     }
 }
 
+/// The one case the argument does not cover (docs/SAFE.md, "Why a crash inside a hole is
+/// not avoided"): the bot that starts inside the 5×3 hole crashes at tick 0 or 1, before
+/// it can walk out, and the drop that closes the ring walls it in. Pinned so that the page
+/// is changed with the behaviour: if this starts to pass without a violation, the limit
+/// is gone and docs/SAFE.md must say how.
+#[test]
+fn a_crash_inside_a_hole_is_the_documented_limit() {
+    let map = "F.........F\n...........\n..#######..\n..#.....#..\n..#..B..#..\n..#.....#..\n..#######..\n...........\nF.........F\n";
+    let text = format!("bots = 3\n[shape]\nmap = \"\"\"\n{map}\"\"\"\n");
+    let s = Scenario::from_toml("t.toml", &text, Path::new("."), "t".into()).unwrap();
+    let inside = s.arena.id(s.starts[0]);
+    assert_eq!(Plan::new(&s.arena).zone(inside), Zone::Hole);
+    for at in [0u64, 1] {
+        for seed in 0..3 {
+            let f = FaultPlan::new(vec![FaultEvent {
+                tick: at,
+                bot: 0,
+                kind: FaultKind::Crash,
+            }]);
+            let mut sim = Sim::new(&Safe, &s, Box::new(Shuffle::new(seed)), f, seed);
+            let out = sim.run(|_, _| {}).clone();
+            assert!(
+                matches!(&out, Outcome::Violation { invariant, .. } if invariant == "no-enclosure"),
+                "crash at {at}, seed {seed}: {out:?}"
+            );
+        }
+    }
+}
+
 /// A shape whose only loading cell is a target has no exterior: once finished no bot
 /// could reach a loading cell. `safe` never drops there and the run ends `incomplete`
 /// (`paper` fills the cell and deadlocks, or walls the bot in).
@@ -513,4 +543,78 @@ fn the_bots_of_a_run_share_one_plan() {
         0,
     );
     assert_ne!(other.state.bots[0].mem.plan.ptr(), plans[0]);
+}
+
+/// Whether `c` is a cell of `E` in some 2×2 block of four cells of `E` (room to pass).
+fn roomy_exterior(arena: &Arena, plan: &Plan, c: CellId) -> bool {
+    let p = arena.pos(c);
+    let ext = |x: i64, y: i64| {
+        arena.contains(x, y)
+            && plan.zone(arena.id(swarmcheck::world::Pos {
+                x: x as u32,
+                y: y as u32,
+            })) == Zone::Exterior
+    };
+    let (x, y) = (i64::from(p.x), i64::from(p.y));
+    ext(x, y)
+        && [(-1, -1), (-1, 1), (1, -1), (1, 1)]
+            .iter()
+            .any(|&(dx, dy)| ext(x + dx, y) && ext(x, y + dy) && ext(x + dx, y + dy))
+}
+
+/// The forest hangs the targets beside fig2's one-cell slots from the open side: every root
+/// of `T` (a cell filled last in its subtree) touches a cell of `E` with room round it, so
+/// no bot has to go down a slot for the last cells. A plain breadth-first forest from all of
+/// `E` makes the cells at the slots' bottoms roots (they touch the slot), and 16 bots then
+/// queue in the slots for them (docs/FINDINGS.md, "`safe`"). Where `E` has room everywhere
+/// (the square), every root touches `E` with room anyway.
+#[test]
+fn roots_of_the_forest_touch_open_exterior() {
+    for name in ["fig2.toml", "square.toml", "u-trap.toml"] {
+        let s = specs().into_iter().find(|(n, _)| n == name).unwrap().1;
+        let (a, plan) = (&s.arena, Plan::new(&s.arena));
+        let mut roots = 0;
+        for &t in a.targets() {
+            assert!(plan.depth(t) > 0, "{name}: every target is in T");
+            match plan.parent(t) {
+                Some(p) => assert!(a.adjacent(t, p) && plan.depth(p) + 1 == plan.depth(t)),
+                None => {
+                    roots += 1;
+                    assert!(
+                        a.n4(t).any(|m| roomy_exterior(a, &plan, m)),
+                        "{name}: root {:?} touches only narrow exterior",
+                        a.pos(t)
+                    );
+                }
+            }
+        }
+        assert!(roots > 0, "{name}");
+    }
+    // fig2's slots are one cell wide and four deep: the cell beside the bottom of a slot is
+    // no root, and hangs from above.
+    let s = specs()
+        .into_iter()
+        .find(|(n, _)| n == "fig2.toml")
+        .unwrap()
+        .1;
+    let (a, plan) = (&s.arena, Plan::new(&s.arena));
+    let slot_bottoms: Vec<CellId> = (0..a.len())
+        .filter(|&c| {
+            plan.zone(c) == Zone::Exterior && a.n4(c).filter(|&m| a.is_target(m)).count() == 3
+        })
+        .collect();
+    assert_eq!(slot_bottoms.len(), 3, "fig2 has three slots");
+    for b in slot_bottoms {
+        for m in a.n4(b).filter(|&m| a.is_target(m)) {
+            assert!(plan.parent(m).is_some(), "{:?} is a root", a.pos(m));
+        }
+    }
+    // Of the tiny worlds of `verify`, only ell3 has a 2×2 block of `E` (its bottom right):
+    // there (1, 1), beside the narrow cells (1, 0) and (0, 1), hangs from (2, 1), which
+    // touches the block; in the plain forest all three targets were roots.
+    let s = tiny(ELL3, 2, 1);
+    let (a, plan) = (&s.arena, Plan::new(&s.arena));
+    let at = |x, y| a.id(swarmcheck::world::Pos { x, y });
+    assert_eq!(plan.parent(at(1, 1)), Some(at(2, 1)));
+    assert_eq!((plan.parent(at(2, 1)), plan.parent(at(1, 2))), (None, None));
 }
