@@ -27,7 +27,7 @@ pub struct Scratch {
     queue: VecDeque<CellId>,
     /// The open list of the goal-directed search: three stacks for the lowest estimate and
     /// the two above it (see [`search`]).
-    buckets: [Vec<(CellId, u32)>; 3],
+    buckets: [Vec<CellId>; 3],
     /// A second path buffer, for searches whose result is kept only if they succeed.
     pub tmp: Vec<CellId>,
     /// Candidates for a tie in [`closest_of`].
@@ -425,21 +425,24 @@ fn search_est(
     if f0 > limit {
         return None;
     }
-    // `buckets[k]` holds the open cells whose estimate is `f + k`.
-    s.buckets[0].push((from, 0));
+    // `buckets[k]` holds the open cells whose estimate is `f + k`. A cell is pushed again
+    // only with a shorter path, hence a lower estimate, so the first of its entries to pop
+    // is its latest: its `g` is the node's, and later entries find it settled.
+    s.buckets[0].push(from);
     let (mut f, mut open_count) = (f0, 1usize);
     while open_count > 0 {
-        let Some((c, gc)) = s.buckets[0].pop() else {
+        let Some(c) = s.buckets[0].pop() else {
             f += 1;
             s.buckets.rotate_left(1);
             continue;
         };
         open_count -= 1;
-        let settled = &mut s.node[c as usize].closed;
-        if *settled == stamp {
+        let node = &mut s.node[c as usize];
+        if node.closed == stamp {
             continue;
         }
-        *settled = stamp;
+        node.closed = stamp;
+        let gc = node.g;
         if goal(s, c) {
             for b in &mut s.buckets {
                 b.clear();
@@ -465,7 +468,7 @@ fn search_est(
                         node.g = ng;
                         node.parent = c;
                         // A consistent bound: `fe` is `f`, `f + 1` or `f + 2`.
-                        s.buckets[(fe - f) as usize].push((n, ng));
+                        s.buckets[(fe - f) as usize].push(n);
                         open_count += 1;
                     }
                 }
