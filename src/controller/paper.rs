@@ -334,7 +334,7 @@ impl Clone for PaperMemory {
         self.stuck = *stuck;
         self.leaving = *leaving;
         self.hold = *hold;
-        self.rng = rng.clone();
+        self.rng = *rng;
         self.order_seed = *order_seed;
         self.scratch.forget();
     }
