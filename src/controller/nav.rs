@@ -67,6 +67,9 @@ struct LoadingBound {
     /// Cells, width and factories of the arena.
     key: Option<(u32, u32, Vec<CellId>)>,
     table: Vec<u32>,
+    /// Searches towards these factories so far: the table is made only once it is likely to
+    /// pay for itself (a short run, such as a fuzz case, may make few).
+    uses: u32,
 }
 
 /// A search's record of one cell. `seen` and `closed` hold the stamp of the search that
@@ -381,7 +384,7 @@ fn search(
     s: &mut Scratch,
 ) -> Option<CellId> {
     match bound {
-        Bound::Factories(fs) if fs.len() <= MAX_FACTORY_BOUND => {
+        Bound::Factories(fs) if fs.len() <= MAX_FACTORY_BOUND && s.loading_pays(arena, fs) => {
             let table = s.loading_bound(arena, fs);
             let found = search_est(
                 arena,
@@ -433,7 +436,10 @@ fn search_est(
     while open_count > 0 {
         let Some(c) = s.buckets[0].pop() else {
             f += 1;
-            s.buckets.rotate_left(1);
+            // Rotate left by one (two swaps of the stacks' headers; `rotate_left` is a
+            // call that costs more than the search step).
+            s.buckets.swap(0, 1);
+            s.buckets.swap(1, 2);
             continue;
         };
         open_count -= 1;
@@ -647,7 +653,7 @@ pub fn closest_of(
         // at all (a pocket closed on its map). Flooding that piece from its side costs the
         // pocket; the bounded search from the bot costs everything within `d` on the way.
         // The proof is permanent (see [`Frontier`]), so the piece is buried.
-        if s.frontier.is_dead(t) || s.closed_piece(arena, known, t, from, POCKET_BUDGET) {
+        if s.frontier.is_dead(t) || s.closed_piece(arena, known, t, from, pocket_budget(d)) {
             continue;
         }
         let hit = search(
@@ -669,9 +675,16 @@ pub fn closest_of(
     Some(best)
 }
 
+/// Searches towards the factories a bot makes before it tabulates their bound.
+const TABLE_AFTER: u32 = 4;
+
 /// How far [`closest_of`] floods a tie's piece of the map to prove it closed off from the
-/// bot before it searches from the bot instead.
-const POCKET_BUDGET: usize = 256;
+/// bot before it searches from the bot instead: at most 256 cells, and no more than a
+/// search within `d` is likely to cost (on a small map a tie in reach would otherwise
+/// flood the bot's whole piece for nothing).
+fn pocket_budget(d: u32) -> usize {
+    (2 * (d as usize + 1)).min(256)
+}
 
 /// Passable on a bot's map: open terrain with no known block.
 #[inline]
@@ -780,18 +793,31 @@ impl Scratch {
         }
     }
 
+    /// Whether to search towards `factories` with the table: from the
+    /// [`TABLE_AFTER`]th search towards them on this arena on.
+    fn loading_pays(&mut self, arena: &Arena, factories: &[CellId]) -> bool {
+        let same = matches!(&self.loading.key, Some((kn, kw, kf))
+            if *kn == arena.len() && *kw == arena.width() && kf.as_slice() == factories);
+        if !same {
+            self.loading.key = Some((arena.len(), arena.width(), factories.to_vec()));
+            self.loading.table.clear();
+            self.loading.uses = 0;
+        }
+        self.loading.uses = self.loading.uses.saturating_add(1);
+        self.loading.uses >= TABLE_AFTER
+    }
+
     /// The table of [`Bound::Factories`] for `factories` on `arena`, taken out of the
     /// scratch (the caller puts it back), made if it is not the one kept.
     fn loading_bound(&mut self, arena: &Arena, factories: &[CellId]) -> Vec<u32> {
         let (n, w) = (arena.len(), arena.width());
+        // `loading_pays` has keyed the table to this arena (and emptied it if it was
+        // another's).
         let mut table = std::mem::take(&mut self.loading.table);
-        let fresh = matches!(&self.loading.key, Some((kn, kw, kf))
-            if *kn == n && *kw == w && kf.as_slice() == factories);
-        if !fresh {
+        if table.len() != n as usize {
             let est = Est::new(&Bound::Factories(factories), w);
             table.clear();
             table.extend((0..n).map(|c| est.at(c, c % w, c / w)));
-            self.loading.key = Some((n, w, factories.to_vec()));
         }
         table
     }
