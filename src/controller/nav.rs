@@ -675,8 +675,14 @@ pub fn closest_of(
     Some(best)
 }
 
-/// Searches towards the factories a bot makes before it tabulates their bound.
+/// Searches towards the factories a bot makes before it tabulates their bound: at least
+/// this many, and one per [`TABLE_CELLS_PER_SEARCH`] cells of the arena. Making the table
+/// costs about 80 instructions a cell; a search saves a few thousand. (A 192-side square
+/// cut at 5,000 ticks, about 13 such searches per bot, paid 12 % more for its tables.)
 const TABLE_AFTER: u32 = 4;
+
+/// See [`TABLE_AFTER`].
+const TABLE_CELLS_PER_SEARCH: u32 = 256;
 
 /// How far [`closest_of`] floods a tie's piece of the map to prove it closed off from the
 /// bot before it searches from the bot instead: at most 256 cells, and no more than a
@@ -793,8 +799,8 @@ impl Scratch {
         }
     }
 
-    /// Whether to search towards `factories` with the table: from the
-    /// [`TABLE_AFTER`]th search towards them on this arena on.
+    /// Whether to search towards `factories` with the table: once this bot has searched
+    /// towards them often enough on this arena to pay for it ([`TABLE_AFTER`]).
     fn loading_pays(&mut self, arena: &Arena, factories: &[CellId]) -> bool {
         let same = matches!(&self.loading.key, Some((kn, kw, kf))
             if *kn == arena.len() && *kw == arena.width() && kf.as_slice() == factories);
@@ -804,7 +810,7 @@ impl Scratch {
             self.loading.uses = 0;
         }
         self.loading.uses = self.loading.uses.saturating_add(1);
-        self.loading.uses >= TABLE_AFTER
+        self.loading.uses >= TABLE_AFTER.max(arena.len() / TABLE_CELLS_PER_SEARCH)
     }
 
     /// The table of [`Bound::Factories`] for `factories` on `arena`, taken out of the
