@@ -324,11 +324,7 @@ fn crash_in_a_notch_ends_incomplete() {
     let s = Scenario::from_toml("t.toml", &text, Path::new("."), "t".into()).unwrap();
     for at in [5u64, 10, 20, 40, 80] {
         for seed in 0..4 {
-            let f = FaultPlan::new(vec![FaultEvent {
-                tick: at,
-                bot: 0,
-                kind: FaultKind::Crash,
-            }]);
+            let f = crash_at(at);
             let mut sim = Sim::new(&Safe, &s, Box::new(Shuffle::new(seed)), f, seed);
             let out = sim.run(|_, _| {}).clone();
             assert!(
@@ -339,13 +335,27 @@ fn crash_in_a_notch_ends_incomplete() {
     }
 }
 
+/// A 5×3 hole inside a ring, with bot 0 starting at its centre (3 bots, four factories).
+fn bot_in_hole() -> Scenario {
+    let map = "F.........F\n...........\n..#######..\n..#.....#..\n..#..B..#..\n..#.....#..\n..#######..\n...........\nF.........F\n";
+    let text = format!("bots = 3\n[shape]\nmap = \"\"\"\n{map}\"\"\"\n");
+    Scenario::from_toml("t.toml", &text, Path::new("."), "t".into()).unwrap()
+}
+
+/// One crash of bot 0 at tick `at`.
+fn crash_at(at: u64) -> FaultPlan {
+    FaultPlan::new(vec![FaultEvent {
+        tick: at,
+        bot: 0,
+        kind: FaultKind::Crash,
+    }])
+}
+
 /// A bot that starts inside a hole of the finished shape walks out before anyone can
 /// close it (holes are walls to everyone else).
 #[test]
 fn a_bot_starting_in_a_hole_escapes() {
-    let map = "F.........F\n...........\n..#######..\n..#.....#..\n..#..B..#..\n..#.....#..\n..#######..\n...........\nF.........F\n";
-    let text = format!("bots = 3\n[shape]\nmap = \"\"\"\n{map}\"\"\"\n");
-    let s = Scenario::from_toml("t.toml", &text, Path::new("."), "t".into()).unwrap();
+    let s = bot_in_hole();
     for seed in 0..6 {
         let mut sim = Sim::new(
             &Safe,
@@ -367,18 +377,12 @@ fn a_bot_starting_in_a_hole_escapes() {
 /// is gone and docs/SAFE.md must say how.
 #[test]
 fn a_crash_inside_a_hole_is_the_documented_limit() {
-    let map = "F.........F\n...........\n..#######..\n..#.....#..\n..#..B..#..\n..#.....#..\n..#######..\n...........\nF.........F\n";
-    let text = format!("bots = 3\n[shape]\nmap = \"\"\"\n{map}\"\"\"\n");
-    let s = Scenario::from_toml("t.toml", &text, Path::new("."), "t".into()).unwrap();
+    let s = bot_in_hole();
     let inside = s.arena.id(s.starts[0]);
     assert_eq!(Plan::new(&s.arena).zone(inside), Zone::Hole);
     for at in [0u64, 1] {
         for seed in 0..3 {
-            let f = FaultPlan::new(vec![FaultEvent {
-                tick: at,
-                bot: 0,
-                kind: FaultKind::Crash,
-            }]);
+            let f = crash_at(at);
             let mut sim = Sim::new(&Safe, &s, Box::new(Shuffle::new(seed)), f, seed);
             let out = sim.run(|_, _| {}).clone();
             assert!(
