@@ -48,16 +48,18 @@ pub trait DynController: Send + Sync {
     fn spec(&self) -> String;
     /// The names of its counters ([`Controller::tally_names`]).
     fn tally_names(&self) -> &'static [&'static str];
-    /// Runs and records a scenario ([`crate::report::record_run`]); `on_picture` gets the
-    /// picture after every tick `t` for which `draw(t)` holds.
+    /// Runs a scenario, recording it always or only if it fails
+    /// ([`crate::report::record_run`]); `on_picture` gets the picture after every tick `t`
+    /// for which `draw(t)` holds.
     #[allow(clippy::too_many_arguments)]
     fn record_run(
         &self,
         scenario: &Scenario,
-        schedule: Box<dyn Schedule>,
+        schedule: &dyn Fn() -> Box<dyn Schedule>,
         faults: FaultPlan,
         seed: u64,
         check: CheckMode,
+        always: bool,
         draw: &dyn Fn(u64) -> bool,
         on_picture: &mut dyn FnMut(String),
     ) -> RunRecord;
@@ -118,18 +120,22 @@ impl<C: Controller + Send> DynController for Erased<C> {
     fn record_run(
         &self,
         scenario: &Scenario,
-        schedule: Box<dyn Schedule>,
+        schedule: &dyn Fn() -> Box<dyn Schedule>,
         faults: FaultPlan,
         seed: u64,
         check: CheckMode,
+        always: bool,
         draw: &dyn Fn(u64) -> bool,
         on_picture: &mut dyn FnMut(String),
     ) -> RunRecord {
-        crate::report::record_run(&self.0, scenario, schedule, faults, seed, check, |st| {
+        let on_tick = |st: &crate::engine::State<C::Memory>| {
             if st.outcome.is_none() && draw(st.tick - 1) {
                 on_picture(crate::report::state_picture(st));
             }
-        })
+        };
+        crate::report::record_run(
+            &self.0, scenario, schedule, faults, seed, check, always, on_tick,
+        )
     }
     fn simulate(
         &self,

@@ -261,12 +261,13 @@ pub fn summary_json<M>(
     v
 }
 
-/// A recorded run and everything `run` reports about it.
+/// A run and everything `run` reports about it.
 pub struct RunRecord {
     /// The recording, kept in temporary files ([`crate::trace::spool`]) so that a long
-    /// run's memory does not grow with its length; `Err` says why it was lost (a full or
-    /// unwritable temporary folder), while the run itself went on to its end.
-    pub recording: Result<crate::trace::spool::Spooled, String>,
+    /// run's memory does not grow with its length: `None` for a passing run nobody asked to
+    /// record, `Err` saying why it was lost (a full or unwritable temporary folder, or a
+    /// re-run that did not end where the run did), while the run itself went on to its end.
+    pub recording: Result<Option<crate::trace::spool::Spooled>, String>,
     /// How the run ended.
     pub outcome: crate::engine::Outcome,
     /// The `--json` object ([`summary_json`]).
@@ -279,38 +280,50 @@ pub struct RunRecord {
     pub failure: Option<Failure>,
 }
 
-/// Runs and records a scenario to its end. `on_tick` sees the state after every tick
-/// (with the picture a `--every` frame shows), so pictures stream as the run goes.
-pub fn record_run<'a, C: Controller>(
-    ctrl: &'a C,
+/// Runs a scenario to its end; records it from the start if `always`, else only if it
+/// fails, by running it again with the recorder as [`crate::trace::record_failing`] does
+/// (a passing run's recording would be thrown away, and fingerprinting every tick costs a
+/// quarter to a third of a run). `on_tick` sees the state after every tick of the first
+/// run (with the picture a `--every` frame shows), so pictures stream as the run goes.
+/// `schedule` makes the same schedule afresh for each run.
+#[allow(clippy::too_many_arguments)]
+pub fn record_run<C: Controller>(
+    ctrl: &C,
     scenario: &Scenario,
-    schedule: Box<dyn Schedule + 'a>,
+    schedule: &dyn Fn() -> Box<dyn Schedule>,
     faults: FaultPlan,
     seed: u64,
     check: CheckMode,
+    always: bool,
     mut on_tick: impl FnMut(&State<C::Memory>),
 ) -> RunRecord {
-    let sched_name = schedule.name();
-    let mut sim = Sim::new(ctrl, scenario, schedule, faults, seed);
-    sim.oracle = Oracle::new(check);
-    let lost = |e: std::io::Error| format!("the recording was lost (temporary file: {e})");
-    let mut rec = Spool::new(ctrl, &sim.state).map_err(lost);
-    let (mut events, mut order) = (Vec::new(), Vec::new());
-    while sim.state.outcome.is_none() {
-        events.clear();
-        order.clear();
-        order.extend_from_slice(sim.tick(&mut events));
-        if let Ok(r) = &mut rec {
-            if let Err(e) = r.tick(ctrl, &order, &events, &sim.state) {
-                rec = Err(lost(e));
+    let sim_of = |faults| {
+        let mut sim = Sim::new(ctrl, scenario, schedule(), faults, seed);
+        sim.oracle = Oracle::new(check);
+        sim
+    };
+    let mut sim = sim_of(faults.clone());
+    let recording = if always {
+        spool_run(&mut sim, scenario, seed, &mut on_tick).map(Some)
+    } else {
+        sim.run(|st, _| on_tick(st));
+        if sim.state.outcome.as_ref().is_some_and(|o| o.is_failure()) {
+            let mut again = sim_of(faults);
+            let spooled = spool_run(&mut again, scenario, seed, &mut |_| {});
+            if again.state == sim.state {
+                spooled.map(Some)
+            } else {
+                Err(crate::trace::not_deterministic(
+                    &scenario.name,
+                    seed,
+                    &sim.state,
+                    &again.state,
+                ))
             }
+        } else {
+            Ok(None)
         }
-        on_tick(&sim.state);
-    }
-    let recording = rec.and_then(|r| {
-        r.finish(&sim, scenario, seed, sched_name.clone())
-            .map_err(lost)
-    });
+    };
     let outcome = sim
         .state
         .outcome
@@ -320,7 +333,7 @@ pub fn record_run<'a, C: Controller>(
     let summary = summary_json(
         &ctrl.spec(),
         ctrl.tally_names(),
-        &sched_name,
+        &sim.schedule.name(),
         seed,
         scenario,
         st,
@@ -346,6 +359,32 @@ pub fn record_run<'a, C: Controller>(
         summary,
         line,
     }
+}
+
+/// Runs `sim` to its end while spooling its recording to temporary files.
+fn spool_run<C: Controller>(
+    sim: &mut Sim<'_, C>,
+    scenario: &Scenario,
+    seed: u64,
+    on_tick: &mut dyn FnMut(&State<C::Memory>),
+) -> Result<crate::trace::spool::Spooled, String> {
+    let ctrl = sim.ctrl;
+    let sched_name = sim.schedule.name();
+    let lost = |e: std::io::Error| format!("the recording was lost (temporary file: {e})");
+    let mut rec = Spool::new(ctrl, &sim.state).map_err(lost);
+    let (mut events, mut order) = (Vec::new(), Vec::new());
+    while sim.state.outcome.is_none() {
+        events.clear();
+        order.clear();
+        order.extend_from_slice(sim.tick(&mut events));
+        if let Ok(r) = &mut rec {
+            if let Err(e) = r.tick(ctrl, &order, &events, &sim.state) {
+                rec = Err(lost(e));
+            }
+        }
+        on_tick(&sim.state);
+    }
+    rec.and_then(|r| r.finish(sim, scenario, seed, sched_name).map_err(lost))
 }
 
 /// The verdict `replay --json` prints: identical or where it diverged, the outcome, and

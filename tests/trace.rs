@@ -439,3 +439,81 @@ fn spooled_recording_writes_the_same_bytes_as_in_memory() {
         assert_eq!(sp.load().unwrap(), t, "{name}");
     }
 }
+
+/// A campaign records a run only once it has failed, by running it again: the trace it
+/// gets must be the one a recording from the first tick gives, byte for byte, and a
+/// passing run ends in the same state without one.
+#[test]
+fn a_run_recorded_after_failing_is_the_run_recorded_from_the_start() {
+    let mut failed = 0;
+    for path in specs() {
+        let s = Scenario::load(&path).unwrap();
+        for seed in 0..12 {
+            let sched =
+                || -> Box<dyn swarmcheck::schedule::Schedule> { Box::new(Shuffle::new(seed)) };
+            let (st, late) = trace::record_failing(
+                &Paper::DEFAULT,
+                &s,
+                &sched,
+                FaultPlan::default(),
+                seed,
+                CheckMode::Fast,
+            )
+            .unwrap();
+            let (st0, whole) = trace::record(
+                &Paper::DEFAULT,
+                &s,
+                sched(),
+                FaultPlan::default(),
+                seed,
+                CheckMode::Fast,
+            );
+            assert_eq!(st, st0, "{} seed {seed}", path.display());
+            match late {
+                Some(t) => {
+                    failed += 1;
+                    assert!(whole.outcome.is_failure());
+                    assert_eq!(t.encode(), whole.encode(), "{} seed {seed}", path.display());
+                }
+                None => assert!(
+                    !whole.outcome.is_failure(),
+                    "{} seed {seed}",
+                    path.display()
+                ),
+            }
+        }
+    }
+    // The specs fail often enough under `paper` for the comparison to mean something.
+    assert!(failed >= 5, "only {failed} failing runs");
+}
+
+/// Should a run not be a function of its inputs, the re-run that records a failing run
+/// ends elsewhere: that is an error naming the run, never a trace of some other run.
+#[test]
+fn a_failing_run_that_is_not_deterministic_is_an_error() {
+    use std::sync::atomic::{AtomicU32, Ordering};
+    use swarmcheck::controller::{Action, Controller, Decision, View};
+    use swarmcheck::world::{Arena, BotId, CellId};
+    /// Waits forever (a deadlock), remembering how many bots were made before it.
+    struct Flaky(AtomicU32);
+    impl Controller for Flaky {
+        type Memory = u32;
+        fn name(&self) -> &'static str {
+            "flaky"
+        }
+        fn init(&self, _: &Arena, _: BotId, _: CellId, _: u64) -> u32 {
+            self.0.fetch_add(1, Ordering::Relaxed)
+        }
+        fn decide(&self, _: &View<'_>, _: &mut u32) -> Decision {
+            Decision::new(Action::Wait)
+        }
+    }
+    let s = Scenario::load(&root().join("specs/corridor.toml")).unwrap();
+    let ctrl = Flaky(AtomicU32::new(0));
+    let sched = || -> Box<dyn swarmcheck::schedule::Schedule> { Box::new(Shuffle::new(3)) };
+    let e = trace::record_failing(&ctrl, &s, &sched, FaultPlan::default(), 3, CheckMode::Fast)
+        .unwrap_err();
+    assert!(e.contains("not deterministic"), "{e}");
+    assert!(e.contains("corridor seed 3"), "{e}");
+    assert!(e.contains("deadlock"), "{e}");
+}

@@ -104,8 +104,11 @@ pub(super) fn cmd_run(registry: &Registry, args: &RunArgs) -> Result<i32, String
     let file = args.file.display().to_string();
     let spec = super::controller_spec(registry, args.controller.as_deref(), &[(file, &scenario)])?;
     let ctrl = registry.get(&spec)?;
-    let sched = crate::schedule::by_name(&args.schedule, args.seed, scenario.bounds.livelock_ticks)
+    let livelock = scenario.bounds.livelock_ticks;
+    crate::schedule::by_name(&args.schedule, args.seed, livelock)
         .map_err(|e| format!("--schedule: {e}"))?;
+    let sched =
+        || crate::schedule::by_name(&args.schedule, args.seed, livelock).expect("parsed above");
     // Pictures go to stdout, unless stdout carries the JSON.
     let mut pictures: Box<dyn Write> = if args.json {
         Box::new(std::io::stderr())
@@ -114,12 +117,15 @@ pub(super) fn cmd_run(registry: &Registry, args: &RunArgs) -> Result<i32, String
     };
     let every = args.every.filter(|_| args.render.is_some());
     let bar = super::Progress::new(scenario.max_ticks, "ticks");
+    // A passing run is recorded only if a trace of it is asked for; a failing one always.
+    let always = args.trace.is_some() || args.jsonl.is_some();
     let run = ctrl.record_run(
         &scenario,
-        sched,
+        &sched,
         faults,
         args.seed,
         args.world.check,
+        always,
         &|t| {
             // Every 256 ticks: a bar's update reads the clock, which would cost a
             // noticeable share of a cheap tick.
@@ -157,7 +163,8 @@ pub(super) fn cmd_run(registry: &Registry, args: &RunArgs) -> Result<i32, String
             }
             None
         }
-        Ok(rec) => {
+        Ok(None) => None,
+        Ok(Some(rec)) => {
             if let Some(p) = &args.trace {
                 if let Err(e) = rec.save_atomic(p) {
                     write_errors.push(format!("{}: cannot write: {e}", p.display()));

@@ -464,25 +464,30 @@ pub fn merge(reports: &[Report]) -> Result<Report, String> {
     })
 }
 
-/// One run of a campaign, recorded; a failing run is saved to the corpus.
+/// One run of a campaign; a failing run is recorded ([`trace::record_failing`]), saved to
+/// the corpus and returned.
 pub fn run_one<C: Controller>(
     ctrl: &C,
     c: &Campaign,
     name: &str,
     scenario: &Scenario,
     seed: u64,
-) -> Result<(RunResult, Trace), String> {
-    let sched = schedule::by_name(&c.schedule, seed, scenario.bounds.livelock_ticks)?;
+) -> Result<(RunResult, Option<Trace>), String> {
+    let livelock = scenario.bounds.livelock_ticks;
+    schedule::by_name(&c.schedule, seed, livelock)?;
+    let sched = || schedule::by_name(&c.schedule, seed, livelock).expect("parsed above");
     let faults = c.plan(scenario, seed);
-    let (st, t) = trace::record(ctrl, scenario, sched, faults, seed, c.check);
-    let saved = if t.outcome.is_failure() {
-        let p = trace::save_to_corpus(&t, &c.corpus)
-            .map_err(|e| format!("{}: cannot save a trace: {e}", c.corpus.display()))?;
-        p.file_name().map(|f| f.to_string_lossy().into_owned())
-    } else {
-        None
+    let (st, t) = trace::record_failing(ctrl, scenario, &sched, faults, seed, c.check)?;
+    let saved = match &t {
+        Some(t) => {
+            let p = trace::save_to_corpus(t, &c.corpus)
+                .map_err(|e| format!("{}: cannot save a trace: {e}", c.corpus.display()))?;
+            p.file_name().map(|f| f.to_string_lossy().into_owned())
+        }
+        None => None,
     };
-    let (invariant, detail) = match &t.outcome {
+    let outcome = st.outcome.clone().unwrap_or(Outcome::Timeout);
+    let (invariant, detail) = match &outcome {
         Outcome::Violation {
             invariant, detail, ..
         } => (Some(invariant.clone()), Some(detail.clone())),
@@ -492,7 +497,7 @@ pub fn run_one<C: Controller>(
     let r = RunResult {
         scenario: name.to_string(),
         seed,
-        outcome: t.outcome.name().to_string(),
+        outcome: outcome.name().to_string(),
         invariant,
         ticks: st.tick,
         placed: u64::from(st.world.placed()),

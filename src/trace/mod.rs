@@ -392,6 +392,50 @@ pub fn record<'a, C: Controller>(
     (sim.state, trace)
 }
 
+/// Runs a scenario to its end and records it only if it failed: what a campaign needs,
+/// which saves failing runs and throws the others away. Fingerprinting every tick costs a
+/// recorded run about a quarter to a third of its instructions, so the first run records
+/// nothing; a failing one is run again from the start with the recorder. A run is a
+/// function of its inputs, so the second run is the first; its end state must equal the
+/// first's, else this is an error saying the run was not deterministic, never a trace of
+/// some other run. `schedule` makes the same schedule afresh for each run.
+pub fn record_failing<C: Controller>(
+    ctrl: &C,
+    scenario: &Scenario,
+    schedule: &dyn Fn() -> Box<dyn Schedule>,
+    faults: FaultPlan,
+    seed: u64,
+    check: CheckMode,
+) -> Result<(State<C::Memory>, Option<Trace>), String> {
+    let mut sim = Sim::new(ctrl, scenario, schedule(), faults.clone(), seed);
+    sim.oracle = crate::oracle::Oracle::new(check);
+    if !sim.run(|_, _| {}).is_failure() {
+        return Ok((sim.state, None));
+    }
+    let (again, trace) = record(ctrl, scenario, schedule(), faults, seed, check);
+    if again != sim.state {
+        return Err(not_deterministic(&scenario.name, seed, &sim.state, &again));
+    }
+    Ok((again, Some(trace)))
+}
+
+/// The error of a failing run whose re-run, to record it, ended elsewhere.
+pub fn not_deterministic<M>(name: &str, seed: u64, first: &State<M>, again: &State<M>) -> String {
+    let end = |s: &State<M>| {
+        format!(
+            "{} at tick {}",
+            s.outcome.as_ref().map_or("none", |o| o.name()),
+            s.tick
+        )
+    };
+    format!(
+        "{name} seed {seed}: the run is not deterministic: it failed ({}), and its re-run to \
+         record it ended in another state ({}); please report this with the scenario",
+        end(first),
+        end(again)
+    )
+}
+
 /// Why bytes are not a trace. Each renders as one line.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum DecodeError {
