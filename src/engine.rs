@@ -13,7 +13,7 @@ use crate::fault::{FaultEvent, FaultKind, FaultPlan};
 use crate::oracle::{CheckMode, Finding, Oracle};
 use crate::scenario::{Bounds, Scenario};
 use crate::schedule::Schedule;
-use crate::world::{BotId, CellId, NO_BOT, Pos, World};
+use crate::world::{BotId, CellId, Pos, World};
 use fixedbitset::FixedBitSet;
 use serde::{Deserialize, Serialize};
 
@@ -113,6 +113,34 @@ pub struct Bot<M> {
     /// by `decide`. Kept in the state so that a run can be cloned, hashed and fingerprinted
     /// whole.
     pub mem: M,
+    /// Where the bot last sensed and how many blocks the world held then: no part of the
+    /// state (see [`SenseMark`]).
+    #[serde(skip)]
+    pub sensed: SenseMark,
+}
+
+/// Where a bot last sensed, and the world's block count then: every block of that window
+/// was then in its map, and maps only grow, so while no block is placed a bot that stayed
+/// has nothing new to see and one that stepped can see new blocks only in the line of
+/// cells its step brought into the window. It lets sensing skip the rest. It says nothing
+/// a full scan would not find, so it is no part of the state: equality and hashing ignore
+/// it, serde skips it, and a clone starts without one (and scans in full).
+#[derive(Debug, Default)]
+pub struct SenseMark(Option<(CellId, u32)>);
+
+impl Clone for SenseMark {
+    fn clone(&self) -> Self {
+        SenseMark(None)
+    }
+}
+impl PartialEq for SenseMark {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+impl Eq for SenseMark {}
+impl std::hash::Hash for SenseMark {
+    fn hash<H: std::hash::Hasher>(&self, _: &mut H) {}
 }
 
 /// One cell's term of [`Bot::known_digest`]: SplitMix64's finaliser of the cell index, so
@@ -335,6 +363,7 @@ impl<M> State<M> {
                     waiting_for: None,
                     stats: BotStats::default(),
                     mem: ctrl.init(&scenario.arena, i as BotId, at, seed),
+                    sensed: SenseMark::default(),
                 }
             })
             .collect();
@@ -533,9 +562,10 @@ pub fn act<C: Controller>(
             continue;
         }
         let world = &mut state.world;
+        sense_bots(world, &state.bots, id, t, state.radius, seen);
         let bot = &mut state.bots[i];
         bot.stats.activations += 1;
-        sense(world, bot, id, t, state.radius, seen);
+        sense(world, bot, t, state.radius);
         let view = View {
             arena: &world.arena,
             known_blocks: &bot.known,
@@ -603,51 +633,130 @@ pub fn act<C: Controller>(
 /// Sensing is physics, so the engine does it for the bot: unless blind, its map learns
 /// every block within Chebyshev distance `radius`, and `seen` gets the cells of the other
 /// bots there (not their ids, not whether they carry).
-fn sense<M>(
-    world: &World,
-    bot: &mut Bot<M>,
-    id: BotId,
-    t: u64,
-    radius: u32,
-    seen: &mut Vec<CellId>,
-) {
-    seen.clear();
+/// Bits in a word of a [`FixedBitSet`].
+const BITS: usize = usize::BITS as usize;
+
+/// Calls `each(word, mask)` for each word of the bits `lo..hi`, `mask` selecting the range.
+#[inline(always)]
+fn for_words(lo: usize, hi: usize, mut each: impl FnMut(usize, usize)) {
+    let mut i = lo;
+    while i < hi {
+        let (word, bit) = (i / BITS, i % BITS);
+        let end = hi.min((word + 1) * BITS);
+        let span = end - i;
+        let mask = if span == BITS {
+            usize::MAX
+        } else {
+            ((1usize << span) - 1) << bit
+        };
+        each(word, mask);
+        i = end;
+    }
+}
+
+fn sense<M>(world: &World, bot: &mut Bot<M>, t: u64, radius: u32) {
     if t < bot.blind_until {
         return;
     }
-    // A row of the window at a time, a word of bits at a time: the new blocks are the
-    // world's blocks the map lacks. What the bot learns, and the order of `seen`, are the
-    // cell-by-cell scan's (row-major); only the cost differs.
-    const BITS: usize = usize::BITS as usize;
-    let w = world.arena.width();
-    let (x0, y0, x1, y1) = world.arena.window_box(bot.at, radius);
-    let (blocks, occupants) = (world.blocks().as_slice(), world.occupants());
-    for y in y0..=y1 {
-        let (lo, hi) = ((y * w + x0) as usize, (y * w + x1) as usize + 1);
-        let mut i = lo;
-        while i < hi {
-            let (word, bit) = (i / BITS, i % BITS);
-            let end = hi.min((word + 1) * BITS);
-            let span = end - i;
-            let mask = if span == BITS {
-                usize::MAX
-            } else {
-                ((1usize << span) - 1) << bit
-            };
+    // A row of the window at a time, a word of bits at a time: what the bot learns is the
+    // cell-by-cell scan's; only the cost differs.
+    let arena = &*world.arena;
+    let w = arena.width();
+    let (x0, y0, x1, y1) = arena.window_box(bot.at, radius);
+    let blocks = world.blocks().as_slice();
+    let row = |y: u32, xa: u32, xb: u32| ((y * w + xa) as usize, (y * w + xb) as usize + 1);
+    // The new blocks: the world's blocks the map lacks, looked for only where there can be
+    // any (see [`SenseMark`]).
+    let placed = world.placed();
+    let learn = |bot: &mut Bot<M>, lo: usize, hi: usize| {
+        for_words(lo, hi, |word, mask| {
             let mut new = blocks[word] & !bot.known.as_slice()[word] & mask;
             while new != 0 {
                 let c = word * BITS + new.trailing_zeros() as usize;
                 new &= new - 1;
                 bot.learn(c as CellId);
             }
-            i = end;
+        });
+    };
+    match bot.sensed.0 {
+        Some((prev, p)) if p == placed && prev == bot.at => {}
+        Some((prev, p)) if p == placed && arena.adjacent(prev, bot.at) => {
+            let (a, b) = (arena.pos(prev), arena.pos(bot.at));
+            if a.y == b.y {
+                // A step along the row: the column at the far side, if on the grid.
+                let x = if b.x > a.x {
+                    Some(b.x + radius).filter(|&x| x < w)
+                } else {
+                    b.x.checked_sub(radius)
+                };
+                if let Some(x) = x {
+                    for y in y0..=y1 {
+                        let (lo, hi) = row(y, x, x);
+                        learn(bot, lo, hi);
+                    }
+                }
+            } else {
+                let y = if b.y > a.y {
+                    Some(b.y + radius).filter(|&y| y < arena.height())
+                } else {
+                    b.y.checked_sub(radius)
+                };
+                if let Some(y) = y {
+                    let (lo, hi) = row(y, x0, x1);
+                    learn(bot, lo, hi);
+                }
+            }
         }
-        for (c, &o) in (lo..hi).zip(&occupants[lo..hi]) {
-            if o != NO_BOT && o != id && blocks[c / BITS] & (1 << (c % BITS)) == 0 {
-                seen.push(c as CellId);
+        _ => {
+            for y in y0..=y1 {
+                let (lo, hi) = row(y, x0, x1);
+                learn(bot, lo, hi);
             }
         }
     }
+    bot.sensed.0 = Some((bot.at, placed));
+    debug_assert!(
+        arena
+            .window(bot.at, radius)
+            .all(|c| !world.has_block(c) || bot.known.contains(c as usize)),
+        "sensing left a block of the window out of the map"
+    );
+}
+
+/// The bots bot `id` sees (SPEC §2): the cells of its window with another bot on them and
+/// no block, in row-major order (ascending cell ids), as a scan of the window would list
+/// them; nothing while it is blind. Found from the bots' cells rather than by scanning the
+/// window: a swarm has fewer bots than a window has cells.
+fn sense_bots<M>(
+    world: &World,
+    bots: &[Bot<M>],
+    id: BotId,
+    t: u64,
+    radius: u32,
+    seen: &mut Vec<CellId>,
+) {
+    seen.clear();
+    let me = &bots[id as usize];
+    if t < me.blind_until {
+        return;
+    }
+    let w = world.arena.width();
+    let (x0, y0, x1, y1) = world.arena.window_box(me.at, radius);
+    let occupants = world.occupants();
+    for (j, b) in bots.iter().enumerate() {
+        let c = b.at;
+        let (x, y) = (c % w, c / w);
+        // The occupant test leaves out this bot and removed bots (which stand nowhere).
+        if (x0..=x1).contains(&x)
+            && (y0..=y1).contains(&y)
+            && j != id as usize
+            && occupants[c as usize] as usize == j
+            && !world.has_block(c)
+        {
+            seen.push(c);
+        }
+    }
+    seen.sort_unstable();
 }
 
 /// Carries out an action at once (SPEC §3) and sets the bot's feedback for its next

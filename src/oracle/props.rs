@@ -56,6 +56,7 @@ fn state(w: u32, h: u32, cells: &[u8], factories: &[u16], bots: &[u16]) -> State
                 waiting_for: None,
                 stats: BotStats::default(),
                 mem: (),
+                sensed: Default::default(),
             });
         }
     }

@@ -640,6 +640,7 @@ fn copy_bot<M: Clone>(dst: &mut Bot<M>, src: &Bot<M>) {
         waiting_for,
         stats,
         mem,
+        sensed: _,
     } = src;
     dst.at = *at;
     dst.carrying = *carrying;
@@ -652,6 +653,8 @@ fn copy_bot<M: Clone>(dst: &mut Bot<M>, src: &Bot<M>) {
     dst.waiting_for = *waiting_for;
     dst.stats.clone_from(stats);
     dst.mem.clone_from(mem);
+    // As a clone does: the copy senses in full once.
+    dst.sensed = Default::default();
 }
 
 /// One tick's fault events (bot, kind).
