@@ -1,6 +1,6 @@
 //! What a `schedule` fuzz case costs, natively: decodes every input of a corpus directory
-//! as the fuzz target does, and times `check_case` (the target's whole work: a recorded
-//! run, a replay under the full check). For profiling the target without libFuzzer's
+//! as the fuzz target does, and times `check_case` (the target's whole work: a run under
+//! the fast check beside one under the full check). For profiling the target without libFuzzer's
 //! instrumentation (`valgrind --tool=callgrind` on this example), and for seeing which
 //! outcomes the corpus's time goes to.
 //!
@@ -32,7 +32,10 @@ fn main() {
         };
         let t = std::time::Instant::now();
         let (ticks, outcome) = match check_case(&Paper::DEFAULT, &case) {
-            Ok(tr) => (tr.ticks.len(), tr.outcome.name().to_string()),
+            Ok(st) => (
+                st.tick as usize,
+                st.outcome.as_ref().map_or("none", |o| o.name()).to_string(),
+            ),
             Err(e) => (0, format!("FAILS: {e}")),
         };
         rows.push((t.elapsed().as_micros(), ticks, outcome));

@@ -743,12 +743,14 @@ fn sense_bots<M>(
     let w = world.arena.width();
     let (x0, y0, x1, y1) = world.arena.window_box(me.at, radius);
     let occupants = world.occupants();
+    // The window's cells lie between its corners' ids: most bots fail that test, with no
+    // division.
+    let (first, last) = (y0 * w + x0, y1 * w + x1);
     for (j, b) in bots.iter().enumerate() {
         let c = b.at;
-        let (x, y) = (c % w, c / w);
         // The occupant test leaves out this bot and removed bots (which stand nowhere).
-        if (x0..=x1).contains(&x)
-            && (y0..=y1).contains(&y)
+        if (first..=last).contains(&c)
+            && (x0..=x1).contains(&(c % w))
             && j != id as usize
             && occupants[c as usize] as usize == j
             && !world.has_block(c)

@@ -32,7 +32,7 @@ fuzz_target!(|data: &[u8]| {
         };
         if let Some(case) = input.case() {
             match check_case(&Safe, &case) {
-                Ok(t) => judge(&t.outcome),
+                Ok(st) => judge(st.outcome.as_ref().expect("a finished run has an outcome")),
                 Err(e) => panic!("{e}"),
             }
         }

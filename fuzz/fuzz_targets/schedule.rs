@@ -1,5 +1,5 @@
 //! Scenario + schedule bytes + faults -> a run of the `paper` controller. Fails on a panic,
-//! a broken physical invariant, a replay that differs, or fast and full checks disagreeing.
+//! a broken physical invariant, a re-run that differs, or fast and full checks disagreeing.
 //! `swarmcheck from-fuzz CRASH_FILE` turns a crash input into an ordinary trace.
 #![no_main]
 

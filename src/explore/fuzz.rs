@@ -7,9 +7,9 @@
 //! ordinary trace.
 
 use crate::controller::Controller;
-use crate::engine::{Outcome, State};
+use crate::engine::{Outcome, Sim, State};
 use crate::fault::{FaultEvent, FaultKind, FaultPlan};
-use crate::oracle::CheckMode;
+use crate::oracle::{CheckMode, Oracle};
 use crate::scenario::Scenario;
 use crate::schedule::Bytes;
 use crate::trace::{self, Trace, replay};
@@ -121,12 +121,40 @@ pub fn run_case<C: Controller>(
 
 /// What holds for every run: the physical invariants are never broken (only the
 /// controller-level ones, no-enclosure and no-unreachable-hole, may be); blocks are
-/// conserved; the recording replays identically; fast and full checks agree.
-pub fn check_case<C: Controller>(ctrl: &C, case: &Case) -> Result<Trace, String> {
-    let (st, t) = run_case(ctrl, case, CheckMode::Fast);
-    if let Outcome::Violation {
+/// conserved; a second run gives the same run, tick by tick; fast and full checks agree.
+///
+/// The fast-check run and a full-check run go in lockstep, and must have the same events
+/// and outcome at every tick and the same end state: one comparison shows both that the
+/// run is deterministic and that the checks agree. Nothing is recorded: fingerprinting
+/// every tick cost a case about as much as running it, and what a recording would add,
+/// that traces replay, has its own tests and fuzz target (`trace_replay`). Only a
+/// disagreement pays for the recorded runs that tell a nondeterministic run from
+/// disagreeing checks.
+pub fn check_case<C: Controller>(ctrl: &C, case: &Case) -> Result<State<C::Memory>, String> {
+    let sim = |check| {
+        let sched = Box::new(Bytes::new(case.schedule.clone()));
+        let mut sim = Sim::new(ctrl, &case.scenario, sched, case.faults.clone(), 0);
+        sim.oracle = Oracle::new(check);
+        sim
+    };
+    let (mut fast, mut full) = (sim(CheckMode::Fast), sim(CheckMode::Full));
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    while fast.state.outcome.is_none() {
+        a.clear();
+        b.clear();
+        fast.tick(&mut a);
+        full.tick(&mut b);
+        if a != b || fast.state.outcome != full.state.outcome {
+            return Err(explain_disagreement(ctrl, case));
+        }
+    }
+    if full.state != fast.state {
+        return Err(explain_disagreement(ctrl, case));
+    }
+    let st = fast.state;
+    if let Some(Outcome::Violation {
         invariant, detail, ..
-    } = &t.outcome
+    }) = &st.outcome
     {
         if !matches!(invariant.as_str(), "no-enclosure" | "no-unreachable-hole") {
             return Err(format!("physics broken: {invariant}: {detail}"));
@@ -135,22 +163,28 @@ pub fn check_case<C: Controller>(ctrl: &C, case: &Case) -> Result<Trace, String>
     if st.loaded != u64::from(st.world.placed()) + st.carried() + st.lost {
         return Err("blocks not conserved".into());
     }
-    // One replay under the full check shows both that the run is deterministic and that
-    // the fast and full checks agree on every tick (the fingerprint covers the outcome).
-    // Only a failure pays for a second replay, to tell the two apart.
+    Ok(st)
+}
+
+/// Why the fast and full runs of a case differ: a run that is not deterministic, or checks
+/// that disagree. The recording of the fast run, replayed as it is and under the full
+/// check, tells which.
+fn explain_disagreement<C: Controller>(ctrl: &C, case: &Case) -> String {
+    let (_, t) = run_case(ctrl, case, CheckMode::Fast);
+    if let Some(p) = replay::replay(ctrl, &t, |_| {}).divergence {
+        return format!("replay diverges at {:?}: {}", p.tick, p.what);
+    }
     let full = replay::replay_checked(ctrl, &t, CheckMode::Full, |_| {});
-    if let Some(d) = full.divergence {
-        let plain = replay::replay(ctrl, &t, |_| {});
-        if let Some(p) = plain.divergence {
-            return Err(format!("replay diverges at {:?}: {}", p.tick, p.what));
-        }
-        return Err(format!(
+    match full.divergence {
+        Some(d) => format!(
             "fast and full checks disagree at {:?}: {} (fast: {}, full: {})",
             d.tick,
             d.what,
             t.outcome.name(),
             full.outcome.as_ref().map_or("none", |o| o.name()),
-        ));
+        ),
+        None => "a re-run of the case differs from its first run, yet its recording replays \
+                 identically under both checks"
+            .into(),
     }
-    Ok(t)
 }
