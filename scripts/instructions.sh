@@ -2,8 +2,9 @@
 # Instructions per bot activation, counted by callgrind (repeatable on a noisy machine):
 # the pentagram with 1 and 16 bots, then filled squares of side 12..192 with 16 bots, each
 # cut at --max-ticks 5000, with the log-log exponent of instructions per activation against
-# the side (fit with faer). Counts the whole process (parsing, the run, the oracle, the
-# trace recording). Takes a few minutes: valgrind runs the code about 50 times slower.
+# the side (fit with faer). Counts the whole process (parsing, the run with the oracle's
+# checks; the recording only where the run is asked for a trace). Takes a few minutes:
+# valgrind runs the code about 50 times slower.
 #
 #     scripts/instructions.sh [SIDES...]        (default: 12 24 48 96 192)
 set -euo pipefail
@@ -28,6 +29,12 @@ count() {
 for bots in 1 16; do
     read -r ir acts < <(count specs/pentagram.toml --bots "$bots" --seed 1)
     echo "pentagram, $bots bots: $ir instructions / $acts activations = $((ir / acts)) per activation"
+done
+# A passing run records nothing unless a trace is asked for (a failing one is run again
+# with the recorder): what recording every tick costs, for those who ask for it.
+for bots in 1 16; do
+    read -r ir acts < <(count specs/pentagram.toml --bots "$bots" --seed 1 --trace "$tmp/run.trace")
+    echo "pentagram, $bots bots, recorded (--trace): $((ir / acts)) per activation"
 done
 
 sides=("$@")
