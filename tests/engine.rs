@@ -296,3 +296,55 @@ fn caches_never_decide() {
         }
     }
 }
+
+/// Sensing skips the cells that cannot hold a block new to the bot (it remembers where it
+/// last sensed, outside the state). A clone forgets that and scans its window in full, so
+/// a run whose state is cloned before every tick senses everything every time: it must be
+/// the same run, event for event, with blind faults (which leave the mark as it was) and
+/// random crashes, pauses and removals among the moves.
+#[test]
+fn sensing_what_can_be_new_is_sensing_everything() {
+    use swarmcheck::controller::Safe;
+    use swarmcheck::engine::Event;
+    fn lockstep<C: swarmcheck::controller::Controller>(
+        ctrl: &C,
+        s: &Scenario,
+        seed: u64,
+        faults: FaultPlan,
+    ) -> u64 {
+        let sim = || Sim::new(ctrl, s, Box::new(Shuffle::new(seed)), faults.clone(), seed);
+        let (mut a, mut b) = (sim(), sim());
+        let (mut ea, mut eb): (Vec<Event>, Vec<Event>) = (Vec::new(), Vec::new());
+        while a.state.outcome.is_none() {
+            b.state = b.state.clone();
+            ea.clear();
+            eb.clear();
+            a.tick(&mut ea);
+            b.tick(&mut eb);
+            assert_eq!(ea, eb, "{} seed {seed} tick {}", s.name, a.state.tick);
+        }
+        assert!(
+            a.state == b.state,
+            "{} seed {seed}: end states differ",
+            s.name
+        );
+        a.state.tick
+    }
+    let mut ticks = 0;
+    for (name, bots) in [
+        ("pentagram.toml", 16),
+        ("fig2.toml", 8),
+        ("ring.toml", 4),
+        ("corridor.toml", 4),
+    ] {
+        let s = spec(name, bots);
+        for seed in 0..3 {
+            let horizon = s.bounds.livelock_ticks.min(s.max_ticks);
+            let faults = swarmcheck::fault::random_plan(seed, 3000, bots, horizon);
+            ticks += lockstep(&Paper::DEFAULT, &s, seed, faults.clone());
+            ticks += lockstep(&Safe, &s, seed, faults);
+            ticks += lockstep(&Paper::DEFAULT, &s, seed, FaultPlan::default());
+        }
+    }
+    assert!(ticks > 10_000, "only {ticks} ticks compared");
+}
