@@ -50,7 +50,8 @@ pub trait DynController: Send + Sync {
     fn tally_names(&self) -> &'static [&'static str];
     /// Runs a scenario, recording it always or only if it fails
     /// ([`crate::report::record_run`]); `on_picture` gets the picture after every tick `t`
-    /// for which `draw(t)` holds.
+    /// for which `draw(t)` holds. `draw` is asked at every tick of the re-run that records
+    /// a failed run too (it may move a progress bar), which draws no pictures.
     #[allow(clippy::too_many_arguments)]
     fn record_run(
         &self,
@@ -128,8 +129,9 @@ impl<C: Controller + Send> DynController for Erased<C> {
         draw: &dyn Fn(u64) -> bool,
         on_picture: &mut dyn FnMut(String),
     ) -> RunRecord {
-        let on_tick = |st: &crate::engine::State<C::Memory>| {
-            if st.outcome.is_none() && draw(st.tick - 1) {
+        // `draw` also moves the progress bar, so it is asked on the re-run too.
+        let on_tick = |st: &crate::engine::State<C::Memory>, again: bool| {
+            if draw(st.tick - 1) && st.outcome.is_none() && !again {
                 on_picture(crate::report::state_picture(st));
             }
         };

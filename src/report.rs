@@ -283,8 +283,9 @@ pub struct RunRecord {
 /// Runs a scenario to its end; records it from the start if `always`, else only if it
 /// fails, by running it again with the recorder as [`crate::trace::record_failing`] does
 /// (a passing run's recording would be thrown away, and fingerprinting every tick costs a
-/// quarter to a third of a run). `on_tick` sees the state after every tick of the first
-/// run (with the picture a `--every` frame shows), so pictures stream as the run goes.
+/// quarter to a third of a run). `on_tick` sees the state after every tick (with the
+/// picture a `--every` frame shows), so pictures stream as the run goes, and whether it is
+/// the re-run's (so that progress can go on showing while pictures are not drawn twice).
 /// `schedule` makes the same schedule afresh for each run.
 #[allow(clippy::too_many_arguments)]
 pub fn record_run<C: Controller>(
@@ -295,7 +296,7 @@ pub fn record_run<C: Controller>(
     seed: u64,
     check: CheckMode,
     always: bool,
-    mut on_tick: impl FnMut(&State<C::Memory>),
+    mut on_tick: impl FnMut(&State<C::Memory>, bool),
 ) -> RunRecord {
     let sim_of = |faults| {
         let mut sim = Sim::new(ctrl, scenario, schedule(), faults, seed);
@@ -304,12 +305,12 @@ pub fn record_run<C: Controller>(
     };
     let mut sim = sim_of(faults.clone());
     let recording = if always {
-        spool_run(&mut sim, scenario, seed, &mut on_tick).map(Some)
+        spool_run(&mut sim, scenario, seed, &mut |st| on_tick(st, false)).map(Some)
     } else {
-        sim.run(|st, _| on_tick(st));
+        sim.run(|st, _| on_tick(st, false));
         if sim.state.outcome.as_ref().is_some_and(|o| o.is_failure()) {
             let mut again = sim_of(faults);
-            let spooled = spool_run(&mut again, scenario, seed, &mut |_| {});
+            let spooled = spool_run(&mut again, scenario, seed, &mut |st| on_tick(st, true));
             if again.state == sim.state {
                 spooled.map(Some)
             } else {

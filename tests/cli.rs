@@ -774,3 +774,39 @@ fn failing_runs_never_land_in_a_committed_corpus_unasked() {
         2
     );
 }
+
+/// A failing run is run twice, the second time to record it: its frames are drawn once,
+/// and the trace it saves replays to the same failure.
+#[test]
+fn a_failing_run_draws_its_frames_once_and_saves_a_replayable_trace() {
+    let dir = tempfile::tempdir().unwrap();
+    let corpus = dir.path().join("corpus");
+    let out = run(&[
+        "run",
+        spec("corridor.toml").to_str().unwrap(),
+        "--seed",
+        "11",
+        "--render",
+        "ascii",
+        "--every",
+        "20",
+        "--corpus",
+        corpus.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
+    let text = String::from_utf8(out.stdout).unwrap();
+    let frames: Vec<&str> = text.lines().filter(|l| l.starts_with("tick ")).collect();
+    // Every 20th tick, then the final picture.
+    let mut want: Vec<String> = (1..=9).map(|k| format!("tick {}", 20 * k - 1)).collect();
+    want.push("tick 184 (deadlock)".into());
+    assert_eq!(frames, want, "{text}");
+    let saved: Vec<_> = std::fs::read_dir(&corpus).unwrap().collect();
+    assert_eq!(saved.len(), 1);
+    let trace = saved[0].as_ref().unwrap().path();
+    let replay = run(&["replay", trace.to_str().unwrap()]);
+    let said = String::from_utf8_lossy(&replay.stdout);
+    assert!(
+        said.contains("identical over 185 ticks, outcome deadlock"),
+        "{said}"
+    );
+}
