@@ -630,9 +630,6 @@ pub fn act<C: Controller>(
     state.outcome = judge(state);
 }
 
-/// Sensing is physics, so the engine does it for the bot: unless blind, its map learns
-/// every block within Chebyshev distance `radius`, and `seen` gets the cells of the other
-/// bots there (not their ids, not whether they carry).
 /// Bits in a word of a [`FixedBitSet`].
 const BITS: usize = usize::BITS as usize;
 
@@ -654,6 +651,9 @@ fn for_words(lo: usize, hi: usize, mut each: impl FnMut(usize, usize)) {
     }
 }
 
+/// Sensing is physics, so the engine does it for the bot: unless blind, its map learns
+/// every block within Chebyshev distance `radius` ([`sense_bots`] gives it the cells of
+/// the other bots there, not their ids, not whether they carry).
 fn sense<M>(world: &World, bot: &mut Bot<M>, t: u64, radius: u32) {
     if t < bot.blind_until {
         return;
