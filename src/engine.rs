@@ -125,23 +125,10 @@ pub struct Bot<M> {
 /// cells its step brought into the window. It lets sensing skip the rest. It says nothing
 /// a full scan would not find, so it is no part of the state: equality and hashing ignore
 /// it, serde skips it, and a clone starts without one (and scans in full).
-#[derive(Debug, Default)]
+#[derive(Default)]
 pub struct SenseMark(Option<(CellId, u32)>);
 
-impl Clone for SenseMark {
-    fn clone(&self) -> Self {
-        SenseMark(None)
-    }
-}
-impl PartialEq for SenseMark {
-    fn eq(&self, _: &Self) -> bool {
-        true
-    }
-}
-impl Eq for SenseMark {}
-impl std::hash::Hash for SenseMark {
-    fn hash<H: std::hash::Hasher>(&self, _: &mut H) {}
-}
+not_state!(SenseMark);
 
 /// One cell's term of [`Bot::known_digest`]: SplitMix64's finaliser of the cell index, so
 /// that sums over different sets of cells differ except by a 2^-64 chance. Part of the
@@ -319,25 +306,7 @@ pub struct Buffers {
     acted: FixedBitSet,
 }
 
-impl Clone for Buffers {
-    fn clone(&self) -> Self {
-        Buffers::default()
-    }
-}
-impl PartialEq for Buffers {
-    fn eq(&self, _: &Self) -> bool {
-        true
-    }
-}
-impl Eq for Buffers {}
-impl std::hash::Hash for Buffers {
-    fn hash<H: std::hash::Hasher>(&self, _: &mut H) {}
-}
-impl std::fmt::Debug for Buffers {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str("Buffers")
-    }
-}
+not_state!(Buffers);
 
 impl<M> State<M> {
     /// The state at tick 0: bots on their starts, nothing seen yet, no blocks.
@@ -724,9 +693,9 @@ fn sense<M>(world: &World, bot: &mut Bot<M>, t: u64, radius: u32) {
 }
 
 /// The bots bot `id` sees (SPEC §2): the cells of its window with another bot on them and
-/// no block, in row-major order (ascending cell ids), as a scan of the window would list
-/// them; nothing while it is blind. Found from the bots' cells rather than by scanning the
-/// window: a swarm has fewer bots than a window has cells.
+/// no block, in row-major order (ascending cell ids); nothing while it is blind. Found from
+/// whichever is shorter, the bots' cells or the window's, so that a tick costs at most
+/// bots × window cells however large the swarm.
 fn sense_bots<M>(
     world: &World,
     bots: &[Bot<M>],
@@ -740,9 +709,42 @@ fn sense_bots<M>(
     if t < me.blind_until {
         return;
     }
-    let w = world.arena.width();
     let (x0, y0, x1, y1) = world.arena.window_box(me.at, radius);
-    let occupants = world.occupants();
+    let cells = (x1 - x0 + 1) as usize * (y1 - y0 + 1) as usize;
+    if bots.len() > cells {
+        bots_by_window(world, id, (x0, y0, x1, y1), seen);
+    } else {
+        bots_by_cells(world, bots, id, (x0, y0, x1, y1), seen);
+    }
+}
+
+/// [`sense_bots`] by scanning the window's cells, row by row.
+fn bots_by_window(
+    world: &World,
+    id: BotId,
+    (x0, y0, x1, y1): (u32, u32, u32, u32),
+    seen: &mut Vec<CellId>,
+) {
+    let (w, occupants) = (world.arena.width(), world.occupants());
+    for y in y0..=y1 {
+        for c in y * w + x0..=y * w + x1 {
+            let o = occupants[c as usize];
+            if o != crate::world::NO_BOT && o != id && !world.has_block(c) {
+                seen.push(c);
+            }
+        }
+    }
+}
+
+/// [`sense_bots`] from the bots' cells, sorted into the window's order.
+fn bots_by_cells<M>(
+    world: &World,
+    bots: &[Bot<M>],
+    id: BotId,
+    (x0, y0, x1, y1): (u32, u32, u32, u32),
+    seen: &mut Vec<CellId>,
+) {
+    let (w, occupants) = (world.arena.width(), world.occupants());
     // The window's cells lie between its corners' ids: most bots fail that test, with no
     // division.
     let (first, last) = (y0 * w + x0, y1 * w + x1);
@@ -974,5 +976,47 @@ impl<'a, C: Controller> Sim<'a, C> {
             .outcome
             .as_ref()
             .expect("loop ends with an outcome")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The two ways of finding the bots in view give the same list, for every bot after
+    /// every tick of runs with crowds, removals, crashes and blindness, at radius 1 to 3.
+    #[test]
+    fn bots_in_view_from_their_cells_or_from_the_window_agree() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/specs/pentagram.toml");
+        let (mut compared, mut found) = (0u64, 0u64);
+        for radius in 1..=3 {
+            let mut s = Scenario::load(std::path::Path::new(path)).unwrap();
+            s.set_bots(16).unwrap();
+            s.radius = radius;
+            let faults = crate::fault::random_plan(7, 2000, 16, 3000);
+            let ctrl = crate::controller::Paper::DEFAULT;
+            let sched = Box::new(crate::schedule::Shuffle::new(radius.into()));
+            let mut sim = Sim::new(&ctrl, &s, sched, faults, 7);
+            let (mut events, mut a, mut b) = (Vec::new(), Vec::new(), Vec::new());
+            while sim.state.outcome.is_none() && sim.state.tick < 3000 {
+                events.clear();
+                sim.tick(&mut events);
+                let st = &sim.state;
+                for id in 0..st.bots.len() as BotId {
+                    let bx = st.world.arena.window_box(st.bots[id as usize].at, radius);
+                    a.clear();
+                    b.clear();
+                    bots_by_window(&st.world, id, bx, &mut a);
+                    bots_by_cells(&st.world, &st.bots, id, bx, &mut b);
+                    assert_eq!(a, b, "radius {radius} tick {} bot {id}", st.tick);
+                    compared += 1;
+                    found += a.len() as u64;
+                }
+            }
+        }
+        assert!(
+            compared > 10_000 && found > 1_000,
+            "{compared} windows, {found} bots seen"
+        );
     }
 }

@@ -51,6 +51,35 @@
 
 #![warn(missing_docs)]
 
+/// Makes `$t` no part of any state it sits in: a clone starts from `Default`, any two are
+/// equal, hashing skips it, and it debugs as its name. For the scratch and caches that
+/// states carry only to save work (the engine's tick buffers, a bot's sensing mark, a
+/// controller's search buffers), which never decide anything; the field itself also wants
+/// `#[serde(skip)]`.
+macro_rules! not_state {
+    ($t:ty) => {
+        impl Clone for $t {
+            fn clone(&self) -> Self {
+                <$t>::default()
+            }
+        }
+        impl PartialEq for $t {
+            fn eq(&self, _: &Self) -> bool {
+                true
+            }
+        }
+        impl Eq for $t {}
+        impl std::hash::Hash for $t {
+            fn hash<H: std::hash::Hasher>(&self, _: &mut H) {}
+        }
+        impl std::fmt::Debug for $t {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(stringify!($t))
+            }
+        }
+    };
+}
+
 #[cfg(feature = "analysis")]
 pub mod analysis;
 #[cfg(feature = "cli")]

@@ -185,25 +185,7 @@ impl Frontier {
     }
 }
 
-impl Clone for Scratch {
-    fn clone(&self) -> Self {
-        Scratch::default()
-    }
-}
-impl PartialEq for Scratch {
-    fn eq(&self, _: &Self) -> bool {
-        true
-    }
-}
-impl Eq for Scratch {}
-impl std::hash::Hash for Scratch {
-    fn hash<H: std::hash::Hasher>(&self, _: &mut H) {}
-}
-impl std::fmt::Debug for Scratch {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str("Scratch")
-    }
-}
+not_state!(Scratch);
 
 impl Scratch {
     /// Forgets every cache (what a clone starts without), keeping the buffers.
