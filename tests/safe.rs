@@ -622,3 +622,98 @@ fn roots_of_the_forest_touch_open_exterior() {
     assert_eq!(plan.parent(at(1, 1)), Some(at(2, 1)));
     assert_eq!((plan.parent(at(2, 1)), plan.parent(at(1, 2))), (None, None));
 }
+
+/// Bots parked on every parking cell at once block no way: `E` without the parking cells
+/// still joins every one of its cells, every root of `T` (through a side neighbour in `E`)
+/// and every loading cell to one another, in every spec and in 200 generated shapes. Parking
+/// cells taken one by one, each locally simple against the finished shape alone, let three
+/// bots that gave up round the corridor's left mouth wall the one-cell passage off from the
+/// factories: the bots behind them could never load again, and runs of 16 bots ended
+/// `incomplete` (42 / 13 / 240 of 10,000 under shuffle / pct:3 / lag:0.3).
+#[test]
+fn bots_parked_on_every_parking_cell_block_no_way() {
+    let mut worlds: Vec<(String, Scenario)> = specs();
+    for seed in 0..200 {
+        worlds.push((
+            format!("shape {seed}"),
+            generate::scenario(seed, 4).unwrap(),
+        ));
+    }
+    let mut parks = 0;
+    for (name, s) in &worlds {
+        let (a, plan) = (&s.arena, Plan::new(&s.arena));
+        let free = |c: CellId| plan.zone(c) == Zone::Exterior && !plan.is_park(c);
+        // Each component of `E` minus the parking cells, by a flood from its loading cells.
+        let mut comp = vec![u32::MAX; a.len() as usize];
+        let mut k = 0;
+        for start in (0..a.len()).filter(|&c| free(c) && a.is_loading(c)) {
+            if comp[start as usize] != u32::MAX {
+                continue;
+            }
+            let mut stack = vec![start];
+            comp[start as usize] = k;
+            while let Some(c) = stack.pop() {
+                for m in a.n4(c) {
+                    if free(m) && comp[m as usize] == u32::MAX {
+                        comp[m as usize] = k;
+                        stack.push(m);
+                    }
+                }
+            }
+            k += 1;
+        }
+        // Without parked bots, `E` has one component per component of the arena's `E`.
+        let mut whole = vec![u32::MAX; a.len() as usize];
+        let mut kw = 0;
+        for start in (0..a.len()).filter(|&c| plan.zone(c) == Zone::Exterior) {
+            if whole[start as usize] != u32::MAX {
+                continue;
+            }
+            let mut stack = vec![start];
+            whole[start as usize] = kw;
+            while let Some(c) = stack.pop() {
+                for m in a.n4(c) {
+                    if plan.zone(m) == Zone::Exterior && whole[m as usize] == u32::MAX {
+                        whole[m as usize] = kw;
+                        stack.push(m);
+                    }
+                }
+            }
+            kw += 1;
+        }
+        assert_eq!(k, kw, "{name}: parked bots split `E`");
+        for c in 0..a.len() {
+            if plan.is_park(c) {
+                parks += 1;
+                assert_eq!(plan.zone(c), Zone::Exterior, "{name}");
+                assert!(
+                    !a.is_loading(c) && !a.n4(c).any(|m| a.is_target(m)),
+                    "{name}"
+                );
+            } else if plan.zone(c) == Zone::Exterior {
+                assert_ne!(
+                    comp[c as usize],
+                    u32::MAX,
+                    "{name}: {:?} walled off",
+                    a.pos(c)
+                );
+            }
+        }
+        for &t in a.targets() {
+            if plan.parent(t).is_none() && plan.depth(t) > 0 {
+                assert!(
+                    a.n4(t).any(&free),
+                    "{name}: root {:?} touches only parking cells",
+                    a.pos(t)
+                );
+            }
+        }
+    }
+    assert!(parks > 1000, "parking cells exist: {parks}");
+    // The regression itself: of the three cells round the corridor's left mouth, not all park.
+    let s = &worlds.iter().find(|(n, _)| n == "corridor.toml").unwrap().1;
+    let plan = Plan::new(&s.arena);
+    let id = |x, y| s.arena.id(swarmcheck::world::Pos { x, y });
+    let round_mouth = [id(4, 3), id(5, 2), id(5, 4)];
+    assert!(round_mouth.iter().any(|&c| !plan.is_park(c)));
+}

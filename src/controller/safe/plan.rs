@@ -179,14 +179,22 @@ impl Plan {
         for &t in arena.targets() {
             finished.insert(t as usize);
         }
+        // Parking cells, taken in cell order, each locally simple among the finished
+        // shape *and the parking cells taken before it*: removing a locally simple cell
+        // keeps the others joined, so by induction bots parked on every parking cell at
+        // once still leave `E` joined, to every loading cell and every root of `T`. Taken
+        // one by one against the shape alone, three parking cells round a lane's mouth
+        // walled the lane off from the factories (docs/SAFE.md, "Parking").
         let mut park = FixedBitSet::with_capacity(n);
+        let mut walls = finished.clone();
         for c in 0..arena.len() {
             if zone[c as usize] == Zone::Exterior
                 && !arena.is_loading(c)
                 && !arena.n4(c).any(|m| arena.is_target(m))
-                && super::super::nav::locally_simple(arena, &finished, c)
+                && super::super::nav::locally_simple(arena, &walls, c)
             {
                 park.insert(c as usize);
+                walls.insert(c as usize);
             }
         }
         let (lane_of, lane_pos, lanes) = lanes(arena, &zone);
