@@ -429,17 +429,17 @@ const SQ4: &str = "F...\n.##.\n.##.\n....\n";
 const PINNED: &[(&str, u32, u32, u32, u64)] = &[
     // (world, bots, radius, faults, states)
     ("ring3", 2, 1, 0, 59),
-    ("ring3", 2, 2, 0, 205),
-    ("ring3", 2, 1, 1, 5503),
-    ("ring3", 2, 2, 1, 15581),
-    ("line2", 2, 1, 1, 91),
-    ("line2", 2, 2, 1, 110),
-    ("ell3", 2, 1, 1, 245),
-    ("ell3", 2, 2, 1, 353),
-    ("sq4", 2, 1, 1, 727),
-    ("sq4", 2, 2, 1, 1209),
+    ("ring3", 2, 2, 0, 225),
+    ("ring3", 2, 1, 1, 6153),
+    ("ring3", 2, 2, 1, 18353),
+    ("line2", 2, 1, 1, 94),
+    ("line2", 2, 2, 1, 116),
+    ("ell3", 2, 1, 1, 273),
+    ("ell3", 2, 2, 1, 433),
+    ("sq4", 2, 1, 1, 803),
+    ("sq4", 2, 2, 1, 1773),
     ("line2", 3, 1, 0, 393),
-    ("sq4", 3, 1, 0, 118223),
+    ("sq4", 3, 1, 0, 111353),
 ];
 
 #[test]
@@ -716,4 +716,37 @@ fn bots_parked_on_every_parking_cell_block_no_way() {
     let id = |x, y| s.arena.id(swarmcheck::world::Pos { x, y });
     let round_mouth = [id(4, 3), id(5, 2), id(5, 4)];
     assert!(round_mouth.iter().any(|&c| !plan.is_park(c)));
+}
+
+/// Runs of 16 bots that once ended `incomplete` with work left and every bot able to reach
+/// it, now complete. Pentagram (457 of 458 placed): a bot that stepped aside into the root
+/// at a notch's mouth held still there while the crowd outside, waiting for that very
+/// cell, closed in behind it; a sidestep now goes off the shape where it can and never
+/// holds on a target. Corridor: bots that gave up parked round the passage's mouth and
+/// walled it off (see `bots_parked_on_every_parking_cell_block_no_way`).
+#[test]
+fn crowds_that_once_gave_up_complete() {
+    let cases: &[(&str, &str, &[u64])] = &[
+        ("pentagram.toml", "shuffle", &[4243, 4465, 6600, 7548]),
+        (
+            "pentagram.toml",
+            "pct:3",
+            &[1339, 1363, 2294, 7104, 8813, 8848],
+        ),
+        ("pentagram.toml", "lag:0.3", &[88, 1313, 2172, 4481, 6194]),
+        ("corridor.toml", "shuffle", &[1201, 1663, 1772]),
+        ("corridor.toml", "lag:0.3", &[1381]),
+    ];
+    for &(name, schedule, seeds) in cases {
+        let spec: Vec<_> = specs().into_iter().filter(|(n, _)| n == name).collect();
+        for &seed in seeds {
+            let r = campaign(spec.clone(), 16, seed..seed + 1, schedule, 0);
+            let run = &r.runs[0];
+            assert_eq!(
+                run.outcome, "complete",
+                "{name} {schedule} seed {seed}: {:?}",
+                run.detail
+            );
+        }
+    }
 }

@@ -20,7 +20,7 @@ pub mod plan;
 use super::nav;
 use super::{Action, Controller, Decision, Feedback, View};
 use crate::schedule::rng::{Rng, SplitMix64};
-use crate::world::{Arena, BotId, CellId};
+use crate::world::{Arena, BotId, CellId, Dir};
 use fixedbitset::FixedBitSet;
 use plan::{Plan, Zone};
 use serde::{Deserialize, Serialize};
@@ -345,6 +345,9 @@ fn learn(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan) {
     mem.idle = mem.idle.saturating_add(1);
     // New blocks in view: the work goes on round this bot, so it is not stuck.
     if view.known_count != mem.known {
+        if witnessed_drop(view, mem) {
+            mem.idle = 0;
+        }
         mem.known = view.known_count;
         mem.stalls = 0;
     }
@@ -718,19 +721,32 @@ fn give_way(
         }
         (mem.path, mem.goal) = keep;
     }
-    let free: Vec<CellId> = arena
-        .n4(view.at)
-        .filter(|&n| n != blocked && view.passable(n) && plan.walkable(n) && !view.sees_bot_at(n))
-        .collect();
-    if free.is_empty() {
+    // Off the shape if it can: a bot on an empty target keeps that cell and its ancestors
+    // in `T` from being filled, and a root at the mouth of a notch may be the last cell left.
+    let (mut free, mut off) = ([0 as CellId; 4], 0);
+    let mut on = 4;
+    for n in arena.n4(view.at) {
+        if n != blocked && view.passable(n) && plan.walkable(n) && !view.sees_bot_at(n) {
+            if arena.is_target(n) {
+                on -= 1;
+                free[on] = n;
+            } else {
+                free[off] = n;
+                off += 1;
+            }
+        }
+    }
+    let choices = if off > 0 { &free[..off] } else { &free[on..] };
+    if choices.is_empty() {
         return Action::Wait;
     }
     dec.tally.bump(tally::SIDESTEPS);
-    let to = free[mem.rng.below(free.len() as u64) as usize];
+    let to = choices[mem.rng.below(choices.len() as u64) as usize];
     mem.path.clear();
     mem.goal = Goal::None;
-    // Never hold inside a lane: the bots it backs away from need it to move on.
-    mem.hold = if plan.lane(to).is_some() {
+    // Never hold inside a lane (the bots it backs away from need it to move on) nor on a
+    // target (a bot holding there keeps it, and the cells above it in `T`, empty).
+    mem.hold = if plan.lane(to).is_some() || arena.is_target(to) {
         0
     } else {
         hold(mem, view.arena)
@@ -786,6 +802,53 @@ fn leave(
     step_to(view, mem, plan, goal, dec, false)
 }
 
+/// Whether a block appeared since the last activation where this bot looked then: the map
+/// grew by more blocks than the cells that came into view since can hold (a step brings
+/// in one line of the window; standing still, none). Such a block was dropped since the
+/// bot's last look, so the work goes on round it and its give-up clock (`idle`) restarts;
+/// a block first seen on a cell that just came into view may be old, and tells nothing.
+/// (Blindness or a pause at the last look moves "since" back by its length, a bounded
+/// amount: the bot cannot tell a blind look from an empty one.) O(window) when the map
+/// grew, which is rare.
+fn witnessed_drop(view: &View<'_>, mem: &SafeMemory) -> bool {
+    let arena = view.arena;
+    let grew = view.known_count.saturating_sub(mem.known);
+    if grew == 0 {
+        return false;
+    }
+    let stepped = match (mem.last, view.feedback) {
+        (Some(Action::Move(_)), Feedback::Bumped(_)) | (None, _) => None,
+        (Some(Action::Move(d)), _) => Some(d),
+        _ => None,
+    };
+    let Some(d) = stepped else {
+        return true;
+    };
+    let (p, r) = (arena.pos(view.at), i64::from(view.radius));
+    let (dx, dy) = match d {
+        Dir::Up => (0, -1),
+        Dir::Right => (1, 0),
+        Dir::Down => (0, 1),
+        Dir::Left => (-1, 0),
+    };
+    // The line of the window farthest in the step's direction: the cells that came into
+    // view with the step.
+    let fresh = (-r..=r)
+        .filter(|&k| {
+            let (x, y) = if dx != 0 {
+                (i64::from(p.x) + dx * r, i64::from(p.y) + k)
+            } else {
+                (i64::from(p.x) + k, i64::from(p.y) + dy * r)
+            };
+            arena.contains(x, y)
+                && view
+                    .known_blocks
+                    .contains((y as u32 * arena.width() + x as u32) as usize)
+        })
+        .count() as u32;
+    grew > fresh
+}
+
 /// An order-free digest term of one cell (SplitMix64's finaliser).
 fn mix(x: u64) -> u64 {
     let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
@@ -803,4 +866,57 @@ fn hold(mem: &mut SafeMemory, arena: &Arena) -> u32 {
     let max = (HOLD_MAX << mem.backoff.min(BACKOFF_MAX)).min(cap);
     mem.backoff = mem.backoff.saturating_add(1);
     mem.rng.below(max) as u32 + 1
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Scenario;
+    use crate::world::Pos;
+
+    /// A block that appears where the bot looked last time is a drop it witnessed; one on
+    /// the line that a step just brought into view may be old, and is not.
+    #[test]
+    fn a_drop_is_witnessed_only_where_the_bot_looked_before() {
+        let text = "[shape]\nmap = \"\"\"\nF......\n.......\n..###..\n.......\n\"\"\"\n";
+        let s = Scenario::from_toml("w.toml", text, std::path::Path::new("."), "w".into()).unwrap();
+        let a = &s.arena;
+        let id = |x, y| a.id(Pos { x, y });
+        let mut map = FixedBitSet::with_capacity(a.len() as usize);
+        let mem = |known, last| SafeMemory {
+            known,
+            last,
+            ..SafeMemory::default()
+        };
+        // Standing at (1, 1) at radius 1, (2, 2) fills: it was in view last time.
+        map.insert(id(2, 2) as usize);
+        let v = View {
+            radius: 1,
+            ..View::new(a, &map, 0, id(1, 1))
+        };
+        assert!(witnessed_drop(&v, &mem(0, Some(Action::Wait))));
+        assert!(
+            !witnessed_drop(&v, &mem(1, Some(Action::Wait))),
+            "no growth"
+        );
+        // Stepped right from (0, 1) to (1, 1): (2, 2) is on the new line, maybe old.
+        let stepped = Some(Action::Move(Dir::Right));
+        assert!(!witnessed_drop(&v, &mem(0, stepped)));
+        // A bumped step did not move the bot: the whole window was in view before.
+        let bumped = View {
+            feedback: Feedback::Bumped(id(2, 1)),
+            ..v
+        };
+        assert!(witnessed_drop(&bumped, &mem(0, stepped)));
+        // Two new blocks but only one on the new line: the other appeared under its eyes.
+        map.insert(id(3, 2) as usize);
+        let v = View {
+            radius: 2,
+            ..View::new(a, &map, 0, id(1, 1))
+        };
+        assert_eq!(v.known_count, 2);
+        // Radius 2 from (1, 1) stepping right: the new line is x = 3, holding (3, 2).
+        assert!(witnessed_drop(&v, &mem(0, stepped)));
+        assert!(!witnessed_drop(&v, &mem(1, stepped)));
+    }
 }
