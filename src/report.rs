@@ -201,6 +201,130 @@ fn rule_counts(names: &[&str], tally: &[u64]) -> serde_json::Value {
     serde_json::Value::Object(m)
 }
 
+/// Why a run that ended `incomplete` left work undone, judged from its last state alone
+/// (no controller's rules): of the empty target cells that count (a crashed bot's own cell
+/// does not, SPEC §8), how many a bot could still reach from a loading cell round the
+/// crashed bots, how many of those could be filled without walling a crashed bot in, and
+/// which bots were left. A run whose controller gave up on work it could have done shows
+/// `fillable > 0` with bots left that are not crashed; `shut_in` cells are behind crashed
+/// bots and no controller could fill them.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct LeftOver {
+    /// Empty target cells that count towards completion.
+    pub cells: u32,
+    /// Of those, cells a bot could walk onto from a loading cell, crashed bots being walls
+    /// (finished bots are not: they chose to stop).
+    pub reachable: u32,
+    /// Of the reachable ones, cells whose block alone would leave every crashed bot joined
+    /// to a loading cell. Judged cell by cell for up to [`LeftOver::JUDGED`] reachable
+    /// cells (then the others are not judged and do not count).
+    pub fillable: u32,
+    /// Cells behind crashed bots: no bot can get there.
+    pub shut_in: u32,
+    /// Bots that finished, crashed or were removed.
+    pub finished: u32,
+    /// See `finished`.
+    pub crashed: u32,
+    /// See `finished`.
+    pub removed: u32,
+}
+
+impl LeftOver {
+    /// How many reachable cells are judged one by one for `fillable` (each costs a search
+    /// of the grid).
+    pub const JUDGED: u32 = 64;
+
+    /// The left-over work of `st`. O(cells) plus O(cells) per judged cell.
+    pub fn of<M>(st: &State<M>) -> LeftOver {
+        use crate::engine::Status;
+        let (w, a) = (&st.world, &st.world.arena);
+        let n = a.len() as usize;
+        let mut crashed_at = fixedbitset::FixedBitSet::with_capacity(n);
+        let mut lo = LeftOver::default();
+        for b in &st.bots {
+            match b.status {
+                Status::Crashed => {
+                    lo.crashed += 1;
+                    crashed_at.insert(b.at as usize);
+                }
+                Status::Finished => lo.finished += 1,
+                Status::Removed => lo.removed += 1,
+                _ => {}
+            }
+        }
+        // Cells joined to a loading cell through passable cells; `walls` are never entered.
+        let flood = |walls: &dyn Fn(u32) -> bool| {
+            let mut seen = fixedbitset::FixedBitSet::with_capacity(n);
+            let mut stack: Vec<u32> = (0..a.len())
+                .filter(|&c| a.is_loading(c) && w.passable(c) && !walls(c))
+                .collect();
+            for &c in &stack {
+                seen.insert(c as usize);
+            }
+            while let Some(c) = stack.pop() {
+                for m in a.n4(c) {
+                    if !seen.contains(m as usize) && w.passable(m) && !walls(m) {
+                        seen.insert(m as usize);
+                        stack.push(m);
+                    }
+                }
+            }
+            seen
+        };
+        let reach = flood(&|c| crashed_at.contains(c as usize));
+        let mut judged = 0;
+        for &t in a.targets() {
+            if w.has_block(t) || crashed_at.contains(t as usize) {
+                continue;
+            }
+            lo.cells += 1;
+            if !reach.contains(t as usize) {
+                lo.shut_in += 1;
+                continue;
+            }
+            lo.reachable += 1;
+            if judged == Self::JUDGED {
+                continue;
+            }
+            judged += 1;
+            // The oracle's no-enclosure rule: bots are no walls, blocks are.
+            let joined = flood(&|c| c == t);
+            if crashed_at.ones().all(|c| joined.contains(c)) {
+                lo.fillable += 1;
+            }
+        }
+        lo
+    }
+
+    /// One line for people: `3 target cells left: 1 reachable (1 fillable), 2 shut in behind
+    /// crashed bots; bots: 14 finished, 2 crashed, 0 removed`.
+    pub fn line(&self) -> String {
+        format!(
+            "{} target cells left: {} reachable ({} fillable without walling a crashed bot in), {} shut in behind crashed bots; bots: {} finished, {} crashed, {} removed",
+            self.cells,
+            self.reachable,
+            self.fillable,
+            self.shut_in,
+            self.finished,
+            self.crashed,
+            self.removed
+        )
+    }
+
+    /// The same for machines.
+    pub fn json(&self) -> serde_json::Value {
+        json!({
+            "cells": self.cells,
+            "reachable": self.reachable,
+            "fillable": self.fillable,
+            "shut_in": self.shut_in,
+            "finished": self.finished,
+            "crashed": self.crashed,
+            "removed": self.removed,
+        })
+    }
+}
+
 /// The `run --json` object: outcome and metrics, no wall-clock figures, so two runs of the
 /// same inputs print the same bytes.
 pub fn summary_json<M>(
@@ -257,6 +381,9 @@ pub fn summary_json<M>(
     });
     if let Some(f) = Failure::of_state(st) {
         f.add_to(&mut v);
+    }
+    if st.outcome == Some(Outcome::Incomplete) {
+        v["left_over"] = LeftOver::of(st).json();
     }
     v
 }
@@ -352,6 +479,11 @@ pub fn record_run<C: Controller>(
         t.loads,
         t.replans
     );
+    let line = if st.outcome == Some(Outcome::Incomplete) {
+        format!("{line}\n  {}", LeftOver::of(st).line())
+    } else {
+        line
+    };
     RunRecord {
         picture: state_picture(st),
         failure: Failure::of_state(st),

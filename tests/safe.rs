@@ -750,3 +750,59 @@ fn crowds_that_once_gave_up_complete() {
         }
     }
 }
+
+/// An `incomplete` run says why (`report::LeftOver`): which cells are left, which a bot
+/// could still reach, which of those could be filled without walling a crashed bot in,
+/// and which are shut in behind crashed bots; a crashed bot's own cell does not count.
+#[test]
+fn an_incomplete_run_says_why() {
+    use swarmcheck::engine::{State, Status};
+    use swarmcheck::report::LeftOver;
+    use swarmcheck::world::Pos;
+    let world = |map: &str, bots: u32| {
+        let text = format!("bots = {bots}\n[shape]\nmap = \"\"\"\n{map}\"\"\"\n");
+        let s = Scenario::from_toml("t.toml", &text, Path::new("."), "t".into()).unwrap();
+        let st = State::new(&Safe, &s, 0);
+        (s, st)
+    };
+    let put = |st: &mut State<_>, s: &Scenario, b: usize, x, y, status| {
+        st.bots[b].at = s.arena.id(Pos { x, y });
+        st.bots[b].status = status;
+    };
+    // Row 1 is the shape; (2, 1) is filled; three crashed bots shut (1, 1) in.
+    let (s, mut st) = world("....F\n.###.\n.....\n", 4);
+    st.world.put_block(s.arena.id(Pos { x: 2, y: 1 }));
+    for (b, (x, y)) in [(0, 1), (1, 0), (1, 2)].into_iter().enumerate() {
+        put(&mut st, &s, b, x, y, Status::Crashed);
+    }
+    put(&mut st, &s, 3, 0, 2, Status::Removed);
+    let lo = LeftOver::of(&st);
+    assert_eq!(
+        (lo.cells, lo.reachable, lo.fillable, lo.shut_in),
+        (2, 1, 1, 1),
+        "{lo:?}"
+    );
+    assert_eq!((lo.finished, lo.crashed, lo.removed), (0, 3, 1));
+    assert!(
+        lo.line()
+            .starts_with("2 target cells left: 1 reachable (1 fillable")
+    );
+    // A bot crashed on (3, 1): that cell no longer counts.
+    put(&mut st, &s, 3, 3, 1, Status::Crashed);
+    let lo = LeftOver::of(&st);
+    assert_eq!(
+        (lo.cells, lo.reachable, lo.shut_in, lo.crashed),
+        (1, 0, 1, 4)
+    );
+    // (2, 1) is the only way out of the dead end (3, 1), where a bot crashed: it can be
+    // reached but not filled.
+    let (s, mut st) = world("F..X\n..#.\n...X\n", 2);
+    put(&mut st, &s, 0, 3, 1, Status::Crashed);
+    put(&mut st, &s, 1, 0, 2, Status::Finished);
+    let lo = LeftOver::of(&st);
+    assert_eq!(
+        (lo.cells, lo.reachable, lo.fillable, lo.shut_in, lo.finished),
+        (1, 1, 0, 0, 1),
+        "{lo:?}"
+    );
+}

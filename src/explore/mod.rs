@@ -492,6 +492,7 @@ pub fn run_one<C: Controller>(
             invariant, detail, ..
         } => (Some(invariant.clone()), Some(detail.clone())),
         Outcome::Deadlock { detail, .. } => (None, Some(detail.clone())),
+        Outcome::Incomplete => (None, Some(crate::report::LeftOver::of(&st).line())),
         _ => (None, None),
     };
     let r = RunResult {
