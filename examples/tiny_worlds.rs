@@ -4,9 +4,19 @@
 //! saves each row's counterexample into `corpus/` (with `--save`).
 //!
 //! `cargo run --release --example tiny_worlds [-- MAX_CELLS [--save]]`
+//!
+//! With `--safe`, proves `safe` instead (issue 11): the same shapes with 2 and 3 bots at
+//! radius 1 and 2, every order of every tick, bot and grid symmetry and partial-order
+//! reduction on (all three sound for `safe`, docs/VERIFY.md), at most `--max-states N`
+//! states a world (default 300,000). Prints the verdicts per (bots, radius) and names every
+//! world that is not proved; a counterexample would be a bug of `safe`, and is saved to
+//! `corpus/` with `--save`.
+//!
+//! `cargo run --release --example tiny_worlds -- 6 --safe [--max-states N] [--save]`
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
+use swarmcheck::controller::Safe;
 use swarmcheck::verify::{Config, ScheduleSpace, Verdict, verify};
 use swarmcheck::{Paper, Scenario};
 
@@ -86,11 +96,103 @@ fn map_of(s: &Shape) -> String {
     out
 }
 
+fn tiny(name: &str, bots: u32, radius: u32, map: &str) -> Scenario {
+    let text = format!(
+        "name = \"{name}\"\nbots = {bots}\nradius = {radius}\n[shape]\nmap = \"\"\"\n{map}\"\"\"\n"
+    );
+    Scenario::from_toml("tiny.toml", &text, Path::new("."), name.to_string())
+        .expect("a valid tiny world")
+}
+
+/// `safe` on every shape, 2 and 3 bots, radius 1 and 2.
+fn prove_safe(shapes: &[Vec<Shape>], max: usize, max_states: u64, save: bool) {
+    let started = std::time::Instant::now();
+    // (bots, radius) -> (holds, holds without reaching completion, inconclusive, counterexamples, states)
+    type Row = (u32, u32, u32, u32, u64);
+    let mut table: BTreeMap<(u32, u32), Row> = BTreeMap::new();
+    let mut unproved = Vec::new();
+    for (cells, list) in shapes.iter().enumerate().skip(1) {
+        for (i, shape) in list.iter().enumerate() {
+            let map = map_of(shape);
+            for bots in 2..=3u32 {
+                for radius in 1..=2u32 {
+                    let name = format!("tiny{cells}-{i}");
+                    let s = tiny(&name, bots, radius, &map);
+                    let cfg = Config {
+                        schedule: ScheduleSpace::Permutations,
+                        symmetry: true,
+                        grid: true,
+                        por: true,
+                        max_states,
+                        ..Config::default()
+                    };
+                    let r = verify(&Safe, &s, &cfg);
+                    let row = table.entry((bots, radius)).or_default();
+                    row.4 += r.states;
+                    match r.verdict {
+                        Verdict::Holds if r.complete_reached => row.0 += 1,
+                        Verdict::Holds => {
+                            row.1 += 1;
+                            unproved.push(format!("{name} {bots} bots r{radius}: holds, but no reached state is complete"));
+                        }
+                        Verdict::Inconclusive => {
+                            row.2 += 1;
+                            unproved.push(format!(
+                                "{name} {bots} bots r{radius}: inconclusive after {} states",
+                                r.states
+                            ));
+                        }
+                        Verdict::Counterexample => {
+                            row.3 += 1;
+                            let path = match (&r.trace, save) {
+                                (Some(t), true) => {
+                                    swarmcheck::trace::save_to_corpus(t, Path::new("corpus"))
+                                        .map(|p| p.display().to_string())
+                                        .unwrap_or_else(|e| format!("(not saved: {e})"))
+                                }
+                                _ => "-".to_string(),
+                            };
+                            unproved.push(format!(
+                                "{name} {bots} bots r{radius}: COUNTEREXAMPLE {:?} -> {path}",
+                                r.failure
+                            ));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    println!(
+        "safe over {} shapes of 1..={max} cells, at most {max_states} states each, {:.0} s",
+        shapes.iter().map(Vec::len).sum::<usize>(),
+        started.elapsed().as_secs_f64()
+    );
+    println!(
+        "| bots | radius | proved | holds, never complete | inconclusive | counterexamples | states |"
+    );
+    println!("|---|---|---|---|---|---|---|");
+    for ((bots, radius), (p, v, i, c, st)) in &table {
+        println!("| {bots} | {radius} | {p} | {v} | {i} | {c} | {st} |");
+    }
+    for u in &unproved {
+        println!("- {u}");
+    }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let max: usize = args.iter().find_map(|a| a.parse().ok()).unwrap_or(5);
     let save = args.iter().any(|a| a == "--save");
     let shapes = polyominoes(max);
+    if args.iter().any(|a| a == "--safe") {
+        let max_states = args
+            .iter()
+            .position(|a| a == "--max-states")
+            .and_then(|i| args.get(i + 1)?.parse().ok())
+            .unwrap_or(300_000);
+        prove_safe(&shapes, max, max_states, save);
+        return;
+    }
     // (failure, radius) -> (cells, bots, shape index, map, trace ticks)
     let mut best: BTreeMap<(String, u32), (usize, u32, String, usize)> = BTreeMap::new();
     let mut runs = 0;
