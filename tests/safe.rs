@@ -438,8 +438,8 @@ const PINNED: &[(&str, u32, u32, u32, u64)] = &[
     ("ell3", 2, 2, 1, 433),
     ("sq4", 2, 1, 1, 803),
     ("sq4", 2, 2, 1, 1773),
-    ("line2", 3, 1, 0, 393),
-    ("sq4", 3, 1, 0, 111353),
+    ("line2", 3, 1, 0, 363),
+    ("sq4", 3, 1, 0, 115039),
 ];
 
 #[test]
@@ -805,4 +805,23 @@ fn an_incomplete_run_says_why() {
         (1, 1, 0, 0, 1),
         "{lo:?}"
     );
+}
+
+/// Under lag and random faults, the last active bot, shut into a slot by a crashed bot,
+/// finishes before the engine's no-progress bound. It did not while a removal in its view
+/// counted as traffic moving (a bot leaving the view, as it does when removed, is no sign
+/// of progress) and while it waited a quarter of its stall bound before finishing in place:
+/// these four seeds were deadlocks.
+#[test]
+fn a_bot_shut_in_by_a_crash_finishes_in_time() {
+    for (name, seed) in [
+        ("cross.toml", 1508),
+        ("ring.toml", 1055),
+        ("square.toml", 681),
+        ("u-trap.toml", 418),
+    ] {
+        let spec: Vec<_> = specs().into_iter().filter(|(n, _)| n == name).collect();
+        let r = campaign(spec, 16, seed..seed + 1, "lag:0.3", 1_000);
+        assert_no_failure(&r, &format!("{name} seed {seed}"));
+    }
 }

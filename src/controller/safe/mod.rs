@@ -228,6 +228,10 @@ pub struct SafeMemory {
     /// A digest of the cells of the bots seen at the last activation: when it changes, the
     /// traffic round this bot moves, so it is not stuck.
     pub seen: u64,
+    /// How many bots that digest is of. A view with fewer bots and another digest may
+    /// only have lost one (a removal, which is no progress, or one that walked out of
+    /// view), so only a view of as many bots or more counts as traffic moving.
+    pub seen_n: u32,
     /// Yields and waits for nothing droppable since this bot's last drop: each one doubles
     /// the longest hold (up to [`BACKOFF_MAX`] doublings), so bots that keep meeting in the
     /// same passage or crowd spread out in time (exponential back-off).
@@ -359,8 +363,12 @@ fn learn(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan) {
         .iter()
         .fold(0u64, |h, &c| h.wrapping_add(mix(u64::from(c))));
     if !view.bots_seen.is_empty() && seen != mem.seen {
+        let n = view.bots_seen.len() as u32;
+        if n >= mem.seen_n {
+            mem.stalls = 0;
+        }
         mem.seen = seen;
-        mem.stalls = 0;
+        mem.seen_n = n;
     }
     if mem.path.last() == Some(&view.at) {
         mem.path.pop();
@@ -756,7 +764,7 @@ fn give_way(
 
 /// Given up: walk to a parking cell and finish there. Where the map shows no parking cell
 /// within reach, finish on the first cell of `E` reached (off the shape: no target is kept
-/// from being filled); and a bot that cannot move on for a quarter as long again as it
+/// from being filled); and a bot that cannot move on for an eighth as long again as it
 /// took to give up finishes where it stands, before the engine's no-progress bound. On a
 /// target cell that keeps the cell and its ancestors in `T` empty: the run may end
 /// `incomplete` (never unsafe); keeping such a bot active instead turned those runs into
@@ -773,7 +781,7 @@ fn leave(
         return Action::Finish;
     }
     mem.leaving += 1;
-    if mem.leaving > 4 * stall || mem.stalls >= stall + stall / 4 {
+    if mem.leaving > 4 * stall || mem.stalls >= stall + stall / 8 {
         dec.tally.bump(tally::FINISHED_IN_PLACE);
         return Action::Finish;
     }
