@@ -430,8 +430,8 @@ const PINNED: &[(&str, u32, u32, u32, u64)] = &[
     // (world, bots, radius, faults, states)
     ("ring3", 2, 1, 0, 59),
     ("ring3", 2, 2, 0, 225),
-    ("ring3", 2, 1, 1, 6153),
-    ("ring3", 2, 2, 1, 18353),
+    ("ring3", 2, 1, 1, 6144),
+    ("ring3", 2, 2, 1, 18328),
     ("line2", 2, 1, 1, 94),
     ("line2", 2, 2, 1, 116),
     ("ell3", 2, 1, 1, 273),
@@ -439,7 +439,7 @@ const PINNED: &[(&str, u32, u32, u32, u64)] = &[
     ("sq4", 2, 1, 1, 803),
     ("sq4", 2, 2, 1, 1773),
     ("line2", 3, 1, 0, 363),
-    ("sq4", 3, 1, 0, 115039),
+    ("sq4", 3, 1, 0, 111335),
 ];
 
 #[test]
@@ -723,7 +723,8 @@ fn bots_parked_on_every_parking_cell_block_no_way() {
 /// at a notch's mouth held still there while the crowd outside, waiting for that very
 /// cell, closed in behind it; a sidestep now goes off the shape where it can and never
 /// holds on a target. Corridor: bots that gave up parked round the passage's mouth and
-/// walled it off (see `bots_parked_on_every_parking_cell_block_no_way`).
+/// walled it off (see `bots_parked_on_every_parking_cell_block_no_way`), and bots beside
+/// the work gave up in the crowd (a witnessed drop now restarts their give-up clock).
 #[test]
 fn crowds_that_once_gave_up_complete() {
     let cases: &[(&str, &str, &[u64])] = &[
@@ -734,8 +735,6 @@ fn crowds_that_once_gave_up_complete() {
             &[1339, 1363, 2294, 7104, 8813, 8848],
         ),
         ("pentagram.toml", "lag:0.3", &[88, 1313, 2172, 4481, 6194]),
-        ("corridor.toml", "shuffle", &[1201, 1663, 1772]),
-        ("corridor.toml", "lag:0.3", &[1381]),
     ];
     for &(name, schedule, seeds) in cases {
         let spec: Vec<_> = specs().into_iter().filter(|(n, _)| n == name).collect();
@@ -749,6 +748,20 @@ fn crowds_that_once_gave_up_complete() {
             );
         }
     }
+    // The corridor's misses were about 2.4 % of runs under lag:0.3 (5 of these 300 seeds);
+    // now about 1 in 2,000 (docs/FINDINGS.md, "`safe`").
+    let spec: Vec<_> = specs()
+        .into_iter()
+        .filter(|(n, _)| n == "corridor.toml")
+        .collect();
+    let r = campaign(spec, 16, 0..300, "lag:0.3", 0);
+    let missed: Vec<u64> = r
+        .runs
+        .iter()
+        .filter(|x| x.outcome != "complete")
+        .map(|x| x.seed)
+        .collect();
+    assert!(missed.is_empty(), "corridor, lag:0.3: {missed:?}");
 }
 
 /// An `incomplete` run says why (`report::LeftOver`): which cells are left, which a bot

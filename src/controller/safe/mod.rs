@@ -300,6 +300,9 @@ impl Controller for Safe {
                 mem.path.clear();
                 mem.goal = Goal::None;
                 mem.leaving = 0;
+                // A hold left from working would count towards finishing in place, on a
+                // cell that is only roomy on this map, not a parking cell.
+                mem.hold = 0;
                 dec.tally.bump(tally::GIVE_UPS);
             }
             work(view, mem, &plan, &mut dec, stall)
@@ -815,17 +818,21 @@ fn leave(
 /// in one line of the window; standing still, none). Such a block was dropped since the
 /// bot's last look, so the work goes on round it and its give-up clock (`idle`) restarts;
 /// a block first seen on a cell that just came into view may be old, and tells nothing.
-/// (Blindness or a pause at the last look moves "since" back by its length, a bounded
-/// amount: the bot cannot tell a blind look from an empty one.) O(window) when the map
-/// grew, which is rare.
+/// A bot cannot tell a blind look from an empty one: after a blindness of `k` ticks the
+/// "last look" was up to `k` ticks and `k` steps away, so blocks dropped in that time, or
+/// old ones on cells it walked past blind, can count as witnessed, once per blindness.
+/// That delays giving up by at most one `idle` bound per blindness; a pause at the last
+/// look only moves "since" back by its length. O(window) when the map grew, which is
+/// rare.
 fn witnessed_drop(view: &View<'_>, mem: &SafeMemory) -> bool {
     let arena = view.arena;
     let grew = view.known_count.saturating_sub(mem.known);
-    if grew == 0 {
+    // At the first look everything is new, and none of it was seen appear.
+    if grew == 0 || mem.last.is_none() {
         return false;
     }
     let stepped = match (mem.last, view.feedback) {
-        (Some(Action::Move(_)), Feedback::Bumped(_)) | (None, _) => None,
+        (Some(Action::Move(_)), Feedback::Bumped(_)) => None,
         (Some(Action::Move(d)), _) => Some(d),
         _ => None,
     };
