@@ -6,8 +6,10 @@
 //! `cargo run --release --example tiny_worlds [-- MAX_CELLS [--save]]`
 //!
 //! With `--safe`, proves `safe` instead (issue 11): the same shapes with 2 and 3 bots at
-//! radius 1 and 2, every order of every tick, bot and grid symmetry and partial-order
-//! reduction on (all three sound for `safe`, docs/VERIFY.md), at most `--max-states N`
+//! radius 1 and 2, every order of every tick, bot symmetry and partial-order reduction on
+//! (`safe` is identity-free; it does not declare itself grid-equivariant, its parking cells
+//! being taken in cell order, so `verify` leaves grid symmetry off and says so, and one
+//! orientation of each free polyomino is checked), at most `--max-states N`
 //! states a world (default 300,000). Prints the verdicts per (bots, radius) and names every
 //! world that is not proved; a counterexample would be a bug of `safe`, and is saved to
 //! `corpus/` with `--save`.
@@ -121,7 +123,6 @@ fn prove_safe(shapes: &[Vec<Shape>], max: usize, max_states: u64, save: bool) {
                     let cfg = Config {
                         schedule: ScheduleSpace::Permutations,
                         symmetry: true,
-                        grid: true,
                         por: true,
                         max_states,
                         ..Config::default()

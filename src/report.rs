@@ -19,7 +19,7 @@ use crate::scenario::Scenario;
 use crate::schedule::Schedule;
 use crate::trace::Trace;
 use crate::trace::spool::Spool;
-use crate::world::{BotId, Pos};
+use crate::world::{BotId, CellId, Pos};
 use serde_json::json;
 
 /// A failing outcome explained: which invariant (for a violation), in which tick, which
@@ -203,23 +203,26 @@ fn rule_counts(names: &[&str], tally: &[u64]) -> serde_json::Value {
 
 /// Why a run that ended `incomplete` left work undone, judged from its last state alone
 /// (no controller's rules): of the empty target cells that count (a crashed bot's own cell
-/// does not, SPEC §8), how many a bot could still reach from a loading cell round the
-/// crashed bots, how many of those could be filled without walling a crashed bot in, and
-/// which bots were left. A run whose controller gave up on work it could have done shows
-/// `fillable > 0` with bots left that are not crashed; `shut_in` cells are behind crashed
-/// bots and no controller could fill them.
+/// does not, SPEC §8), how many a bot could still reach, how many of those the oracle
+/// would let be filled, and which bots were left. A run whose controller gave up on work
+/// it could have done shows `fillable > 0` with bots left that are not crashed;
+/// `shut_in` cells are behind crashed bots, and no controller could fill them.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct LeftOver {
     /// Empty target cells that count towards completion.
     pub cells: u32,
-    /// Of those, cells a bot could walk onto from a loading cell, crashed bots being walls
-    /// (finished bots are not: they chose to stop).
+    /// Of those, cells with a side neighbour a bot could walk to from a loading cell
+    /// (somewhere to drop from), crashed bots being walls (finished bots are not: they
+    /// chose to stop).
     pub reachable: u32,
-    /// Of the reachable ones, cells whose block alone would leave every crashed bot joined
-    /// to a loading cell. Judged cell by cell for up to [`LeftOver::JUDGED`] reachable
-    /// cells (then the others are not judged and do not count).
+    /// Of the reachable cells judged, those whose block alone the oracle would accept:
+    /// every bot not removed, every other empty target and some cell to drop from still
+    /// joined to a loading cell (bots are no walls). A lower bound when more than
+    /// [`LeftOver::JUDGED`] cells are reachable (see `judged`).
     pub fillable: u32,
-    /// Cells behind crashed bots: no bot can get there.
+    /// How many reachable cells were judged for `fillable`.
+    pub judged: u32,
+    /// Cells behind crashed bots: no bot can get beside them.
     pub shut_in: u32,
     /// Bots that finished, crashed or were removed.
     pub finished: u32,
@@ -230,66 +233,68 @@ pub struct LeftOver {
 }
 
 impl LeftOver {
-    /// How many reachable cells are judged one by one for `fillable` (each costs a search
+    /// How many reachable cells are judged one by one for `fillable` (each costs a flood
     /// of the grid).
     pub const JUDGED: u32 = 64;
 
-    /// The left-over work of `st`. O(cells) plus O(cells) per judged cell.
+    /// The left-over work of `st`: O(cells) per flood, one flood plus one per judged cell,
+    /// with no allocation per flood (the floods are `nav`'s, with reused buffers).
     pub fn of<M>(st: &State<M>) -> LeftOver {
+        use crate::controller::nav::Scratch;
         use crate::engine::Status;
         let (w, a) = (&st.world, &st.world.arena);
-        let n = a.len() as usize;
-        let mut crashed_at = fixedbitset::FixedBitSet::with_capacity(n);
         let mut lo = LeftOver::default();
+        // Blocks, and for the first flood the crashed bots too, as walls.
+        let mut walls = w.blocks().clone();
         for b in &st.bots {
             match b.status {
                 Status::Crashed => {
                     lo.crashed += 1;
-                    crashed_at.insert(b.at as usize);
+                    walls.insert(b.at as usize);
                 }
                 Status::Finished => lo.finished += 1,
                 Status::Removed => lo.removed += 1,
                 _ => {}
             }
         }
-        // Cells joined to a loading cell through passable cells; `walls` are never entered.
-        let flood = |walls: &dyn Fn(u32) -> bool| {
-            let mut seen = fixedbitset::FixedBitSet::with_capacity(n);
-            let mut stack: Vec<u32> = (0..a.len())
-                .filter(|&c| a.is_loading(c) && w.passable(c) && !walls(c))
-                .collect();
-            for &c in &stack {
-                seen.insert(c as usize);
-            }
-            while let Some(c) = stack.pop() {
-                for m in a.n4(c) {
-                    if !seen.contains(m as usize) && w.passable(m) && !walls(m) {
-                        seen.insert(m as usize);
-                        stack.push(m);
-                    }
-                }
-            }
-            seen
+        let crashed = |c: CellId| {
+            st.bots
+                .iter()
+                .any(|b| b.status == Status::Crashed && b.at == c)
         };
-        let reach = flood(&|c| crashed_at.contains(c as usize));
-        let mut judged = 0;
-        for &t in a.targets() {
-            if w.has_block(t) || crashed_at.contains(t as usize) {
+        let empty: Vec<CellId> = a
+            .targets()
+            .iter()
+            .copied()
+            .filter(|&t| !w.has_block(t))
+            .collect();
+        let mut reach = Scratch::default();
+        reach.flood_from_loading(a, &walls, CellId::MAX);
+        let mut judge = Scratch::default();
+        for &t in &empty {
+            if crashed(t) {
                 continue;
             }
             lo.cells += 1;
-            if !reach.contains(t as usize) {
+            let beside: Vec<CellId> = a.n4(t).filter(|&m| reach.reached(m)).collect();
+            if beside.is_empty() {
                 lo.shut_in += 1;
                 continue;
             }
             lo.reachable += 1;
-            if judged == Self::JUDGED {
+            if lo.judged == Self::JUDGED {
                 continue;
             }
-            judged += 1;
-            // The oracle's no-enclosure rule: bots are no walls, blocks are.
-            let joined = flood(&|c| c == t);
-            if crashed_at.ones().all(|c| joined.contains(c)) {
+            lo.judged += 1;
+            judge.flood_from_loading(a, w.blocks(), t);
+            let joined = |c: CellId| judge.reached(c);
+            if beside.iter().any(|&m| joined(m))
+                && empty.iter().all(|&e| e == t || joined(e))
+                && st
+                    .bots
+                    .iter()
+                    .all(|b| b.status == Status::Removed || b.at == t || joined(b.at))
+            {
                 lo.fillable += 1;
             }
         }
@@ -299,8 +304,13 @@ impl LeftOver {
     /// One line for people: `3 target cells left: 1 reachable (1 fillable), 2 shut in behind
     /// crashed bots; bots: 14 finished, 2 crashed, 0 removed`.
     pub fn line(&self) -> String {
+        let of = if self.judged < self.reachable {
+            format!(" of {} judged", self.judged)
+        } else {
+            String::new()
+        };
         format!(
-            "{} target cells left: {} reachable ({} fillable without walling a crashed bot in), {} shut in behind crashed bots; bots: {} finished, {} crashed, {} removed",
+            "{} target cells left: {} reachable ({} fillable{of}), {} shut in behind crashed bots; bots: {} finished, {} crashed, {} removed",
             self.cells,
             self.reachable,
             self.fillable,
@@ -317,6 +327,7 @@ impl LeftOver {
             "cells": self.cells,
             "reachable": self.reachable,
             "fillable": self.fillable,
+            "judged": self.judged,
             "shut_in": self.shut_in,
             "finished": self.finished,
             "crashed": self.crashed,
@@ -381,9 +392,6 @@ pub fn summary_json<M>(
     });
     if let Some(f) = Failure::of_state(st) {
         f.add_to(&mut v);
-    }
-    if st.outcome == Some(Outcome::Incomplete) {
-        v["left_over"] = LeftOver::of(st).json();
     }
     v
 }
@@ -458,7 +466,7 @@ pub fn record_run<C: Controller>(
         .clone()
         .unwrap_or(crate::engine::Outcome::Timeout);
     let st = &sim.state;
-    let summary = summary_json(
+    let mut summary = summary_json(
         &ctrl.spec(),
         ctrl.tally_names(),
         &sim.schedule.name(),
@@ -479,8 +487,11 @@ pub fn record_run<C: Controller>(
         t.loads,
         t.replans
     );
+    // An incomplete run says why, on a second line and as `left_over`.
     let line = if st.outcome == Some(Outcome::Incomplete) {
-        format!("{line}\n  {}", LeftOver::of(st).line())
+        let left = LeftOver::of(st);
+        summary["left_over"] = left.json();
+        format!("{line}\n  {}", left.line())
     } else {
         line
     };

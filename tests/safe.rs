@@ -818,6 +818,20 @@ fn an_incomplete_run_says_why() {
         (1, 1, 0, 0, 1),
         "{lo:?}"
     );
+    // The oracle walls in no bot that is not removed: a finished bot in the dead end makes
+    // (2, 1) as unfillable as a crashed one does.
+    let (s, mut st) = world("F..X\n..#.\n...X\n", 2);
+    put(&mut st, &s, 0, 3, 1, Status::Finished);
+    put(&mut st, &s, 1, 0, 2, Status::Finished);
+    let lo = LeftOver::of(&st);
+    assert_eq!((lo.cells, lo.reachable, lo.fillable), (1, 1, 0), "{lo:?}");
+    // A target that is a loading cell (beside the factory) is reachable only if a bot can
+    // stand beside it: here both its free neighbours hold crashed bots.
+    let (s, mut st) = world("F#.\n...\n", 2);
+    put(&mut st, &s, 0, 2, 0, Status::Crashed);
+    put(&mut st, &s, 1, 1, 1, Status::Crashed);
+    let lo = LeftOver::of(&st);
+    assert_eq!((lo.cells, lo.reachable, lo.shut_in), (1, 0, 1), "{lo:?}");
 }
 
 /// Under lag and random faults, the last active bot, shut into a slot by a crashed bot,

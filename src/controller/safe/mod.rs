@@ -933,5 +933,27 @@ mod tests {
         // Radius 2 from (1, 1) stepping right: the new line is x = 3, holding (3, 2).
         assert!(witnessed_drop(&v, &mem(0, stepped)));
         assert!(!witnessed_drop(&v, &mem(1, stepped)));
+        // At the first look nothing was seen appear.
+        assert!(!witnessed_drop(&v, &mem(0, None)));
+        // Every direction: only the target (3, 2) is known, the bot at (2, 1), radius 1.
+        // Stepping up brings row 0 into view, down row 2, left column 1, right column 3.
+        let mut map = FixedBitSet::with_capacity(a.len() as usize);
+        map.insert(id(3, 2) as usize);
+        let v = View {
+            radius: 1,
+            ..View::new(a, &map, 0, id(2, 1))
+        };
+        let step = |d| mem(0, Some(Action::Move(d)));
+        assert!(witnessed_drop(&v, &step(Dir::Up)));
+        assert!(!witnessed_drop(&v, &step(Dir::Down)));
+        assert!(witnessed_drop(&v, &step(Dir::Left)));
+        assert!(!witnessed_drop(&v, &step(Dir::Right)));
+        // On the last row, a step down brings nothing into view (the line lies outside).
+        let v = View {
+            radius: 1,
+            ..View::new(a, &map, 0, id(3, 3))
+        };
+        assert!(witnessed_drop(&v, &step(Dir::Down)));
+        assert!(witnessed_drop(&v, &step(Dir::Left)));
     }
 }
