@@ -53,7 +53,7 @@ fn every_exported_line_of_the_corpus_and_of_faulty_runs_validates() {
         let t = Trace::load(p).unwrap();
         kinds.extend(check_export(&v, &p.display().to_string(), &t));
     }
-    // The corpus has no faults: record runs with every kind, and a complete run.
+    // Few corpus traces have faults (safe's two); record runs with every kind, and a complete run.
     let s = Scenario::load(&root().join("specs/square.toml")).unwrap();
     let faults: Vec<FaultEvent> = ["crash@30:0", "remove@40:1", "pause=5@10:2", "blind=7@12:3"]
         .iter()

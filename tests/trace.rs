@@ -193,6 +193,23 @@ fn diff_of_a_trace_with_itself_and_of_two_seeds() {
     assert!(d.events.contains("order"), "{}", d.events);
 }
 
+/// Replays `t` with `ctrl`: no divergence, the same outcome, every tick's fingerprint.
+fn reproduces<C: swarmcheck::Controller>(ctrl: &C, t: &Trace, p: &Path) {
+    let mut fps = vec![];
+    let mut buf = vec![];
+    let r = replay::replay(ctrl, t, |st| {
+        fps.push(trace::fingerprint(ctrl, st, &mut buf))
+    });
+    assert_eq!(r.divergence, None, "{}", p.display());
+    assert_eq!(r.outcome.as_ref(), Some(&t.outcome), "{}", p.display());
+    assert_eq!(
+        fps,
+        t.ticks.iter().map(|r| r.fingerprint).collect::<Vec<_>>(),
+        "{}",
+        p.display()
+    );
+}
+
 #[test]
 fn every_corpus_trace_reproduces() {
     let mut n = 0;
@@ -207,17 +224,12 @@ fn every_corpus_trace_reproduces() {
             "{}: the corpus holds failing runs",
             p.display()
         );
-        let mut fps = vec![];
-        let mut buf = vec![];
-        let r = replay::replay(&Paper::DEFAULT, &t, |st| {
-            fps.push(trace::fingerprint(&Paper::DEFAULT, st, &mut buf))
-        });
-        assert_eq!(r.divergence, None, "{}", p.display());
-        assert_eq!(r.outcome.as_ref(), Some(&t.outcome));
-        assert_eq!(
-            fps,
-            t.ticks.iter().map(|r| r.fingerprint).collect::<Vec<_>>()
-        );
+        // Each trace is replayed by the controller it names (`paper` and `safe` ones).
+        match swarmcheck::controller::builtin(&t.controller).unwrap() {
+            swarmcheck::controller::Builtin::Paper(c) => reproduces(&c, &t, &p),
+            swarmcheck::controller::Builtin::Safe(c) => reproduces(&c, &t, &p),
+            swarmcheck::controller::Builtin::Baseline(c) => reproduces(&c, &t, &p),
+        }
         // The name is the content address of the bytes.
         let bytes = std::fs::read(&p).unwrap();
         assert_eq!(
