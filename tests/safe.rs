@@ -749,7 +749,7 @@ fn crowds_that_once_gave_up_complete() {
         }
     }
     // The corridor's misses were about 2.4 % of runs under lag:0.3 (5 of these 300 seeds);
-    // now about 1 in 2,000 (docs/FINDINGS.md, "`safe`").
+    // now 3 in 10,000 (docs/FINDINGS.md, "`safe`").
     let spec: Vec<_> = specs()
         .into_iter()
         .filter(|(n, _)| n == "corridor.toml")
