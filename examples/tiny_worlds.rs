@@ -206,11 +206,7 @@ fn main() {
             for bots in 1..=2u32 {
                 for radius in 1..=2u32 {
                     let name = format!("tiny{cells}-{i}");
-                    let text = format!(
-                        "name = \"{name}\"\nbots = {bots}\nradius = {radius}\n[shape]\nmap = \"\"\"\n{map}\"\"\"\n"
-                    );
-                    let s = Scenario::from_toml("tiny.toml", &text, Path::new("."), name.clone())
-                        .expect("a valid tiny world");
+                    let s = tiny(&name, bots, radius, &map);
                     let cfg = Config {
                         schedule: ScheduleSpace::Permutations,
                         max_states: 300_000,

@@ -257,11 +257,6 @@ impl LeftOver {
                 _ => {}
             }
         }
-        let crashed = |c: CellId| {
-            st.bots
-                .iter()
-                .any(|b| b.status == Status::Crashed && b.at == c)
-        };
         let empty: Vec<CellId> = a
             .targets()
             .iter()
@@ -272,12 +267,12 @@ impl LeftOver {
         reach.flood_from_loading(a, &walls, CellId::MAX);
         let mut judge = Scratch::default();
         for &t in &empty {
-            if crashed(t) {
+            // An empty target in `walls` holds a crashed bot: it does not count.
+            if walls.contains(t as usize) {
                 continue;
             }
             lo.cells += 1;
-            let beside: Vec<CellId> = a.n4(t).filter(|&m| reach.reached(m)).collect();
-            if beside.is_empty() {
+            if !a.n4(t).any(|m| reach.reached(m)) {
                 lo.shut_in += 1;
                 continue;
             }
@@ -288,7 +283,7 @@ impl LeftOver {
             lo.judged += 1;
             judge.flood_from_loading(a, w.blocks(), t);
             let joined = |c: CellId| judge.reached(c);
-            if beside.iter().any(|&m| joined(m))
+            if a.n4(t).any(|m| reach.reached(m) && joined(m))
                 && empty.iter().all(|&e| e == t || joined(e))
                 && st
                     .bots

@@ -623,6 +623,34 @@ fn roots_of_the_forest_touch_open_exterior() {
     assert_eq!((plan.parent(at(2, 1)), plan.parent(at(1, 2))), (None, None));
 }
 
+/// Components of the cells where `member` holds, flooded from the cells where `start`
+/// holds: each cell's component (`u32::MAX` where no flood reached) and their count.
+fn components(
+    a: &Arena,
+    start: impl Fn(CellId) -> bool,
+    member: impl Fn(CellId) -> bool,
+) -> (Vec<u32>, u32) {
+    let mut comp = vec![u32::MAX; a.len() as usize];
+    let mut k = 0;
+    for s in (0..a.len()).filter(|&c| start(c)) {
+        if comp[s as usize] != u32::MAX {
+            continue;
+        }
+        let mut stack = vec![s];
+        comp[s as usize] = k;
+        while let Some(c) = stack.pop() {
+            for m in a.n4(c) {
+                if member(m) && comp[m as usize] == u32::MAX {
+                    comp[m as usize] = k;
+                    stack.push(m);
+                }
+            }
+        }
+        k += 1;
+    }
+    (comp, k)
+}
+
 /// Bots parked on every parking cell at once block no way: `E` without the parking cells
 /// still joins every one of its cells, every root of `T` (through a side neighbour in `E`)
 /// and every loading cell to one another, in every spec and in 200 generated shapes. Parking
@@ -643,44 +671,11 @@ fn bots_parked_on_every_parking_cell_block_no_way() {
     for (name, s) in &worlds {
         let (a, plan) = (&s.arena, Plan::new(&s.arena));
         let free = |c: CellId| plan.zone(c) == Zone::Exterior && !plan.is_park(c);
-        // Each component of `E` minus the parking cells, by a flood from its loading cells.
-        let mut comp = vec![u32::MAX; a.len() as usize];
-        let mut k = 0;
-        for start in (0..a.len()).filter(|&c| free(c) && a.is_loading(c)) {
-            if comp[start as usize] != u32::MAX {
-                continue;
-            }
-            let mut stack = vec![start];
-            comp[start as usize] = k;
-            while let Some(c) = stack.pop() {
-                for m in a.n4(c) {
-                    if free(m) && comp[m as usize] == u32::MAX {
-                        comp[m as usize] = k;
-                        stack.push(m);
-                    }
-                }
-            }
-            k += 1;
-        }
-        // Without parked bots, `E` has one component per component of the arena's `E`.
-        let mut whole = vec![u32::MAX; a.len() as usize];
-        let mut kw = 0;
-        for start in (0..a.len()).filter(|&c| plan.zone(c) == Zone::Exterior) {
-            if whole[start as usize] != u32::MAX {
-                continue;
-            }
-            let mut stack = vec![start];
-            whole[start as usize] = kw;
-            while let Some(c) = stack.pop() {
-                for m in a.n4(c) {
-                    if plan.zone(m) == Zone::Exterior && whole[m as usize] == u32::MAX {
-                        whole[m as usize] = kw;
-                        stack.push(m);
-                    }
-                }
-            }
-            kw += 1;
-        }
+        // Each component of `E` minus the parking cells, by a flood from its loading cells;
+        // without parked bots, `E` has one component per component of the arena's `E`.
+        let (comp, k) = components(a, |c| free(c) && a.is_loading(c), free);
+        let exterior = |c: CellId| plan.zone(c) == Zone::Exterior;
+        let (_, kw) = components(a, exterior, exterior);
         assert_eq!(k, kw, "{name}: parked bots split `E`");
         for c in 0..a.len() {
             if plan.is_park(c) {
