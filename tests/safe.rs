@@ -13,7 +13,8 @@ use swarmcheck::explore::{Campaign, Report, run_campaign};
 use swarmcheck::fault::{FaultEvent, FaultKind, FaultPlan};
 use swarmcheck::oracle::CheckMode;
 use swarmcheck::scenario::generate;
-use swarmcheck::schedule::Shuffle;
+use swarmcheck::schedule::{Recorded, Shuffle};
+use swarmcheck::trace::Trace;
 use swarmcheck::verify::{Config, ScheduleSpace, Verdict, verify};
 use swarmcheck::world::{Arena, CellId};
 
@@ -428,18 +429,18 @@ const SQ4: &str = "F...\n.##.\n.##.\n....\n";
 /// allow. The counts are pinned: a change of the controller's decisions shows here.
 const PINNED: &[(&str, u32, u32, u32, u64)] = &[
     // (world, bots, radius, faults, states)
-    ("ring3", 2, 1, 0, 59),
-    ("ring3", 2, 2, 0, 225),
-    ("ring3", 2, 1, 1, 6144),
-    ("ring3", 2, 2, 1, 18328),
-    ("line2", 2, 1, 1, 94),
-    ("line2", 2, 2, 1, 116),
-    ("ell3", 2, 1, 1, 273),
-    ("ell3", 2, 2, 1, 433),
-    ("sq4", 2, 1, 1, 803),
-    ("sq4", 2, 2, 1, 1773),
-    ("line2", 3, 1, 0, 363),
-    ("sq4", 3, 1, 0, 111335),
+    ("ring3", 2, 1, 0, 67),
+    ("ring3", 2, 2, 0, 241),
+    ("ring3", 2, 1, 1, 7026),
+    ("ring3", 2, 2, 1, 20158),
+    ("line2", 2, 1, 1, 107),
+    ("line2", 2, 2, 1, 131),
+    ("ell3", 2, 1, 1, 321),
+    ("ell3", 2, 2, 1, 465),
+    ("sq4", 2, 1, 1, 929),
+    ("sq4", 2, 2, 1, 1877),
+    ("line2", 3, 1, 0, 438),
+    ("sq4", 3, 1, 0, 126559),
 ];
 
 #[test]
@@ -846,4 +847,42 @@ fn a_bot_shut_in_by_a_crash_finishes_in_time() {
         let r = campaign(spec, 16, seed..seed + 1, "lag:0.3", 1_000);
         assert_no_failure(&r, &format!("{name} seed {seed}"));
     }
+}
+
+/// The failures of `safe` that were found, saved and then fixed (corpus/fixed/, whose
+/// README row says what each was): the run each names, from its command's seed, and the
+/// recorded orders and faults played back to the current controller, end without a
+/// failure. Corridor 2007: a 48-tick pause in the stall count of the last active bot,
+/// which had moved since giving up. Cross 7726: a look after a blindness took the blocks
+/// passed blind for witnessed drops, twice.
+#[test]
+fn the_fixed_failures_stay_fixed() {
+    for (name, seed) in [("corridor.toml", 2007), ("cross.toml", 7726)] {
+        let spec: Vec<_> = specs().into_iter().filter(|(n, _)| n == name).collect();
+        let r = campaign(spec, 16, seed..seed + 1, "lag:0.3", 1_000);
+        assert_no_failure(&r, &format!("{name} seed {seed}"));
+    }
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/fixed");
+    let mut n = 0;
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_none_or(|x| x != "trace") {
+            continue;
+        }
+        let t = Trace::load(&p).unwrap();
+        assert!(t.outcome.is_failure(), "{}: a saved failure", p.display());
+        assert_eq!(t.controller, "safe");
+        let orders = t.ticks.iter().map(|r| r.order.to_vec()).collect();
+        let mut sim = Sim::new(
+            &Safe,
+            &t.scenario,
+            Box::new(Recorded::new(orders)),
+            t.faults.clone(),
+            t.seed,
+        );
+        let out = sim.run(|_, _| {}).clone();
+        assert!(!out.is_failure(), "{}: {out:?}", p.display());
+        n += 1;
+    }
+    assert_eq!(n, 2);
 }

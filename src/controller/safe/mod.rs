@@ -232,6 +232,10 @@ pub struct SafeMemory {
     /// only have lost one (a removal, which is no progress, or one that walked out of
     /// view), so only a view of as many bots or more counts as traffic moving.
     pub seen_n: u32,
+    /// Whether the last activation saw any bot. A blind look sees none, so only a look that
+    /// saw one can have been a look at all, and only a block appearing since such a look is
+    /// a witnessed drop (see [`witnessed_drop`]).
+    pub saw_bots: bool,
     /// Yields and waits for nothing droppable since this bot's last drop: each one doubles
     /// the longest hold (up to [`BACKOFF_MAX`] doublings), so bots that keep meeting in the
     /// same passage or crowd spread out in time (exponential back-off).
@@ -373,6 +377,7 @@ fn learn(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan) {
         mem.seen = seen;
         mem.seen_n = n;
     }
+    mem.saw_bots = !view.bots_seen.is_empty();
     if mem.path.last() == Some(&view.at) {
         mem.path.pop();
     }
@@ -768,7 +773,8 @@ fn give_way(
 /// Given up: walk to a parking cell and finish there. Where the map shows no parking cell
 /// within reach, finish on the first cell of `E` reached (off the shape: no target is kept
 /// from being filled); and a bot that cannot move on for an eighth as long again as it
-/// took to give up finishes where it stands, before the engine's no-progress bound. On a
+/// took to give up, or for half as long once it has moved since, finishes where it
+/// stands, before the engine's no-progress bound. On a
 /// target cell that keeps the cell and its ancestors in `T` empty: the run may end
 /// `incomplete` (never unsafe); keeping such a bot active instead turned those runs into
 /// livelocks (docs/SAFE.md, "What is not proved").
@@ -784,7 +790,12 @@ fn leave(
         return Action::Finish;
     }
     mem.leaving += 1;
-    if mem.leaving > 4 * stall || mem.stalls >= stall + stall / 8 {
+    // `leaving > stalls`: it has moved since it gave up, and is stuck again. Then half the
+    // stall bound is enough: counting the whole bound again from that move, with a pause
+    // of 48 ticks in it, outlasted the engine's no-progress bound (a corridor under
+    // `lag:0.3` with random faults).
+    let stuck_again = mem.leaving > mem.stalls && mem.stalls >= stall / 2;
+    if mem.leaving > 4 * stall || mem.stalls >= stall + stall / 8 || stuck_again {
         dec.tally.bump(tally::FINISHED_IN_PLACE);
         return Action::Finish;
     }
@@ -818,17 +829,19 @@ fn leave(
 /// in one line of the window; standing still, none). Such a block was dropped since the
 /// bot's last look, so the work goes on round it and its give-up clock (`idle`) restarts;
 /// a block first seen on a cell that just came into view may be old, and tells nothing.
-/// A bot cannot tell a blind look from an empty one: after a blindness of `k` ticks the
-/// "last look" was up to `k` ticks and `k` steps away, so blocks dropped in that time, or
-/// old ones on cells it walked past blind, can count as witnessed, once per blindness.
-/// That delays giving up by at most one `idle` bound per blindness; a pause at the last
-/// look only moves "since" back by its length. O(window) when the map grew, which is
-/// rare.
+/// A bot cannot tell a blind look from an empty one, and after a blindness of `k` ticks
+/// the "last look" was up to `k` steps away: the old blocks on cells it walked past blind
+/// would count as witnessed, and each blindness would restart the clock (two did, on a
+/// cross under `lag:0.3` with random faults, and the run became a livelock). So only a
+/// last look that saw some bot counts as a look (a blind one sees none). The bots that
+/// wait beside the work, for whom this rule exists, see the crowd and the droppers; a
+/// lone bot that misses a drop gives up sooner, which is safe. A pause at the last look
+/// only moves "since" back by its length. O(window) when the map grew, which is rare.
 fn witnessed_drop(view: &View<'_>, mem: &SafeMemory) -> bool {
     let arena = view.arena;
     let grew = view.known_count.saturating_sub(mem.known);
     // At the first look everything is new, and none of it was seen appear.
-    if grew == 0 || mem.last.is_none() {
+    if grew == 0 || mem.last.is_none() || !mem.saw_bots {
         return false;
     }
     let stepped = match (mem.last, view.feedback) {
