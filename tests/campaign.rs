@@ -115,6 +115,36 @@ fn a_killed_campaign_resumes_to_the_same_report() {
     assert!(err.contains("different campaign"), "{err}");
     assert_eq!(lines(&journal) - 1, kept);
 
+    // A journal whose runs this build does not make (as an older build's would not) is
+    // refused before any run, and kept as it was.
+    let orig = std::fs::read(&journal).unwrap();
+    let text = String::from_utf8(orig.clone()).unwrap();
+    let bumped = text
+        .split_inclusive('\n')
+        .map(|l| match l.split_once("\"ticks\":") {
+            Some((a, b)) => {
+                let n = b.find(|c: char| !c.is_ascii_digit()).unwrap();
+                let t: u64 = b[..n].parse().unwrap();
+                format!("{a}\"ticks\":{}{}", t + 1, &b[n..])
+            }
+            None => l.to_string(),
+        })
+        .collect::<String>();
+    assert_ne!(bumped, text);
+    std::fs::write(&journal, &bumped).unwrap();
+    let out = bin().args(args(d.path(), seeds)).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("written by another build"), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    // Every whole line is kept (opening it drops the torn one, as a resume does).
+    let whole = &bumped[..=bumped.rfind('\n').unwrap()];
+    assert!(
+        std::fs::read_to_string(&journal).unwrap() == whole,
+        "the refused journal was changed"
+    );
+    std::fs::write(&journal, &orig).unwrap();
+
     // The same command goes on from the journal.
     let t = Instant::now();
     let out = bin().args(args(d.path(), seeds)).output().unwrap();

@@ -6,7 +6,8 @@
 //! mode, scenarios with a digest of each one's content, seeds, shard); every further line
 //! is one finished run, the whole [`RunResult`] through serde. Lines are written as runs
 //! finish (any order) and synced to disk in batches; a line cut short by a kill is dropped
-//! on resume. Resuming against a journal whose header differs is refused.
+//! on resume. Resuming against a journal whose header differs is refused, and so is one
+//! whose runs this build does not make again (`explore::same_build`).
 
 use super::{Campaign, RunResult};
 use serde::{Deserialize, Serialize};

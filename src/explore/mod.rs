@@ -17,7 +17,7 @@ use crate::schedule;
 use crate::trace::{self, Trace};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Everything that decides a campaign's runs, except the controller.
 #[derive(Clone, Debug)]
@@ -560,6 +560,9 @@ pub fn run_campaign_journaled<C: Controller>(
         .build()
         .map_err(|e| e.to_string())?;
     let resumed = done.len();
+    if let Some(j) = &journal {
+        same_build(ctrl, c, &done, &j.path)?;
+    }
     let results = Mutex::new(done);
     let journal = journal.map(Mutex::new);
     let stop = Mutex::new(None::<String>);
@@ -621,6 +624,41 @@ pub fn run_campaign_journaled<C: Controller>(
         resumed,
         stopped: stop.into_inner().expect("lock"),
     })
+}
+
+/// Whether this build makes the runs a journal holds: the header names the settings and the
+/// scenarios' contents, not the controller's code, and a journal left by an older build
+/// would otherwise be resumed and mixed silently into a report of this one. Up to three
+/// finished runs (the first, the middle and the last by scenario and seed) are run again
+/// and must come out as journaled, to the rule counts; a change of behaviour that leaves
+/// all three alike goes unnoticed, one that leaves any of them different is refused
+/// before any new run is made.
+fn same_build<C: Controller>(
+    ctrl: &C,
+    c: &Campaign,
+    done: &BTreeMap<(usize, u64), RunResult>,
+    journal: &Path,
+) -> Result<(), String> {
+    let keys: Vec<_> = done.keys().collect();
+    let mut picks = vec![0, keys.len() / 2, keys.len().saturating_sub(1)];
+    picks.dedup();
+    for &i in picks.iter().filter(|&&i| i < keys.len()) {
+        let key @ &(sc, seed) = keys[i];
+        let (name, s) = &c.scenarios[sc];
+        let (now, _) = run_one(ctrl, c, name, s, seed)?;
+        let then = &done[key];
+        if &now != then {
+            return Err(format!(
+                "{}: the journal was written by another build: {name} seed {seed} was {} after {} ticks there and is {} after {} ticks now (or differs in its rule counts); delete the journal, or use another --corpus, to start afresh",
+                journal.display(),
+                then.outcome,
+                then.ticks,
+                now.outcome,
+                now.ticks
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// `A..B` (half-open, as in Rust).
