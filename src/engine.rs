@@ -313,6 +313,7 @@ impl<M> State<M> {
     pub fn new<C: Controller<Memory = M>>(ctrl: &C, scenario: &Scenario, seed: u64) -> Self {
         let mut world = World::new(scenario.arena.clone());
         let n = world.arena.len() as usize;
+        let starts: Vec<CellId> = scenario.starts.iter().map(|&p| world.arena.id(p)).collect();
         let bots = scenario
             .starts
             .iter()
@@ -331,7 +332,7 @@ impl<M> State<M> {
                     feedback: Feedback::None,
                     waiting_for: None,
                     stats: BotStats::default(),
-                    mem: ctrl.init(&scenario.arena, i as BotId, at, seed),
+                    mem: ctrl.init_deployed(&scenario.arena, i as BotId, at, &starts, seed),
                     sensed: SenseMark::default(),
                 }
             })

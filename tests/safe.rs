@@ -371,13 +371,13 @@ fn a_bot_starting_in_a_hole_escapes() {
     }
 }
 
-/// The one case the argument does not cover (docs/SAFE.md, "Why a crash inside a hole is
-/// not avoided"): the bot that starts inside the 5×3 hole crashes at tick 0 or 1, before
-/// it can walk out, and the drop that closes the ring walls it in. Pinned so that the page
-/// is changed with the behaviour: if this starts to pass without a violation, the limit
-/// is gone and docs/SAFE.md must say how.
+/// A bot that starts inside the 5×3 hole and crashes at tick 0 or 1, before it can walk
+/// out, is never walled in: the hole's ring waits for its signal cell, which only it
+/// fills, once out (docs/SAFE.md, "Holes with bots in them"). The run ends `incomplete`
+/// with the ring open. Without the gates the drop that closed the ring walled it in, in
+/// every one of these runs.
 #[test]
-fn a_crash_inside_a_hole_is_the_documented_limit() {
+fn a_crash_inside_a_hole_leaves_the_hole_open() {
     let s = bot_in_hole();
     let inside = s.arena.id(s.starts[0]);
     assert_eq!(Plan::new(&s.arena).zone(inside), Zone::Hole);
@@ -386,10 +386,53 @@ fn a_crash_inside_a_hole_is_the_documented_limit() {
             let f = crash_at(at);
             let mut sim = Sim::new(&Safe, &s, Box::new(Shuffle::new(seed)), f, seed);
             let out = sim.run(|_, _| {}).clone();
-            assert!(
-                matches!(&out, Outcome::Violation { invariant, .. } if invariant == "no-enclosure"),
-                "crash at {at}, seed {seed}: {out:?}"
-            );
+            assert_eq!(out, Outcome::Incomplete, "crash at {at}, seed {seed}");
+            // Only the ring (and what hangs above it in `T`) is left: the 16 targets
+            // beside the hole stay open, and the crashed bot is joined to a factory.
+            let lo = swarmcheck::report::LeftOver::of(&sim.state);
+            assert!(lo.cells >= 1 && lo.crashed == 1, "{lo:?}");
+        }
+    }
+}
+
+/// Bots starting in two holes, two in one: every schedule of these seeds completes
+/// (each starter walks out and signals), a crash of any one starter before it is out
+/// leaves its hole open and never walls it in, and a crash of a bot outside changes
+/// nothing of that.
+#[test]
+fn starters_in_several_holes_signal_before_their_holes_close() {
+    let map = "F............F\n..............\n..####..####..\n..#BB#..#.B#..\n..#..#..#..#..\n..####..####..\n..............\nF............F\n";
+    let text = format!("bots = 5\n[shape]\nmap = \"\"\"\n{map}\"\"\"\n");
+    let s = Scenario::from_toml("t.toml", &text, Path::new("."), "t".into()).unwrap();
+    let plan = Plan::new(&s.arena);
+    let inside: Vec<usize> = (0..s.starts.len())
+        .filter(|&i| plan.zone(s.arena.id(s.starts[i])) == Zone::Hole)
+        .collect();
+    assert_eq!(inside.len(), 3, "three bots start in holes");
+    for seed in 0..8 {
+        let mut sim = Sim::new(
+            &Safe,
+            &s,
+            Box::new(Shuffle::new(seed)),
+            FaultPlan::default(),
+            seed,
+        );
+        assert_eq!(sim.run(|_, _| {}).clone(), Outcome::Complete, "seed {seed}");
+        for &b in &inside {
+            for at in [0u64, 1] {
+                let f = FaultPlan::new(vec![FaultEvent {
+                    tick: at,
+                    bot: b as u32,
+                    kind: FaultKind::Crash,
+                }]);
+                let mut sim = Sim::new(&Safe, &s, Box::new(Shuffle::new(seed)), f, seed);
+                let out = sim.run(|_, _| {}).clone();
+                assert_eq!(
+                    out,
+                    Outcome::Incomplete,
+                    "bot {b} crashed at {at}, seed {seed}"
+                );
+            }
         }
     }
 }
@@ -424,6 +467,46 @@ const LINE2: &str = "F...\n.##.\n....\n";
 const ELL3: &str = "F...\n.##.\n.#..\n....\n";
 const SQ4: &str = "F...\n.##.\n.##.\n....\n";
 
+/// A bot starting in the hole of a ring (one cell, and a 2×1 hole wider than a radius-1
+/// window seen from outside), 2 bots: `verify` proves that no order of any tick, with one
+/// fault of any kind anywhere (a crash of the bot inside before it is out among them),
+/// walls anyone in; and without faults every reachable end is `complete`. The build before
+/// the gates had a no-enclosure counterexample on both with one fault.
+#[test]
+fn verify_holds_with_a_bot_starting_in_a_hole() {
+    for (map, f0, f1) in [
+        ("F....\n.###.\n.#B#.\n.###.\n.....\n", 166, 24301),
+        ("F.....\n.####.\n.#B.#.\n.####.\n......\n", 1789, 252888),
+    ] {
+        let s = tiny(map, 2, 1);
+        let mut got = Vec::new();
+        for faults in [0, 1] {
+            let cfg = Config {
+                schedule: ScheduleSpace::Permutations,
+                faults,
+                ..Config::default()
+            };
+            let r = verify(&Safe, &s, &cfg);
+            assert_eq!(
+                r.verdict,
+                Verdict::Holds,
+                "{map} f{faults}: {:?}",
+                r.failure
+            );
+            assert!(!r.bounded && r.complete_reached, "{map} f{faults}");
+            if faults == 0 {
+                assert_eq!(
+                    r.terminals.keys().collect::<Vec<_>>(),
+                    ["complete"],
+                    "{map}: without faults every end completes"
+                );
+            }
+            got.push(r.states);
+        }
+        assert_eq!(got, [f0, f1], "{map}: state counts");
+    }
+}
+
 /// `verify` proves `safe` on tiny worlds: every order of every tick (and with one fault
 /// of any kind placed anywhere), radius 1 and 2, 2 and 3 bots, as far as state counts
 /// allow. The counts are pinned: a change of the controller's decisions shows here.
@@ -440,7 +523,7 @@ const PINNED: &[(&str, u32, u32, u32, u64)] = &[
     ("sq4", 2, 1, 1, 929),
     ("sq4", 2, 2, 1, 1877),
     ("line2", 3, 1, 0, 438),
-    ("sq4", 3, 1, 0, 126559),
+    ("sq4", 3, 1, 0, 144869),
 ];
 
 #[test]

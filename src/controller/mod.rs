@@ -252,6 +252,21 @@ pub trait Controller: Sync {
     /// that make random choices (drawn from it deterministically).
     fn init(&self, arena: &Arena, id: BotId, start: CellId, seed: u64) -> Self::Memory;
 
+    /// [`Controller::init`] for a bot that also knows where every bot of the run starts
+    /// (`starts`, by bot id): the deployment, static and known to every bot like the arena
+    /// (docs/MODEL.md). The engine calls this one; the default ignores `starts`.
+    fn init_deployed(
+        &self,
+        arena: &Arena,
+        id: BotId,
+        start: CellId,
+        starts: &[CellId],
+        seed: u64,
+    ) -> Self::Memory {
+        let _ = starts;
+        self.init(arena, id, start, seed)
+    }
+
     /// One pass of the decision loop for one bot.
     fn decide(&self, view: &View<'_>, mem: &mut Self::Memory) -> Decision;
 

@@ -560,7 +560,7 @@ impl<M> Default for Work<M> {
     }
 }
 
-/// States no longer needed, kept for their allocations (at most [`SPARES`]).
+/// States no longer needed, kept for their allocations (at most `SPARES`).
 pub struct Spares<M>(Vec<State<M>>);
 
 impl<M: Clone> Spares<M> {

@@ -15,6 +15,7 @@
 //!   drop waiting off the shape, and a bot that can do nothing for long giving up and
 //!   parking, so that a run whose remaining work a crashed bot blocks ends `incomplete`.
 
+pub mod gates;
 pub mod plan;
 
 use super::nav;
@@ -232,9 +233,15 @@ pub struct SafeMemory {
     /// only have lost one (a removal, which is no progress, or one that walked out of
     /// view), so only a view of as many bots or more counts as traffic moving.
     pub seen_n: u32,
+    /// This bot's signal cell while it has not filled it: set for a bot that starts in a
+    /// hole, whose first block goes there once it is out (see [`gates`]).
+    pub duty: Option<CellId>,
+    /// The gates of holes that bots start in; `None` where no bot does (then nothing is
+    /// gated). The same for every bot of a run, from the arena and the starts.
+    pub gates: Option<Arc<gates::Gates>>,
     /// Whether the last activation saw any bot. A blind look sees none, so only a look that
     /// saw one can have been a look at all, and only a block appearing since such a look is
-    /// a witnessed drop (see [`witnessed_drop`]).
+    /// a witnessed drop (see `witnessed_drop`).
     pub saw_bots: bool,
     /// Yields and waits for nothing droppable since this bot's last drop: each one doubles
     /// the longest hold (up to [`BACKOFF_MAX`] doublings), so bots that keep meeting in the
@@ -280,12 +287,26 @@ impl Controller for Safe {
         true
     }
 
-    fn init(&self, arena: &Arena, _id: BotId, start: CellId, seed: u64) -> SafeMemory {
+    /// Without the deployment: as if no bot started in a hole.
+    fn init(&self, arena: &Arena, id: BotId, start: CellId, seed: u64) -> SafeMemory {
+        self.init_deployed(arena, id, start, &[], seed)
+    }
+
+    fn init_deployed(
+        &self,
+        arena: &Arena,
+        _id: BotId,
+        start: CellId,
+        starts: &[CellId],
+        seed: u64,
+    ) -> SafeMemory {
         let mut m = SafeMemory {
             rng: SplitMix64(Rng::derive(seed, 0x3000 + u64::from(start))),
             ..SafeMemory::default()
         };
-        m.plan.get(arena);
+        let plan = m.plan.get(arena);
+        m.gates = gates::Gates::new(arena, &plan, starts).map(Arc::new);
+        m.duty = m.gates.as_ref().and_then(|g| g.duty(start));
         m
     }
 
@@ -327,7 +348,10 @@ impl Controller for Safe {
 fn learn(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan) {
     let bumped = matches!(view.feedback, Feedback::Bumped(_));
     match mem.last {
-        Some(Action::Drop(_)) if !bumped => {
+        Some(Action::Drop(d)) if !bumped => {
+            if mem.duty == Some(d) {
+                mem.duty = None;
+            }
             mem.drop_at = None;
             mem.backoff = 0;
             mem.rejected.clear();
@@ -420,7 +444,7 @@ fn work(
             mem.hold = hold(mem, view.arena);
             return Action::Wait;
         }
-        return step_to(view, mem, plan, Goal::Roomy, dec, false);
+        return to_roomy(view, mem, plan, dec);
     }
     if !view.carrying {
         if arena.is_loading(view.at) {
@@ -462,13 +486,13 @@ fn deliver(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan, dec: &mut Decisio
                     mem.hold = hold(mem, view.arena);
                     return Action::Wait;
                 }
-                return step_to(view, mem, plan, Goal::Roomy, dec, false);
+                return to_roomy(view, mem, plan, dec);
             }
         }
     }
     let d = mem.drop_at.expect("chosen above");
     if view.arena.adjacent(view.at, d) {
-        debug_assert!(plan.droppable(known, d));
+        debug_assert!(may_drop(plan, mem, known, d));
         return Action::Drop(d);
     }
     let a = step_to(view, mem, plan, Goal::Beside(d), dec, false);
@@ -480,6 +504,16 @@ fn deliver(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan, dec: &mut Decisio
         dec.tally.bump(tally::RENEWALS);
     }
     a
+}
+
+/// The drop rule with the gates of holes that bots start in: `T`'s rule
+/// ([`Plan::droppable`]), and the gates' ([`gates::Gates::allow`]).
+fn may_drop(plan: &Plan, mem: &SafeMemory, known: &FixedBitSet, c: CellId) -> bool {
+    plan.droppable(known, c)
+        && mem
+            .gates
+            .as_ref()
+            .is_none_or(|g| g.allow(known, c, mem.duty))
 }
 
 /// The nearest droppable cell on the map: a breadth-first search from the bot over cells
@@ -501,7 +535,7 @@ fn choose(
     while let Some(c) = queue.pop_front() {
         for m in arena.n4(c) {
             if arena.is_target(m) && !known.contains(m as usize) {
-                if plan.droppable(known, m) {
+                if may_drop(plan, mem, known, m) {
                     if m != view.at && !view.sees_bot_at(m) && !mem.rejected.contains(&m) {
                         if deferred {
                             dec.tally.bump(tally::CHILD_WAITS);
@@ -520,6 +554,20 @@ fn choose(
         }
     }
     None
+}
+
+/// A yield's walk to a roomy cell. Where the map shows none within reach (a tiny world
+/// whose margin is all passages and cells beside targets), the bot holds where it stands
+/// instead, as it would on a roomy cell, and then looks for work again: waiting for a
+/// roomy cell that is not there made both bots of a 10-cell ring give up while one
+/// waited for the other's signal cell (docs/SAFE.md, "Holes with bots in them").
+fn to_roomy(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan, dec: &mut Decision) -> Action {
+    let a = step_to(view, mem, plan, Goal::Roomy, dec, false);
+    if a == Action::Wait && mem.goal == Goal::None && mem.path.is_empty() {
+        mem.mode = Mode::Work;
+        mem.hold = hold(mem, view.arena);
+    }
+    a
 }
 
 /// Off the shape and out of everyone's way: in `E`, not a loading cell, no target beside
