@@ -316,6 +316,54 @@ fn generated_shapes_with_faults_never_fail() {
     }
 }
 
+/// Generated shapes with holes, the first bots started in them (up to three, in the
+/// first hole cells in cell order): without faults every run completes; a crash of a
+/// starter at once, or random faults, never make a failure.
+#[test]
+fn generated_shapes_with_bots_in_holes_never_fail() {
+    let mut tried = 0;
+    for seed in 0..40 {
+        let mut s = generate::scenario(seed, 6).unwrap();
+        let plan = Plan::new(&s.arena);
+        let holes: Vec<CellId> = (0..s.arena.len())
+            .filter(|&c| plan.zone(c) == Zone::Hole)
+            .take(3)
+            .collect();
+        if holes.is_empty() || plan.fallback {
+            continue;
+        }
+        tried += 1;
+        for (i, &h) in holes.iter().enumerate() {
+            s.starts[i] = s.arena.pos(h);
+        }
+        for run in 0..3u64 {
+            let go = |f: FaultPlan| {
+                let mut sim = Sim::new(&Safe, &s, Box::new(Shuffle::new(run)), f, run);
+                sim.run(|_, _| {}).clone()
+            };
+            assert_eq!(
+                go(FaultPlan::default()),
+                Outcome::Complete,
+                "shape {seed} run {run}"
+            );
+            let crash = FaultPlan::new(vec![FaultEvent {
+                tick: run,
+                bot: 0,
+                kind: FaultKind::Crash,
+            }]);
+            let out = go(crash);
+            assert!(!out.is_failure(), "shape {seed} run {run}, crash: {out:?}");
+            let horizon = s.bounds.livelock_ticks.min(s.max_ticks);
+            let out = go(swarmcheck::fault::random_plan(run, 2_000, 6, horizon));
+            assert!(
+                !out.is_failure(),
+                "shape {seed} run {run}, random faults: {out:?}"
+            );
+        }
+    }
+    assert!(tried >= 10, "only {tried} shapes with holes");
+}
+
 /// A bot that crashes on the drop cell's only access: the cell and everything above it in
 /// the forest can never be filled, and the run ends `incomplete`, not in a failure.
 #[test]
