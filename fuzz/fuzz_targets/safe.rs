@@ -1,6 +1,6 @@
 //! `safe` on generated worlds: the small random worlds of the `schedule` target and the
 //! shapes of `scenario::generate` (holes wider than the window, slots, pieces, zigzags,
-//! notches), with a byte-driven schedule and faults. Fails on a panic, a broken physical
+//! notches), some bots started in their holes, with a byte-driven schedule and faults. Fails on a panic, a broken physical
 //! invariant, a replay that differs, fast and full checks disagreeing (small worlds), and —
 //! unlike `schedule` — on any violation, deadlock or livelock: `safe` must have none.
 #![no_main]
@@ -8,6 +8,7 @@
 use libfuzzer_sys::arbitrary::{Arbitrary, Unstructured};
 use libfuzzer_sys::fuzz_target;
 use swarmcheck::controller::Safe;
+use swarmcheck::controller::safe::plan::{Plan, Zone};
 use swarmcheck::engine::Outcome;
 use swarmcheck::explore::fuzz::{Case, Input, check_case, run_case};
 use swarmcheck::fault::{FaultEvent, FaultKind, FaultPlan};
@@ -39,15 +40,30 @@ fuzz_target!(|data: &[u8]| {
         return;
     }
     // A generated shape (one run, fast check: these worlds are large).
-    let (Ok(seed), Ok(bots)) = (u16::arbitrary(&mut u), u8::arbitrary(&mut u)) else {
+    let (Ok(seed), Ok(bots), Ok(in_holes)) = (
+        u16::arbitrary(&mut u),
+        u8::arbitrary(&mut u),
+        u16::arbitrary(&mut u),
+    ) else {
         return;
     };
     let faults: Vec<(u16, u8, u8, u8)> = Vec::arbitrary(&mut u).unwrap_or_default();
     let schedule: Vec<u8> = u.take_rest().to_vec();
     let bots = 1 + u32::from(bots % 8);
-    let Ok(scenario) = generate::scenario(u64::from(seed), bots) else {
+    let Ok(mut scenario) = generate::scenario(u64::from(seed), bots) else {
         panic!("generated shape {seed} is refused");
     };
+    // Up to three of the bots start in holes (consecutive hole cells from an offset), for
+    // the gates that keep a hole open until its starters are out (docs/SAFE.md).
+    let plan = Plan::new(&scenario.arena);
+    let holes: Vec<_> = (0..scenario.arena.len())
+        .filter(|&c| plan.zone(c) == Zone::Hole)
+        .collect();
+    let k = usize::from(in_holes % 4).min(bots as usize).min(holes.len());
+    let off = usize::from(in_holes / 4);
+    for i in 0..k {
+        scenario.starts[i] = scenario.arena.pos(holes[(off + i) % holes.len()]);
+    }
     let events = faults
         .iter()
         .take(6)
