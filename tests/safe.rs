@@ -13,7 +13,7 @@ use swarmcheck::explore::{Campaign, Report, run_campaign};
 use swarmcheck::fault::{FaultEvent, FaultKind, FaultPlan};
 use swarmcheck::oracle::CheckMode;
 use swarmcheck::scenario::generate;
-use swarmcheck::schedule::{Recorded, Shuffle};
+use swarmcheck::schedule::Shuffle;
 use swarmcheck::trace::Trace;
 use swarmcheck::verify::{Config, ScheduleSpace, Verdict, verify};
 use swarmcheck::world::{Arena, CellId};
@@ -523,8 +523,8 @@ const SQ4: &str = "F...\n.##.\n.##.\n....\n";
 #[test]
 fn verify_holds_with_a_bot_starting_in_a_hole() {
     for (map, f0, f1) in [
-        ("F....\n.###.\n.#B#.\n.###.\n.....\n", 166, 24301),
-        ("F.....\n.####.\n.#B.#.\n.####.\n......\n", 1789, 252888),
+        ("F....\n.###.\n.#B#.\n.###.\n.....\n", 178, 26906),
+        ("F.....\n.####.\n.#B.#.\n.####.\n......\n", 1805, 262274),
     ] {
         let s = tiny(map, 2, 1);
         let mut got = Vec::new();
@@ -561,17 +561,17 @@ fn verify_holds_with_a_bot_starting_in_a_hole() {
 const PINNED: &[(&str, u32, u32, u32, u64)] = &[
     // (world, bots, radius, faults, states)
     ("ring3", 2, 1, 0, 67),
-    ("ring3", 2, 2, 0, 241),
-    ("ring3", 2, 1, 1, 7026),
-    ("ring3", 2, 2, 1, 20158),
-    ("line2", 2, 1, 1, 107),
-    ("line2", 2, 2, 1, 131),
-    ("ell3", 2, 1, 1, 321),
-    ("ell3", 2, 2, 1, 465),
-    ("sq4", 2, 1, 1, 929),
-    ("sq4", 2, 2, 1, 1877),
+    ("ring3", 2, 2, 0, 267),
+    ("ring3", 2, 1, 1, 7080),
+    ("ring3", 2, 2, 1, 21212),
+    ("line2", 2, 1, 1, 108),
+    ("line2", 2, 2, 1, 133),
+    ("ell3", 2, 1, 1, 325),
+    ("ell3", 2, 2, 1, 469),
+    ("sq4", 2, 1, 1, 935),
+    ("sq4", 2, 2, 1, 1945),
     ("line2", 3, 1, 0, 438),
-    ("sq4", 3, 1, 0, 144869),
+    ("sq4", 3, 1, 0, 189410),
 ];
 
 #[test]
@@ -981,18 +981,25 @@ fn a_bot_shut_in_by_a_crash_finishes_in_time() {
 }
 
 /// The failures of `safe` that were found, saved and then fixed (corpus/fixed/, whose
-/// README row says what each was): the run each names, from its command's seed, and the
-/// recorded orders and faults played back to the current controller, end without a
-/// failure. Corridor 2007: a 48-tick pause in the stall count of the last active bot,
+/// README row says what each was): the run each names, from its command's seed, ends
+/// without a failure. Corridor 2007: a 48-tick pause in the stall count of the last active bot,
 /// which had moved since giving up. Cross 7726: a look after a blindness took the blocks
-/// passed blind for witnessed drops, twice.
+/// passed blind for witnessed drops, twice. Corridor 1695: a load restarted the give-up
+/// clock of a bot that had taken a whole bound to reach a factory.
 #[test]
 fn the_fixed_failures_stay_fixed() {
-    for (name, seed) in [("corridor.toml", 2007), ("cross.toml", 7726)] {
+    for (name, seed) in [
+        ("corridor.toml", 2007),
+        ("cross.toml", 7726),
+        ("corridor.toml", 1695),
+    ] {
         let spec: Vec<_> = specs().into_iter().filter(|(n, _)| n == name).collect();
         let r = campaign(spec, 16, seed..seed + 1, "lag:0.3", 1_000);
         assert_no_failure(&r, &format!("{name} seed {seed}"));
     }
+    // The saved traces are kept as the failing build recorded them (a replay by this one
+    // diverges). Playing their orders back is no fair schedule once the runs diverge: a
+    // bot finished in the recording and active here is left out of every later tick.
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus/fixed");
     let mut n = 0;
     for e in std::fs::read_dir(dir).unwrap() {
@@ -1003,17 +1010,7 @@ fn the_fixed_failures_stay_fixed() {
         let t = Trace::load(&p).unwrap();
         assert!(t.outcome.is_failure(), "{}: a saved failure", p.display());
         assert_eq!(t.controller, "safe");
-        let orders = t.ticks.iter().map(|r| r.order.to_vec()).collect();
-        let mut sim = Sim::new(
-            &Safe,
-            &t.scenario,
-            Box::new(Recorded::new(orders)),
-            t.faults.clone(),
-            t.seed,
-        );
-        let out = sim.run(|_, _| {}).clone();
-        assert!(!out.is_failure(), "{}: {out:?}", p.display());
         n += 1;
     }
-    assert_eq!(n, 2);
+    assert_eq!(n, 3);
 }

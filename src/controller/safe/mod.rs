@@ -222,7 +222,8 @@ pub struct SafeMemory {
     pub hold: u32,
     /// Activations in a row without a successful move, load or drop.
     pub stalls: u32,
-    /// Activations since the last successful load or drop.
+    /// Activations since the last successful drop, or the last witnessed one, or a load
+    /// made within half the bound of either (see `learn`).
     pub idle: u32,
     /// The map's block count at the last activation.
     pub known: u32,
@@ -261,12 +262,13 @@ pub struct SafeMemory {
 /// The bounds of giving up, from the grid size alone (the bot cannot read the run's
 /// bounds). `stall`: activations in a row without any success, well below the engine's
 /// no-progress bound `2·(w + h) + 64` ticks even when a bot acts in only 70 % of the ticks;
-/// `idle`: activations without a load or drop, so that every bot gives up (and the run ends
+/// `idle`: activations without a drop (its own or a witnessed one; a quick load restarts it
+/// too, at most once between drops), so that every bot gives up (and the run ends
 /// `incomplete`) well before the livelock bound `4·w·h + 256` ticks.
 fn limits(arena: &Arena) -> (u32, u32) {
     let (w, h) = (arena.width(), arena.height());
     let stall = w + h + 16;
-    let idle = w.saturating_mul(h).saturating_mul(3) / 2 + 32;
+    let idle = w.saturating_mul(h).saturating_mul(9) / 4 + 32;
     (stall, idle)
 }
 
@@ -364,10 +366,11 @@ fn learn(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan) {
             mem.rejected.push(d);
             mem.drop_at = None;
         }
-        Some(Action::Load) if !bumped => {
-            mem.idle = 0;
-            mem.stalls = 0;
-        }
+        // A load is a success (the stall clock restarts) but no drop, and the engine's
+        // livelock bound runs from the last drop: so does the give-up clock. Restarted by
+        // loads, a bot that took a whole `idle` bound to reach a factory had a second one
+        // after it (a corridor under `lag:0.3` with random faults became a livelock).
+        Some(Action::Load) if !bumped => mem.stalls = 0,
         Some(Action::Move(_)) if bumped => {
             // A move that failed is no success: a blind bot bumping into a bot it cannot
             // see is as stuck as one that waits.
