@@ -222,8 +222,8 @@ pub struct SafeMemory {
     pub hold: u32,
     /// Activations in a row without a successful move, load or drop.
     pub stalls: u32,
-    /// Activations since the last successful drop, or the last witnessed one, or a load
-    /// made within half the bound of either (see `learn`).
+    /// Activations since the last successful drop, or the last witnessed one (loads do
+    /// not count: see `learn`).
     pub idle: u32,
     /// The map's block count at the last activation.
     pub known: u32,
@@ -262,9 +262,9 @@ pub struct SafeMemory {
 /// The bounds of giving up, from the grid size alone (the bot cannot read the run's
 /// bounds). `stall`: activations in a row without any success, well below the engine's
 /// no-progress bound `2·(w + h) + 64` ticks even when a bot acts in only 70 % of the ticks;
-/// `idle`: activations without a drop (its own or a witnessed one; a quick load restarts it
-/// too, at most once between drops), so that every bot gives up (and the run ends
-/// `incomplete`) well before the livelock bound `4·w·h + 256` ticks.
+/// `idle`: activations without a drop (its own or a witnessed one), so that every bot gives
+/// up (and the run ends `incomplete`) before the livelock bound `4·w·h + 256` ticks, with
+/// a whole leave (`4·stall`) after it, at a 70 % activation rate.
 fn limits(arena: &Arena) -> (u32, u32) {
     let (w, h) = (arena.width(), arena.height());
     let stall = w + h + 16;
