@@ -18,11 +18,12 @@ use std::time::{Duration, Instant};
 /// One command at a time: the runs must last over a second, and two cores are shared.
 static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
-/// `check` on the pentagram: about 2–4 s in a release build on one thread.
-const CHECK_SEEDS: u64 = 80;
-/// `bench` on the pentagram with 4 bots on one thread: about 2–4 s, all but the last
+/// `check` on the pentagram: about 3 s in a release build on one thread of an idle
+/// machine (80 seeds took 0.8 s once runs went unrecorded, and drew no bar).
+const CHECK_SEEDS: u64 = 300;
+/// `bench` on the pentagram with 4 bots on one thread: about 3 s, all but the last
 /// third of a second (the engine's cost, measured after the runs) under the bar.
-const BENCH_SEEDS: u64 = 100;
+const BENCH_SEEDS: u64 = 300;
 
 /// `script`, or `None` (and a note) when it is missing outside CI. Under CI a missing
 /// `script` fails the test.

@@ -954,7 +954,8 @@ mod tests {
     use crate::world::Pos;
 
     /// A block that appears where the bot looked last time is a drop it witnessed; one on
-    /// the line that a step just brought into view may be old, and is not.
+    /// the line that a step just brought into view may be old, and is not; nor is one seen
+    /// after a look that saw no bot (it may have been blind).
     #[test]
     fn a_drop_is_witnessed_only_where_the_bot_looked_before() {
         let text = "[shape]\nmap = \"\"\"\nF......\n.......\n..###..\n.......\n\"\"\"\n";
@@ -965,6 +966,7 @@ mod tests {
         let mem = |known, last| SafeMemory {
             known,
             last,
+            saw_bots: true,
             ..SafeMemory::default()
         };
         // Standing at (1, 1) at radius 1, (2, 2) fills: it was in view last time.
@@ -978,6 +980,12 @@ mod tests {
             !witnessed_drop(&v, &mem(1, Some(Action::Wait))),
             "no growth"
         );
+        // A last look that saw no bot may have been blind: it witnessed nothing.
+        let blind = SafeMemory {
+            saw_bots: false,
+            ..mem(0, Some(Action::Wait))
+        };
+        assert!(!witnessed_drop(&v, &blind));
         // Stepped right from (0, 1) to (1, 1): (2, 2) is on the new line, maybe old.
         let stepped = Some(Action::Move(Dir::Right));
         assert!(!witnessed_drop(&v, &mem(0, stepped)));
