@@ -314,12 +314,10 @@ impl<M> State<M> {
         let mut world = World::new(scenario.arena.clone());
         let n = world.arena.len() as usize;
         let starts: Vec<CellId> = scenario.starts.iter().map(|&p| world.arena.id(p)).collect();
-        let bots = scenario
-            .starts
+        let bots = starts
             .iter()
             .enumerate()
-            .map(|(i, &p)| {
-                let at = world.arena.id(p);
+            .map(|(i, &at)| {
                 world.set_occupant(at, i as BotId);
                 Bot {
                     at,

@@ -5,10 +5,11 @@ use proptest::prelude::*;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use swarmcheck::Scenario;
+use swarmcheck::controller::safe::SafeMemory;
 use swarmcheck::controller::safe::plan::{Plan, Zone};
 use swarmcheck::controller::safe::tally;
 use swarmcheck::controller::{Builtin, Controller, Safe, builtin};
-use swarmcheck::engine::{Outcome, Sim};
+use swarmcheck::engine::{Outcome, Sim, State};
 use swarmcheck::explore::{Campaign, Report, run_campaign};
 use swarmcheck::fault::{FaultEvent, FaultKind, FaultPlan};
 use swarmcheck::oracle::CheckMode;
@@ -337,21 +338,13 @@ fn generated_shapes_with_bots_in_holes_never_fail() {
             s.starts[i] = s.arena.pos(h);
         }
         for run in 0..3u64 {
-            let go = |f: FaultPlan| {
-                let mut sim = Sim::new(&Safe, &s, Box::new(Shuffle::new(run)), f, run);
-                sim.run(|_, _| {}).clone()
-            };
+            let go = |f: FaultPlan| run_safe(&s, run, f).0;
             assert_eq!(
                 go(FaultPlan::default()),
                 Outcome::Complete,
                 "shape {seed} run {run}"
             );
-            let crash = FaultPlan::new(vec![FaultEvent {
-                tick: run,
-                bot: 0,
-                kind: FaultKind::Crash,
-            }]);
-            let out = go(crash);
+            let out = go(crash(0, run));
             assert!(!out.is_failure(), "shape {seed} run {run}, crash: {out:?}");
             let horizon = s.bounds.livelock_ticks.min(s.max_ticks);
             let out = go(swarmcheck::fault::random_plan(run, 2_000, 6, horizon));
@@ -373,7 +366,7 @@ fn crash_in_a_notch_ends_incomplete() {
     let s = Scenario::from_toml("t.toml", &text, Path::new("."), "t".into()).unwrap();
     for at in [5u64, 10, 20, 40, 80] {
         for seed in 0..4 {
-            let f = crash_at(at);
+            let f = crash(0, at);
             let mut sim = Sim::new(&Safe, &s, Box::new(Shuffle::new(seed)), f, seed);
             let out = sim.run(|_, _| {}).clone();
             assert!(
@@ -391,13 +384,21 @@ fn bot_in_hole() -> Scenario {
     Scenario::from_toml("t.toml", &text, Path::new("."), "t".into()).unwrap()
 }
 
-/// One crash of bot 0 at tick `at`.
-fn crash_at(at: u64) -> FaultPlan {
+/// One crash of `bot` at tick `at`.
+fn crash(bot: u32, at: u64) -> FaultPlan {
     FaultPlan::new(vec![FaultEvent {
         tick: at,
-        bot: 0,
+        bot,
         kind: FaultKind::Crash,
     }])
+}
+
+/// How a run of `safe` on `s` ends under shuffle seed `seed` (also the run's seed) and the
+/// fault plan `f`, with the state it ends in.
+fn run_safe(s: &Scenario, seed: u64, f: FaultPlan) -> (Outcome, State<SafeMemory>) {
+    let mut sim = Sim::new(&Safe, s, Box::new(Shuffle::new(seed)), f, seed);
+    let out = sim.run(|_, _| {}).clone();
+    (out, sim.state)
 }
 
 /// A bot that starts inside a hole of the finished shape walks out before anyone can
@@ -428,17 +429,27 @@ fn a_bot_starting_in_a_hole_escapes() {
 fn a_crash_inside_a_hole_leaves_the_hole_open() {
     let s = bot_in_hole();
     let inside = s.arena.id(s.starts[0]);
-    assert_eq!(Plan::new(&s.arena).zone(inside), Zone::Hole);
+    let plan = Plan::new(&s.arena);
+    assert_eq!(plan.zone(inside), Zone::Hole);
     for at in [0u64, 1] {
         for seed in 0..3 {
-            let f = crash_at(at);
-            let mut sim = Sim::new(&Safe, &s, Box::new(Shuffle::new(seed)), f, seed);
-            let out = sim.run(|_, _| {}).clone();
+            let (out, st) = run_safe(&s, seed, crash(0, at));
             assert_eq!(out, Outcome::Incomplete, "crash at {at}, seed {seed}");
-            // Only the ring (and what hangs above it in `T`) is left: the 16 targets
-            // beside the hole stay open, and the crashed bot is joined to a factory.
-            let lo = swarmcheck::report::LeftOver::of(&sim.state);
-            assert!(lo.cells >= 1 && lo.crashed == 1, "{lo:?}");
+            // The ring stays open: none of the 16 targets beside the hole is filled (the
+            // run's end without a violation says the crashed bot is still joined to a
+            // loading cell).
+            let ring: Vec<CellId> = (0..s.arena.len())
+                .filter(|&c| {
+                    s.arena.is_target(c) && s.arena.n4(c).any(|m| plan.zone(m) == Zone::Hole)
+                })
+                .collect();
+            assert_eq!(ring.len(), 16);
+            assert!(
+                ring.iter().all(|&c| !st.world.has_block(c)),
+                "crash at {at}, seed {seed}"
+            );
+            let lo = swarmcheck::report::LeftOver::of(&st);
+            assert!(lo.cells >= 16 && lo.crashed == 1, "{lo:?}");
         }
     }
 }
@@ -450,31 +461,18 @@ fn a_crash_inside_a_hole_leaves_the_hole_open() {
 #[test]
 fn starters_in_several_holes_signal_before_their_holes_close() {
     let map = "F............F\n..............\n..####..####..\n..#BB#..#.B#..\n..#..#..#..#..\n..####..####..\n..............\nF............F\n";
-    let text = format!("bots = 5\n[shape]\nmap = \"\"\"\n{map}\"\"\"\n");
-    let s = Scenario::from_toml("t.toml", &text, Path::new("."), "t".into()).unwrap();
+    let s = tiny(map, 5, 2);
     let plan = Plan::new(&s.arena);
     let inside: Vec<usize> = (0..s.starts.len())
         .filter(|&i| plan.zone(s.arena.id(s.starts[i])) == Zone::Hole)
         .collect();
     assert_eq!(inside.len(), 3, "three bots start in holes");
     for seed in 0..8 {
-        let mut sim = Sim::new(
-            &Safe,
-            &s,
-            Box::new(Shuffle::new(seed)),
-            FaultPlan::default(),
-            seed,
-        );
-        assert_eq!(sim.run(|_, _| {}).clone(), Outcome::Complete, "seed {seed}");
+        let (out, _) = run_safe(&s, seed, FaultPlan::default());
+        assert_eq!(out, Outcome::Complete, "seed {seed}");
         for &b in &inside {
             for at in [0u64, 1] {
-                let f = FaultPlan::new(vec![FaultEvent {
-                    tick: at,
-                    bot: b as u32,
-                    kind: FaultKind::Crash,
-                }]);
-                let mut sim = Sim::new(&Safe, &s, Box::new(Shuffle::new(seed)), f, seed);
-                let out = sim.run(|_, _| {}).clone();
+                let (out, _) = run_safe(&s, seed, crash(b as u32, at));
                 assert_eq!(
                     out,
                     Outcome::Incomplete,

@@ -1,7 +1,8 @@
 //! `safe` on generated worlds: the small random worlds of the `schedule` target and the
 //! shapes of `scenario::generate` (holes wider than the window, slots, pieces, zigzags,
-//! notches), some bots started in their holes, with a byte-driven schedule and faults. Fails on a panic, a broken physical
-//! invariant, a replay that differs, fast and full checks disagreeing (small worlds), and —
+//! notches), some bots started in their holes, with a byte-driven schedule and faults.
+//! Fails on a panic, a broken physical invariant, a replay that differs, fast and full
+//! checks disagreeing (small worlds), and —
 //! unlike `schedule` — on any violation, deadlock or livelock: `safe` must have none.
 #![no_main]
 
