@@ -206,7 +206,10 @@ fn rule_counts(names: &[&str], tally: &[u64]) -> serde_json::Value {
 /// does not, SPEC §8), how many a bot could still reach, how many of those the oracle
 /// would let be filled, and which bots were left. A run whose controller gave up on work
 /// it could have done shows `fillable > 0` with bots left that are not crashed;
-/// `shut_in` cells are behind crashed bots, and no controller could fill them.
+/// `shut_in` cells are behind crashed bots, and no controller could fill them; `sealed`
+/// crashed bots would be walled in by the finished shape, so no controller could finish
+/// without a violation. Only a [`LeftOver::completable`] run is work a controller left
+/// undone: `fillable` alone says one more block fits, not that all of them do.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct LeftOver {
     /// Empty target cells that count towards completion.
@@ -224,6 +227,11 @@ pub struct LeftOver {
     pub judged: u32,
     /// Cells behind crashed bots: no bot can get beside them.
     pub shut_in: u32,
+    /// Crashed bots that the finished shape would wall in: with every cell that counts
+    /// filled, no way of unfilled cells (bots no walls) joins them to a loading cell. A bot
+    /// crashed on a target deep in the shape is one: the cells between it and the open
+    /// side must stay empty for good.
+    pub sealed: u32,
     /// Bots that finished, crashed or were removed.
     pub finished: u32,
     /// See `finished`.
@@ -293,11 +301,35 @@ impl LeftOver {
                 lo.fillable += 1;
             }
         }
+        // The finished shape: every cell that counts filled (those under crashed bots stay
+        // empty), bots no walls.
+        let mut done = w.blocks().clone();
+        for &t in &empty {
+            if !walls.contains(t as usize) {
+                done.insert(t as usize);
+            }
+        }
+        judge.flood_from_loading(a, &done, CellId::MAX);
+        lo.sealed = st
+            .bots
+            .iter()
+            .filter(|b| b.status == Status::Crashed && !judge.reached(b.at))
+            .count() as u32;
         lo
     }
 
+    /// Whether some order of drops could still finish the run without a violation, as far
+    /// as the last state tells: work is left, none of it is shut in, and the finished shape
+    /// walls no crashed bot in. (Fill the cells farthest from the loading cells first, in
+    /// the finished shape's free space: every cell left empty then still has its way out.)
+    /// Where this is false, the faults made `complete` unreachable for every controller.
+    pub fn completable(&self) -> bool {
+        self.cells > 0 && self.shut_in == 0 && self.sealed == 0
+    }
+
     /// One line for people: `3 target cells left: 1 reachable (1 fillable), 2 shut in behind
-    /// crashed bots; bots: 14 finished, 2 crashed, 0 removed`.
+    /// crashed bots, 1 crashed bot walled in if finished; bots: 14 finished, 2 crashed,
+    /// 0 removed`.
     pub fn line(&self) -> String {
         let of = if self.judged < self.reachable {
             format!(" of {} judged", self.judged)
@@ -305,11 +337,13 @@ impl LeftOver {
             String::new()
         };
         format!(
-            "{} target cells left: {} reachable ({} fillable{of}), {} shut in behind crashed bots; bots: {} finished, {} crashed, {} removed",
+            "{} target cells left: {} reachable ({} fillable{of}), {} shut in behind crashed bots, {} crashed {} walled in if finished; bots: {} finished, {} crashed, {} removed",
             self.cells,
             self.reachable,
             self.fillable,
             self.shut_in,
+            self.sealed,
+            if self.sealed == 1 { "bot" } else { "bots" },
             self.finished,
             self.crashed,
             self.removed
@@ -324,6 +358,8 @@ impl LeftOver {
             "fillable": self.fillable,
             "judged": self.judged,
             "shut_in": self.shut_in,
+            "sealed": self.sealed,
+            "completable": self.completable(),
             "finished": self.finished,
             "crashed": self.crashed,
             "removed": self.removed,

@@ -925,6 +925,9 @@ fn an_incomplete_run_says_why() {
         lo.line()
             .starts_with("2 target cells left: 1 reachable (1 fillable")
     );
+    // The shut-in cell makes finishing impossible, though no crashed bot would be walled in.
+    assert_eq!(lo.sealed, 0);
+    assert!(!lo.completable());
     // A bot crashed on (3, 1): that cell no longer counts.
     put(&mut st, &s, 3, 3, 1, Status::Crashed);
     let lo = LeftOver::of(&st);
@@ -943,6 +946,10 @@ fn an_incomplete_run_says_why() {
         (1, 1, 0, 0, 1),
         "{lo:?}"
     );
+    // Finishing would wall the crashed bot in: no controller could complete this run.
+    assert_eq!(lo.sealed, 1, "{lo:?}");
+    assert!(!lo.completable());
+    assert!(lo.line().contains("1 crashed bot walled in if finished"));
     // The oracle walls in no bot that is not removed: a finished bot in the dead end makes
     // (2, 1) as unfillable as a crashed one does.
     let (s, mut st) = world("F..X\n..#.\n...X\n", 2);
@@ -950,6 +957,9 @@ fn an_incomplete_run_says_why() {
     put(&mut st, &s, 1, 0, 2, Status::Finished);
     let lo = LeftOver::of(&st);
     assert_eq!((lo.cells, lo.reachable, lo.fillable), (1, 1, 0), "{lo:?}");
+    // But that is the controller's doing: the finished bot could have stood elsewhere.
+    assert_eq!(lo.sealed, 0);
+    assert!(lo.completable());
     // A target that is a loading cell (beside the factory) is reachable only if a bot can
     // stand beside it: here both its free neighbours hold crashed bots.
     let (s, mut st) = world("F#.\n...\n", 2);
