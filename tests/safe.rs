@@ -219,25 +219,120 @@ fn sound(arena: &Arena, plan: &Plan, filled: &[bool]) -> bool {
 /// The heart of the argument, checked directly: fill the targets of a generated shape in
 /// any order the drop rule allows (here: random), and after every fill every empty target
 /// and every exterior cell is still joined to a loading cell; and the order finishes.
-fn drop_rule_keeps_everything_joined(seed: u64, pick: &mut dyn FnMut(usize) -> usize) {
+/// With `round_open` the fallback rule ([`Plan::droppable_round_open`]) decides, and the
+/// same holds.
+fn drop_rule_keeps_everything_joined(
+    seed: u64,
+    round_open: bool,
+    pick: &mut dyn FnMut(usize) -> usize,
+) {
+    let held = fixedbitset::FixedBitSet::new();
+    let (s, plan, filled) = fill_by_the_rule(seed, round_open, &held, pick);
+    let left = s.arena.targets().iter().filter(|&&c| !filled[c as usize]);
+    assert_eq!(left.count(), 0, "seed {seed}: the order did not finish");
+    assert!(!plan.fallback);
+}
+
+/// Fills the targets of generated shape `seed` in a random order the rule allows, never
+/// the `held` cells (as if crashed bots stood there), until nothing is droppable, checking
+/// after every fill that everything left empty is joined to a loading cell. Returns the
+/// filled cells.
+fn fill_by_the_rule(
+    seed: u64,
+    round_open: bool,
+    held: &fixedbitset::FixedBitSet,
+    pick: &mut dyn FnMut(usize) -> usize,
+) -> (Scenario, Plan, Vec<bool>) {
     let s = generate::scenario(seed, 4).unwrap();
     let arena = &s.arena;
     let plan = Plan::new(arena);
     assert!(!plan.fallback && !plan.no_exterior, "seed {seed}");
     let mut known = fixedbitset::FixedBitSet::with_capacity(arena.len() as usize);
     let mut filled = vec![false; arena.len() as usize];
-    for step in 0..arena.targets().len() {
+    for step in 0.. {
         let ok: Vec<CellId> = arena
             .targets()
             .iter()
             .copied()
-            .filter(|&c| plan.droppable(&known, c))
+            .filter(|&c| !held.contains(c as usize))
+            .filter(|&c| {
+                if round_open {
+                    plan.droppable_round_open(&known, c)
+                } else {
+                    plan.droppable(&known, c)
+                }
+            })
             .collect();
-        assert!(!ok.is_empty(), "seed {seed}: nothing droppable at {step}");
+        if ok.is_empty() {
+            break;
+        }
         let c = ok[pick(ok.len())];
         known.insert(c as usize);
         filled[c as usize] = true;
         assert!(sound(arena, &plan, &filled), "seed {seed}: step {step}");
+    }
+    (s, plan, filled)
+}
+
+/// With cells held empty for good (crashed bots on them), the plain rule leaves every
+/// ancestor of a held cell empty, and the fallback only the cells from a held cell up its
+/// chain to the first with `E` beside it: exactly what its argument says must stay empty,
+/// and the rest of the shape is filled.
+fn held_cells_keep_only_their_way_out(seed: u64, held_at: &[u32], picks: &[u32]) {
+    let s = generate::scenario(seed, 4).unwrap();
+    let targets = s.arena.targets();
+    let mut held = fixedbitset::FixedBitSet::with_capacity(s.arena.len() as usize);
+    for &h in held_at {
+        held.insert(targets[h as usize % targets.len()] as usize);
+    }
+    for round_open in [false, true] {
+        let mut i = 0;
+        let (s, plan, filled) = fill_by_the_rule(seed, round_open, &held, &mut |n| {
+            i += 1;
+            picks[i % picks.len()] as usize % n
+        });
+        let mut must = vec![false; s.arena.len() as usize];
+        for h in held.ones() {
+            let mut c = h as CellId;
+            must[c as usize] = true;
+            while !(round_open && plan.opens(c)) {
+                let Some(p) = plan.parent(c) else { break };
+                must[p as usize] = true;
+                c = p;
+            }
+        }
+        for &t in s.arena.targets() {
+            assert_eq!(
+                !filled[t as usize], must[t as usize],
+                "seed {seed}, round_open {round_open}: cell {t}"
+            );
+        }
+    }
+}
+
+/// The fallback is not the plain rule under another name: the forest hangs some cells
+/// with `E` beside them from a parent (at slots, by the late starts), in the specs and in
+/// generated shapes, so the two rules differ exactly there.
+#[test]
+fn some_cells_with_e_beside_them_hang_from_a_parent() {
+    let hung = |arena: &Arena| {
+        let plan = Plan::new(arena);
+        arena
+            .targets()
+            .iter()
+            .filter(|&&c| plan.parent(c).is_some() && plan.opens(c))
+            .count()
+    };
+    let fig2 = Scenario::load(Path::new("specs/fig2.toml")).unwrap();
+    assert!(hung(&fig2.arena) > 0);
+    let shapes = (0..40)
+        .filter(|&seed| hung(&generate::scenario(seed, 4).unwrap().arena) > 0)
+        .count();
+    assert!(shapes >= 10, "{shapes} of 40 generated shapes");
+    // Roots have `E` beside them, always.
+    let plan = Plan::new(&fig2.arena);
+    for &t in fig2.arena.targets() {
+        assert!(plan.parent(t).is_some() || plan.opens(t));
     }
 }
 
@@ -283,10 +378,23 @@ proptest! {
     #[test]
     fn drop_rule_invariant(seed in 0u64..1_000_000, picks in proptest::collection::vec(any::<u32>(), 64)) {
         let mut i = 0;
-        drop_rule_keeps_everything_joined(seed, &mut |n| {
+        drop_rule_keeps_everything_joined(seed, false, &mut |n| {
             i += 1;
             picks[i % picks.len()] as usize % n
         });
+        drop_rule_keeps_everything_joined(seed, true, &mut |n| {
+            i += 1;
+            picks[i % picks.len()] as usize % n
+        });
+    }
+
+    #[test]
+    fn the_fallback_keeps_only_the_way_out_of_a_held_cell(
+        seed in 0u64..1_000_000,
+        held in proptest::collection::vec(any::<u32>(), 1..4),
+        picks in proptest::collection::vec(any::<u32>(), 64),
+    ) {
+        held_cells_keep_only_their_way_out(seed, &held, &picks);
     }
 }
 
@@ -522,7 +630,7 @@ const SQ4: &str = "F...\n.##.\n.##.\n....\n";
 fn verify_holds_with_a_bot_starting_in_a_hole() {
     for (map, f0, f1) in [
         ("F....\n.###.\n.#B#.\n.###.\n.....\n", 178, 26906),
-        ("F.....\n.####.\n.#B.#.\n.####.\n......\n", 1805, 262274),
+        ("F.....\n.####.\n.#B.#.\n.####.\n......\n", 1805, 262325),
     ] {
         let s = tiny(map, 2, 1);
         let mut got = Vec::new();
@@ -569,7 +677,7 @@ const PINNED: &[(&str, u32, u32, u32, u64)] = &[
     ("sq4", 2, 1, 1, 935),
     ("sq4", 2, 2, 1, 1945),
     ("line2", 3, 1, 0, 438),
-    ("sq4", 3, 1, 0, 189410),
+    ("sq4", 3, 1, 0, 194912),
 ];
 
 #[test]

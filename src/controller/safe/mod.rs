@@ -495,7 +495,7 @@ fn deliver(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan, dec: &mut Decisio
     }
     let d = mem.drop_at.expect("chosen above");
     if view.arena.adjacent(view.at, d) {
-        debug_assert!(may_drop(plan, mem, known, d));
+        debug_assert!(may_drop(plan, mem, known, d, true));
         return Action::Drop(d);
     }
     let a = step_to(view, mem, plan, Goal::Beside(d), dec, false);
@@ -510,23 +510,48 @@ fn deliver(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan, dec: &mut Decisio
 }
 
 /// The drop rule with the gates of holes that bots start in: `T`'s rule
-/// ([`Plan::droppable`]), and the gates' ([`gates::Gates::allow`]).
-fn may_drop(plan: &Plan, mem: &SafeMemory, known: &FixedBitSet, c: CellId) -> bool {
-    plan.droppable(known, c)
-        && mem
-            .gates
-            .as_ref()
-            .is_none_or(|g| g.allow(known, c, mem.duty))
+/// ([`Plan::droppable`], or with `round_open` its fallback
+/// [`Plan::droppable_round_open`]), and the gates' ([`gates::Gates::allow`]).
+fn may_drop(
+    plan: &Plan,
+    mem: &SafeMemory,
+    known: &FixedBitSet,
+    c: CellId,
+    round_open: bool,
+) -> bool {
+    let tree = if round_open {
+        plan.droppable_round_open(known, c)
+    } else {
+        plan.droppable(known, c)
+    };
+    tree && mem
+        .gates
+        .as_ref()
+        .is_none_or(|g| g.allow(known, c, mem.duty))
 }
 
-/// The nearest droppable cell on the map: a breadth-first search from the bot over cells
-/// it may walk, ignoring bots; the first cell reached with a droppable, unrejected,
-/// bot-free neighbour decides (ties by search order, so by the fixed neighbour order).
+/// The nearest droppable cell on the map, by the plain rule, else by its fallback
+/// ([`Plan::droppable_round_open`]): the forest's order where it can be kept, and where
+/// it cannot (every cell it allows holds a bot, was given up, or waits for a child that
+/// something keeps empty), whatever safety still allows.
 fn choose(
     view: &View<'_>,
     mem: &mut SafeMemory,
     plan: &Plan,
     dec: &mut Decision,
+) -> Option<CellId> {
+    choose_by(view, mem, plan, dec, false).or_else(|| choose_by(view, mem, plan, dec, true))
+}
+
+/// [`choose`] by one rule: a breadth-first search from the bot over cells it may walk,
+/// ignoring bots; the first cell reached with a droppable, unrejected, bot-free neighbour
+/// decides (ties by search order, so by the fixed neighbour order).
+fn choose_by(
+    view: &View<'_>,
+    mem: &mut SafeMemory,
+    plan: &Plan,
+    dec: &mut Decision,
+    round_open: bool,
 ) -> Option<CellId> {
     let (arena, known) = (view.arena, view.known_blocks);
     let n = arena.len() as usize;
@@ -538,7 +563,7 @@ fn choose(
     while let Some(c) = queue.pop_front() {
         for m in arena.n4(c) {
             if arena.is_target(m) && !known.contains(m as usize) {
-                if may_drop(plan, mem, known, m) {
+                if may_drop(plan, mem, known, m, round_open) {
                     if m != view.at && !view.sees_bot_at(m) && !mem.rejected.contains(&m) {
                         if deferred {
                             dec.tally.bump(tally::CHILD_WAITS);
@@ -717,6 +742,15 @@ fn step_to(
     if yields {
         mem.waits = 0;
         dec.wants = None;
+        if let (Goal::Beside(d), None, true) = (goal, heading, view.carrying) {
+            // The bots in view cut every way to the drop cell on the map: give the cell up
+            // for now, as if a bot stood on it, and take the next one after the yield. Kept,
+            // a cell whose only approach a crashed bot holds drew every bot back to it, and
+            // they gave up with other cells open elsewhere (a ring under `lag:0.3` with
+            // random faults).
+            mem.rejected.push(d);
+            mem.drop_at = None;
+        }
         return give_way(view, mem, plan, dec, next);
     }
     Action::Wait

@@ -274,10 +274,36 @@ impl Plan {
     /// children are all known filled (a map is never wrong, and blocks never go, so once
     /// true this stays true).
     pub fn droppable(&self, known: &FixedBitSet, c: CellId) -> bool {
+        self.droppable_as(known, c, false)
+    }
+
+    /// The drop rule as safety needs it, the fallback of a bot that finds nothing
+    /// [`Plan::droppable`]: a child with a cell of `E` beside it need not be known filled,
+    /// since while it is empty it has its own way out, which nothing ever fills
+    /// (docs/SAFE.md, "Invariant I"). The plain rule waits for such children all the same,
+    /// because the forest hangs them from the open side on purpose (the slots' late
+    /// starts); the fallback lets a bot crashed on one, or anything else holding one
+    /// empty, keep only that cell empty instead of every cell above it.
+    pub fn droppable_round_open(&self, known: &FixedBitSet, c: CellId) -> bool {
+        self.droppable_as(known, c, true)
+    }
+
+    fn droppable_as(&self, known: &FixedBitSet, c: CellId, round_open: bool) -> bool {
         !self.no_exterior
             && self.zone[c as usize] == Zone::Target
             && !known.contains(c as usize)
-            && self.children(c).iter().all(|&k| known.contains(k as usize))
+            && self
+                .children(c)
+                .iter()
+                .all(|&k| known.contains(k as usize) || (round_open && self.opens(k)))
+    }
+
+    /// Whether target `c` has a cell of `E` beside it: every root has, and so may other
+    /// cells where the forest's late starts hung them from the open side.
+    pub fn opens(&self, c: CellId) -> bool {
+        self.arena
+            .n4(c)
+            .any(|m| self.zone[m as usize] == Zone::Exterior)
     }
 }
 
