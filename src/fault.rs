@@ -139,21 +139,39 @@ mod tests {
     }
 }
 
+/// The fault kinds a random plan draws from, in the fixed order of its draw; a set of
+/// them is a bit mask in this order ([`ALL_KINDS`]: every one).
+pub const RANDOM_KINDS: [&str; 4] = ["crash", "remove", "pause", "blind"];
+
+/// Every kind of [`RANDOM_KINDS`].
+pub const ALL_KINDS: u8 = 0b1111;
+
 /// A seeded random fault plan: in each tick `0..horizon`, each bot suffers a fault with
 /// probability `rate_ppm` per million, of a kind drawn uniformly from crash, remove,
 /// pause and blind (pause and blind last 1–50 ticks). Same inputs, same plan.
 pub fn random_plan(seed: u64, rate_ppm: u64, bots: u32, horizon: u64) -> FaultPlan {
+    random_plan_of(seed, rate_ppm, ALL_KINDS, bots, horizon)
+}
+
+/// [`random_plan`] with the kind drawn uniformly from the set `kinds` only (a mask over
+/// [`RANDOM_KINDS`]), at the same rate: `random:0.001:pause,blind` is a fault per bot per
+/// thousand ticks, each a pause or a blindness. With every kind it is [`random_plan`],
+/// draw for draw, so the plans of campaigns run before kinds could be named stay the same.
+pub fn random_plan_of(seed: u64, rate_ppm: u64, kinds: u8, bots: u32, horizon: u64) -> FaultPlan {
     use crate::schedule::rng::Rng;
     let mut rng = Rng::new(Rng::derive(seed, 5));
     let mut events = Vec::new();
-    if rate_ppm == 0 {
+    let named: Vec<usize> = (0..RANDOM_KINDS.len())
+        .filter(|&i| kinds & (1 << i) != 0)
+        .collect();
+    if rate_ppm == 0 || named.is_empty() {
         return FaultPlan::new(events);
     }
     for tick in 0..horizon {
         for bot in 0..bots {
             if rng.below(1_000_000) < rate_ppm {
                 let k = rng.below(50) as u32 + 1;
-                let kind = match rng.below(4) {
+                let kind = match named[rng.below(named.len() as u64) as usize] {
                     0 => FaultKind::Crash,
                     1 => FaultKind::Remove,
                     2 => FaultKind::Pause(k),
@@ -166,17 +184,87 @@ pub fn random_plan(seed: u64, rate_ppm: u64, bots: u32, horizon: u64) -> FaultPl
     FaultPlan::new(events)
 }
 
-/// `random:RATE` (RATE a probability per bot per tick, e.g. `random:0.001`).
-pub fn parse_random(spec: &str) -> Result<u64, String> {
-    match spec.strip_prefix("random:") {
-        Some(r) => crate::schedule::lag::parse_ppm(r),
-        None => Err(format!("bad --faults {spec:?}: expected random:RATE")),
+/// `random:RATE` or `random:RATE:KIND,KIND...` (RATE a probability per bot per tick, e.g.
+/// `random:0.001`; KINDs among [`RANDOM_KINDS`], each once; none named: all of them). The
+/// rate in parts per million and the set of kinds.
+pub fn parse_random(spec: &str) -> Result<(u64, u8), String> {
+    let bad = |why: &str| format!("bad --faults {spec:?}: {why}");
+    let Some(rest) = spec.strip_prefix("random:") else {
+        return Err(bad("expected random:RATE or random:RATE:KINDS"));
+    };
+    let (rate, kinds) = match rest.split_once(':') {
+        Some((r, k)) => (r, Some(k)),
+        None => (rest, None),
+    };
+    let ppm = crate::schedule::lag::parse_ppm(rate).map_err(|e| bad(&e))?;
+    let Some(kinds) = kinds else {
+        return Ok((ppm, ALL_KINDS));
+    };
+    let mut mask = 0u8;
+    for k in kinds.split(',') {
+        let Some(i) = RANDOM_KINDS.iter().position(|&n| n == k) else {
+            return Err(bad(&format!(
+                "unknown fault kind {k:?} (kinds: {})",
+                RANDOM_KINDS.join(", ")
+            )));
+        };
+        if mask & (1 << i) != 0 {
+            return Err(bad(&format!("fault kind {k:?} named twice")));
+        }
+        mask |= 1 << i;
     }
+    Ok((ppm, mask))
+}
+
+/// The `:KIND,...` suffix of a random fault spec: empty for every kind.
+pub fn kinds_label(kinds: u8) -> String {
+    if kinds & ALL_KINDS == ALL_KINDS {
+        return String::new();
+    }
+    let named: Vec<&str> = (0..RANDOM_KINDS.len())
+        .filter(|&i| kinds & (1 << i) != 0)
+        .map(|i| RANDOM_KINDS[i])
+        .collect();
+    format!(":{}", named.join(","))
 }
 
 #[cfg(test)]
 mod random_tests {
     use super::*;
+
+    #[test]
+    fn a_plan_of_some_kinds_holds_only_those() {
+        assert_eq!(
+            random_plan_of(3, 20_000, ALL_KINDS, 4, 1000),
+            random_plan(3, 20_000, 4, 1000)
+        );
+        let (ppm, kinds) = parse_random("random:0.02:pause,blind").unwrap();
+        assert_eq!((ppm, kinds), (20_000, 0b1100));
+        let p = random_plan_of(3, ppm, kinds, 4, 1000);
+        assert!(p.events().len() > 40, "{}", p.events().len());
+        assert!(
+            p.events()
+                .iter()
+                .all(|e| matches!(e.kind, FaultKind::Pause(_) | FaultKind::Blind(_)))
+        );
+        // The same rate: about as many events as with every kind.
+        let all = random_plan(3, ppm, 4, 1000).events().len();
+        assert!(p.events().len() * 2 > all && all * 2 > p.events().len());
+        assert_eq!(kinds_label(kinds), ":pause,blind");
+        assert_eq!(kinds_label(ALL_KINDS), "");
+        assert_eq!(parse_random("random:0.001").unwrap(), (1000, ALL_KINDS));
+        assert_eq!(parse_random("random:0.001:crash").unwrap(), (1000, 1));
+        for bad in [
+            "random:0.001:",
+            "random:0.001:fire",
+            "random:0.001:pause,pause",
+            "random:x:pause",
+            "rand:0.1",
+        ] {
+            let e = parse_random(bad).unwrap_err();
+            assert!(e.contains(bad), "{e}");
+        }
+    }
 
     #[test]
     fn random_plans_are_seeded() {

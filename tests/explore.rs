@@ -218,10 +218,21 @@ fn other_schedules_and_random_faults_run_and_are_reproducible() {
         assert_eq!(v["schedule"], sched);
         assert_eq!(v["faults"], "random:0.001");
     }
+    // Random faults of some kinds only: the report names them.
+    let (a, ra) = campaign(d.path(), "k", &["--faults", "random:0.01:pause,blind"]);
+    assert_ne!(
+        a.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&a.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_str(&ra).unwrap();
+    assert_eq!(v["faults"], "random:0.01:pause,blind");
     for bad in [
         ["--schedule", "pct:0"],
         ["--schedule", "lag:1.5"],
         ["--faults", "often"],
+        ["--faults", "random:0.01:pause,fire"],
         ["--seeds", "9..3"],
     ] {
         let (o, _) = (

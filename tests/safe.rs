@@ -58,6 +58,7 @@ fn campaign(
         schedule: schedule.to_string(),
         faults: Vec::new(),
         random_faults_ppm: faults_ppm,
+        random_fault_kinds: swarmcheck::fault::ALL_KINDS,
         check: CheckMode::Fast,
         corpus,
     };

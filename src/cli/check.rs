@@ -27,7 +27,8 @@ pub struct CheckArgs {
     /// Activation order: round-robin, shuffle, pct:D or lag:P.
     #[arg(long, default_value = "shuffle")]
     pub schedule: String,
-    /// Random faults: random:RATE (per bot per tick), drawn from each run's seed.
+    /// Random faults: random:RATE (per bot per tick), drawn from each run's seed;
+    /// random:RATE:KIND,... draws only those kinds (crash, remove, pause, blind).
     #[arg(long)]
     pub faults: Option<String>,
     /// A fault event for every run, KIND@TICK:BOT; repeatable.
@@ -88,9 +89,9 @@ pub(super) fn cmd_check(registry: &Registry, args: &CheckArgs) -> Result<i32, St
         }
         fixed.push(e);
     }
-    let random_faults_ppm = match &args.faults {
+    let (random_faults_ppm, random_fault_kinds) = match &args.faults {
         Some(spec) => crate::fault::parse_random(spec)?,
-        None => 0,
+        None => (0, crate::fault::ALL_KINDS),
     };
     for (_, s) in &scenarios {
         let horizon = s.bounds.livelock_ticks.min(s.max_ticks);
@@ -113,6 +114,7 @@ pub(super) fn cmd_check(registry: &Registry, args: &CheckArgs) -> Result<i32, St
         schedule: args.schedule.clone(),
         faults: fixed,
         random_faults_ppm,
+        random_fault_kinds,
         check: args.world.check,
         corpus: corpus.clone(),
     };

@@ -31,7 +31,8 @@ pub struct RunArgs {
     /// Fault event KIND@TICK:BOT (crash, remove, pause=K, blind=K); repeatable.
     #[arg(long = "fault")]
     pub faults: Vec<String>,
-    /// Random faults: random:RATE (per bot per tick), drawn from --seed.
+    /// Random faults: random:RATE (per bot per tick), drawn from --seed; random:RATE:KIND,...
+    /// draws only those kinds (crash, remove, pause, blind).
     #[arg(long = "faults")]
     pub random_faults: Option<String>,
     /// Draw the grid: at the end, or every K ticks with --every.
@@ -88,7 +89,7 @@ pub(super) fn cmd_run(registry: &Registry, args: &RunArgs) -> Result<i32, String
         events.push(e);
     }
     if let Some(spec) = &args.random_faults {
-        let ppm = crate::fault::parse_random(spec)?;
+        let (ppm, kinds) = crate::fault::parse_random(spec)?;
         let horizon = scenario.bounds.livelock_ticks.min(scenario.max_ticks);
         crate::limits::random_faults(
             horizon,
@@ -96,9 +97,9 @@ pub(super) fn cmd_run(registry: &Registry, args: &RunArgs) -> Result<i32, String
             ppm,
             args.world.memory_limit()?,
         )?;
-        events.extend(
-            crate::fault::random_plan(args.seed, ppm, scenario.bot_count(), horizon).events(),
-        );
+        let plan =
+            crate::fault::random_plan_of(args.seed, ppm, kinds, scenario.bot_count(), horizon);
+        events.extend(plan.events());
     }
     let faults = FaultPlan::new(events);
     let file = args.file.display().to_string();

@@ -10,7 +10,7 @@ pub mod shrink;
 
 use crate::controller::Controller;
 use crate::engine::Outcome;
-use crate::fault::{FaultEvent, FaultPlan, random_plan};
+use crate::fault::{FaultEvent, FaultPlan, random_plan_of};
 use crate::oracle::CheckMode;
 use crate::scenario::Scenario;
 use crate::schedule;
@@ -34,6 +34,8 @@ pub struct Campaign {
     pub faults: Vec<FaultEvent>,
     /// Random faults per bot per tick, in parts per million, drawn from each run's seed.
     pub random_faults_ppm: u64,
+    /// The kinds the random faults are drawn from ([`crate::fault::RANDOM_KINDS`], a mask).
+    pub random_fault_kinds: u8,
     /// How drops are judged.
     pub check: CheckMode,
     /// Where failing runs are saved.
@@ -71,6 +73,7 @@ impl Campaign {
             schedule: "shuffle".into(),
             faults: Vec::new(),
             random_faults_ppm: 0,
+            random_fault_kinds: crate::fault::ALL_KINDS,
             check: CheckMode::Fast,
             corpus: corpus.into(),
         }
@@ -130,8 +133,9 @@ impl Campaign {
         let mut f: Vec<String> = self.faults.iter().map(|e| e.to_string()).collect();
         if self.random_faults_ppm > 0 {
             f.push(format!(
-                "random:{}",
-                crate::schedule::lag::ppm_to_string(self.random_faults_ppm)
+                "random:{}{}",
+                crate::schedule::lag::ppm_to_string(self.random_faults_ppm),
+                crate::fault::kinds_label(self.random_fault_kinds)
             ));
         }
         if f.is_empty() {
@@ -155,9 +159,14 @@ impl Campaign {
         let mut events = self.faults.clone();
         if self.random_faults_ppm > 0 {
             let horizon = scenario.bounds.livelock_ticks.min(scenario.max_ticks);
-            events.extend(
-                random_plan(seed, self.random_faults_ppm, scenario.bot_count(), horizon).events(),
+            let plan = random_plan_of(
+                seed,
+                self.random_faults_ppm,
+                self.random_fault_kinds,
+                scenario.bot_count(),
+                horizon,
             );
+            events.extend(plan.events());
         }
         FaultPlan::new(events)
     }
@@ -822,6 +831,7 @@ mod tests {
             schedule: "shuffle".into(),
             faults: vec![],
             random_faults_ppm: 0,
+            random_fault_kinds: crate::fault::ALL_KINDS,
             check: CheckMode::Fast,
             corpus: PathBuf::from("unused"),
         };
