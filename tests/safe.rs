@@ -1102,13 +1102,15 @@ fn a_bot_shut_in_by_a_crash_finishes_in_time() {
 /// without a failure. Corridor 2007: a 48-tick pause in the stall count of the last active bot,
 /// which had moved since giving up. Cross 7726: a look after a blindness took the blocks
 /// passed blind for witnessed drops, twice. Corridor 1695: a load restarted the give-up
-/// clock of a bot that had taken a whole bound to reach a factory.
+/// clock of a bot that had taken a whole bound to reach a factory. Corridor 337: the last
+/// active bot, leaving, waited at the passage's mouth to cross it to a parking cell.
 #[test]
 fn the_fixed_failures_stay_fixed() {
     for (name, seed) in [
         ("corridor.toml", 2007),
         ("cross.toml", 7726),
         ("corridor.toml", 1695),
+        ("corridor.toml", 337),
     ] {
         let spec: Vec<_> = specs().into_iter().filter(|(n, _)| n == name).collect();
         let r = campaign(spec, 16, seed..seed + 1, "lag:0.3", 1_000);
@@ -1129,5 +1131,5 @@ fn the_fixed_failures_stay_fixed() {
         assert_eq!(t.controller, "safe");
         n += 1;
     }
-    assert_eq!(n, 3);
+    assert_eq!(n, 4);
 }

@@ -187,7 +187,8 @@ pub enum Goal {
     /// A parking cell of the plan with no bot seen on it, where a bot that gave up
     /// finishes.
     Park,
-    /// Any cell of `E` (leaving where no parking cell can be reached).
+    /// A cell of `E` in no lane and at no mouth of one (leaving where no parking cell can be
+    /// reached).
     Off,
     /// Any cell outside the holes: for a bot that started in a hole, the one search that may
     /// pass through hole cells.
@@ -617,16 +618,32 @@ fn reached(view: &View<'_>, plan: &Plan, goal: Goal, c: CellId) -> bool {
         Goal::Beside(d) => arena.adjacent(c, d),
         Goal::Roomy => roomy(view, plan, c) && !view.sees_bot_at(c),
         Goal::Park => plan.is_park(c) && !view.sees_bot_at(c),
-        Goal::Off => {
-            plan.zone(c) == Zone::Exterior && plan.lane(c).is_none() && !view.sees_bot_at(c)
-        }
+        Goal::Off => off_the_way(plan, c) && !view.sees_bot_at(c),
         Goal::OutOfHole => plan.zone(c) != Zone::Hole,
         Goal::None => false,
     }
 }
 
+/// Where a bot that gave up and can reach no parking cell may finish: in `E`, in no lane
+/// and at no lane's mouth (a bot finished there would shut the lane for good).
+fn off_the_way(plan: &Plan, c: CellId) -> bool {
+    plan.zone(c) == Zone::Exterior
+        && plan.lane(c).is_none()
+        && !plan.lanes().iter().any(|l| l.mouth.contains(&c))
+}
+
+/// Whether a search towards `goal` from `at` keeps out of the lanes: a bot that gave up
+/// parks on its own side of them. Leaving through a lane, the last bot of a corridor run
+/// waited at the mouth for its direction's turn, a pause came on top, and the engine's
+/// no-progress bound ran out (a deadlock under `lag:0.3` with random faults). A bot in a
+/// lane walks out of it as before.
+fn keeps_off_lanes(plan: &Plan, goal: Goal, at: CellId) -> bool {
+    matches!(goal, Goal::Park | Goal::Off) && plan.lane(at).is_none()
+}
+
 /// Plans into `mem.path` a shortest path to `goal` on the map through walkable cells (and
-/// hole cells when `holes`), round the bots in view when `round_bots`.
+/// hole cells when `holes`), round the bots in view when `round_bots`; never through a
+/// lane when [`keeps_off_lanes`].
 fn plan_path(
     view: &View<'_>,
     mem: &mut SafeMemory,
@@ -636,12 +653,17 @@ fn plan_path(
     round_bots: bool,
 ) -> bool {
     let mut tmp = std::mem::take(&mut mem.scratch.tmp);
+    let off_lanes = keeps_off_lanes(plan, goal, view.at);
     let found = nav::bfs_path_into(
         view.arena,
         view.known_blocks,
         view.at,
         |c| reached(view, plan, goal, c),
-        |c| !(plan.walkable(c) || holes) || (round_bots && view.sees_bot_at(c)),
+        |c| {
+            !(plan.walkable(c) || holes)
+                || (round_bots && view.sees_bot_at(c))
+                || (off_lanes && plan.lane(c).is_some())
+        },
         &mut mem.scratch,
         &mut tmp,
     ) && !tmp.is_empty();
@@ -891,18 +913,19 @@ fn leave(
     let goal = if mem.goal == Goal::Off {
         Goal::Off
     } else {
+        let off_lanes = keeps_off_lanes(plan, Goal::Park, view.at);
         let to_park = nav::bfs_path_into(
             view.arena,
             view.known_blocks,
             view.at,
             |c| plan.is_park(c),
-            |c| !plan.walkable(c),
+            |c| !plan.walkable(c) || (off_lanes && plan.lane(c).is_some()),
             &mut mem.scratch,
             &mut Vec::new(),
         );
         if to_park { Goal::Park } else { Goal::Off }
     };
-    if goal == Goal::Off && plan.zone(view.at) == Zone::Exterior && plan.lane(view.at).is_none() {
+    if goal == Goal::Off && off_the_way(plan, view.at) {
         dec.tally.bump(tally::FINISHED_IN_PLACE);
         return Action::Finish;
     }
