@@ -1097,6 +1097,34 @@ fn a_bot_shut_in_by_a_crash_finishes_in_time() {
     }
 }
 
+/// Work a controller gave up on with random faults, though it could have been done: each
+/// of these runs (16 bots, `shuffle`, random faults) ended `incomplete` with the rest of
+/// the shape still completable (`LeftOver::completable`), and each now completes.
+/// u-trap 4408, l-shape 5696, square 5536: a blind bot kept stepping into a bot it could
+/// not see at the mouth of a notch, gave up there, and the bot inside never got out (a
+/// bump is now taken for a bot on the next step). fig2 289: a bot crashed on a target
+/// beside a slot kept the target above it empty (the drop rule's fallback). cross 9477: a
+/// crashed bot held the only approach to a leaf, and every bot came back to that leaf
+/// (a drop cell whose every way the bots in view cut is given up until the next drop).
+#[test]
+fn work_that_could_be_done_is_done() {
+    for (name, seed) in [
+        ("u-trap.toml", 4408),
+        ("l-shape.toml", 5696),
+        ("square.toml", 5536),
+        ("fig2.toml", 289),
+        ("cross.toml", 9477),
+    ] {
+        let spec: Vec<_> = specs().into_iter().filter(|(n, _)| n == name).collect();
+        let r = campaign(spec, 16, seed..seed + 1, "shuffle", 1_000);
+        assert_eq!(
+            r.runs[0].outcome, "complete",
+            "{name} seed {seed}: {:?}",
+            r.runs[0]
+        );
+    }
+}
+
 /// The failures of `safe` that were found, saved and then fixed (corpus/fixed/, whose
 /// README row says what each was): the run each names, from its command's seed, ends
 /// without a failure. Corridor 2007: a 48-tick pause in the stall count of the last active bot,

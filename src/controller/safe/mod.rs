@@ -641,6 +641,16 @@ fn keeps_off_lanes(plan: &Plan, goal: Goal, at: CellId) -> bool {
     matches!(goal, Goal::Park | Goal::Off) && plan.lane(at).is_none()
 }
 
+/// Whether `c` is taken as far as this activation can tell: a bot seen on it, or the last
+/// move bumped into it. A blind bot sees no bot, and kept stepping into the one in its
+/// way: bumping for a whole stall bound at the mouth of a notch, it gave up and finished
+/// there, and the empty bot inside, which waits for the way out as the pocket rule says,
+/// never got out (u-trap under random faults). Taken for a bot, the bump lets the rules
+/// for a bot on the next step act.
+fn taken(view: &View<'_>, c: CellId) -> bool {
+    view.sees_bot_at(c) || view.feedback == Feedback::Bumped(c)
+}
+
 /// Plans into `mem.path` a shortest path to `goal` on the map through walkable cells (and
 /// hole cells when `holes`), round the bots in view when `round_bots`; never through a
 /// lane when [`keeps_off_lanes`].
@@ -661,7 +671,7 @@ fn plan_path(
         |c| reached(view, plan, goal, c),
         |c| {
             !(plan.walkable(c) || holes)
-                || (round_bots && view.sees_bot_at(c))
+                || (round_bots && taken(view, c))
                 || (off_lanes && plan.lane(c).is_some())
         },
         &mut mem.scratch,
@@ -708,7 +718,7 @@ fn step_to(
     }
     let next = *mem.path.last().expect("a planned path has a step");
     let heading = plan.heading(at, next);
-    if !view.sees_bot_at(next) {
+    if !taken(view, next) {
         if gated(view, plan, at, next) {
             // Not this direction's turn in the lane: wait at the mouth.
             dec.tally.bump(tally::LANE_WAITS);
