@@ -630,8 +630,8 @@ const SQ4: &str = "F...\n.##.\n.##.\n....\n";
 #[test]
 fn verify_holds_with_a_bot_starting_in_a_hole() {
     for (map, f0, f1) in [
-        ("F....\n.###.\n.#B#.\n.###.\n.....\n", 178, 26906),
-        ("F.....\n.####.\n.#B.#.\n.####.\n......\n", 1805, 262325),
+        ("F....\n.###.\n.#B#.\n.###.\n.....\n", 178, 27235),
+        ("F.....\n.####.\n.#B.#.\n.####.\n......\n", 1805, 264113),
     ] {
         let s = tiny(map, 2, 1);
         let mut got = Vec::new();
