@@ -144,7 +144,7 @@ mod tests {
 pub const RANDOM_KINDS: [&str; 4] = ["crash", "remove", "pause", "blind"];
 
 /// Every kind of [`RANDOM_KINDS`].
-pub const ALL_KINDS: u8 = 0b1111;
+pub const ALL_KINDS: u8 = (1 << RANDOM_KINDS.len()) - 1;
 
 /// A seeded random fault plan: in each tick `0..horizon`, each bot suffers a fault with
 /// probability `rate_ppm` per million, of a kind drawn uniformly from crash, remove,
@@ -234,10 +234,34 @@ mod random_tests {
 
     #[test]
     fn a_plan_of_some_kinds_holds_only_those() {
-        assert_eq!(
-            random_plan_of(3, 20_000, ALL_KINDS, 4, 1000),
-            random_plan(3, 20_000, 4, 1000)
-        );
+        // Every kind is the plan of before kinds could be named (this loop, as it was),
+        // draw for draw: campaigns re-run with the same seeds meet the same faults.
+        let before = |seed: u64, rate_ppm: u64, bots: u32, horizon: u64| {
+            use crate::schedule::rng::Rng;
+            let mut rng = Rng::new(Rng::derive(seed, 5));
+            let mut events = Vec::new();
+            for tick in 0..horizon {
+                for bot in 0..bots {
+                    if rng.below(1_000_000) < rate_ppm {
+                        let k = rng.below(50) as u32 + 1;
+                        let kind = match rng.below(4) {
+                            0 => FaultKind::Crash,
+                            1 => FaultKind::Remove,
+                            2 => FaultKind::Pause(k),
+                            _ => FaultKind::Blind(k),
+                        };
+                        events.push(FaultEvent { tick, bot, kind });
+                    }
+                }
+            }
+            FaultPlan::new(events)
+        };
+        for seed in 0..20 {
+            assert_eq!(
+                random_plan(seed, 20_000, 4, 1000),
+                before(seed, 20_000, 4, 1000)
+            );
+        }
         let (ppm, kinds) = parse_random("random:0.02:pause,blind").unwrap();
         assert_eq!((ppm, kinds), (20_000, 0b1100));
         let p = random_plan_of(3, ppm, kinds, 4, 1000);

@@ -318,13 +318,15 @@ impl LeftOver {
         lo
     }
 
-    /// Whether some order of drops could still finish the run without a violation, as far
-    /// as the last state tells: work is left, none of it is shut in, and the finished shape
-    /// walls no crashed bot in. (Fill the cells farthest from the loading cells first, in
-    /// the finished shape's free space: every cell left empty then still has its way out.)
-    /// Where this is false, the faults made `complete` unreachable for every controller.
+    /// Whether some order of drops could still finish the run without a violation, from
+    /// the last state on: work is left, a bot is left that merely finished, no cell is
+    /// shut in, and the finished shape walls no crashed bot in. (Fill the cells in
+    /// decreasing distance from the loading cells over today's free cells, crashed bots
+    /// as walls: each cell left empty keeps its shortest way, through nearer cells, and a
+    /// cell to drop from.) Where this is false, no controller could complete the run from
+    /// here on, though the controller's own earlier drops may have made it so.
     pub fn completable(&self) -> bool {
-        self.cells > 0 && self.shut_in == 0 && self.sealed == 0
+        self.cells > 0 && self.finished > 0 && self.shut_in == 0 && self.sealed == 0
     }
 
     /// One line for people: `3 target cells left: 1 reachable (1 fillable), 2 shut in behind

@@ -627,9 +627,7 @@ fn reached(view: &View<'_>, plan: &Plan, goal: Goal, c: CellId) -> bool {
 /// Where a bot that gave up and can reach no parking cell may finish: in `E`, in no lane
 /// and at no lane's mouth (a bot finished there would shut the lane for good).
 fn off_the_way(plan: &Plan, c: CellId) -> bool {
-    plan.zone(c) == Zone::Exterior
-        && plan.lane(c).is_none()
-        && !plan.lanes().iter().any(|l| l.mouth.contains(&c))
+    plan.zone(c) == Zone::Exterior && plan.lane(c).is_none() && !plan.is_mouth(c)
 }
 
 /// Whether a search towards `goal` from `at` keeps out of the lanes: a bot that gave up
@@ -775,8 +773,9 @@ fn step_to(
         mem.waits = 0;
         dec.wants = None;
         if let (Goal::Beside(d), None, true) = (goal, heading, view.carrying) {
-            // The bots in view cut every way to the drop cell on the map: give the cell up
-            // for now, as if a bot stood on it, and take the next one after the yield. Kept,
+            // No way to the drop cell it may take now (the bots in view cut every way on
+            // the map, or the detour enters a lane out of its turn): give the cell up for
+            // now, as if a bot stood on it, and take the next one after the yield. Kept,
             // a cell whose only approach a crashed bot holds drew every bot back to it, and
             // they gave up with other cells open elsewhere (a ring under `lag:0.3` with
             // random faults).
@@ -854,8 +853,9 @@ fn give_way(
         }
         (mem.path, mem.goal) = keep;
     }
-    // Off the shape if it can: a bot on an empty target keeps that cell and its ancestors
-    // in `T` from being filled, and a root at the mouth of a notch may be the last cell left.
+    // Off the shape if it can: a bot on an empty target keeps that cell and the cells above
+    // it in `T` from being filled, and a root at the mouth of a notch may be the last cell
+    // left.
     let (mut free, mut off) = ([0 as CellId; 4], 0);
     let mut on = 4;
     for n in arena.n4(view.at) {
@@ -891,8 +891,8 @@ fn give_way(
 /// within reach, finish on the first cell of `E` reached (off the shape: no target is kept
 /// from being filled); and a bot that cannot move on for an eighth as long again as it
 /// took to give up, or for half as long once it has moved since, finishes where it
-/// stands, before the engine's no-progress bound. On a
-/// target cell that keeps the cell and its ancestors in `T` empty: the run may end
+/// stands, before the engine's no-progress bound (there, in a lane or at its mouth too).
+/// On a target cell that keeps the cell and the cells above it in `T` empty: the run may end
 /// `incomplete` (never unsafe); keeping such a bot active instead turned those runs into
 /// livelocks (docs/SAFE.md, "What is not proved").
 fn leave(

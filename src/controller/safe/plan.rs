@@ -10,8 +10,9 @@
 //!   in which each cell of `E` starts late by how far it lies inside a one-cell-wide part
 //!   of `E` (see `forest`): each target's parent is the side neighbour it was reached from
 //!   (or `None` for a target reached from `E`, a root), so roots touch open space where
-//!   they can. The drop rule of `safe` (fill a cell only when every
-//!   child is known filled) keeps every empty target joined to `E` through empty targets.
+//!   they can. The drop rule of `safe` (fill a cell only when every child is known
+//!   filled, or as a fallback every child without `E` beside it) keeps every empty target
+//!   joined to `E` through empty targets.
 
 use crate::world::{Arena, CellId};
 use fixedbitset::FixedBitSet;
@@ -29,8 +30,8 @@ pub enum Zone {
     /// A hole of the finished shape: a wall to the planner.
     Hole,
     /// A hole cell taken into `T` because some target can be reached only through holes
-    /// (the fallback, see [`Plan::fallback`]): never filled, so its ancestors never are
-    /// either, and bots may stand in it safely.
+    /// (the fallback, see [`Plan::fallback`]): never filled, so its parent never is either
+    /// (no cell of `E` is beside a hole cell), and bots may stand in it safely.
     HoleNode,
 }
 
@@ -68,6 +69,8 @@ pub struct Plan {
     lane_pos: Vec<u32>,
     /// The lanes: one-cell passages of `E` used one way at a time.
     lanes: Vec<Lane>,
+    /// The lanes' mouths ([`Plan::is_mouth`]).
+    mouths: FixedBitSet,
     /// The arena the plan was made for, so that bots share a plan only for an equal arena
     /// ([`Plan::made_for`]).
     arena: Arena,
@@ -198,11 +201,18 @@ impl Plan {
             }
         }
         let (lane_of, lane_pos, lanes) = lanes(arena, &zone);
+        let mut mouths = FixedBitSet::with_capacity(arena.len() as usize);
+        for l in &lanes {
+            for &m in &l.mouth {
+                mouths.insert(m as usize);
+            }
+        }
         Plan {
             arena: arena.clone(),
             lane_of,
             lane_pos,
             lanes,
+            mouths,
             width: arena.width(),
             height: arena.height(),
             zone,
@@ -317,6 +327,11 @@ impl Plan {
     /// The lanes of the plan.
     pub fn lanes(&self) -> &[Lane] {
         &self.lanes
+    }
+
+    /// Whether `c` is a mouth of some lane: a cell just outside one of its ends.
+    pub fn is_mouth(&self, c: CellId) -> bool {
+        self.mouths.contains(c as usize)
     }
 
     /// Which lane a step from `at` to the side neighbour `next` runs along, and in which
