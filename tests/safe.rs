@@ -1132,16 +1132,19 @@ fn work_that_could_be_done_is_done() {
 /// passed blind for witnessed drops, twice. Corridor 1695: a load restarted the give-up
 /// clock of a bot that had taken a whole bound to reach a factory. Corridor 337: the last
 /// active bot, leaving, waited at the passage's mouth to cross it to a parking cell.
+/// Corridor 7174 (4 bots, `shuffle`): the last active bot waited at the passage's mouth
+/// for its direction's turn, with a crashed bot in view, and a pause took its window.
 #[test]
 fn the_fixed_failures_stay_fixed() {
-    for (name, seed) in [
-        ("corridor.toml", 2007),
-        ("cross.toml", 7726),
-        ("corridor.toml", 1695),
-        ("corridor.toml", 337),
+    for (name, seed, bots, schedule) in [
+        ("corridor.toml", 2007, 16, "lag:0.3"),
+        ("cross.toml", 7726, 16, "lag:0.3"),
+        ("corridor.toml", 1695, 16, "lag:0.3"),
+        ("corridor.toml", 337, 16, "lag:0.3"),
+        ("corridor.toml", 7174, 4, "shuffle"),
     ] {
         let spec: Vec<_> = specs().into_iter().filter(|(n, _)| n == name).collect();
-        let r = campaign(spec, 16, seed..seed + 1, "lag:0.3", 1_000);
+        let r = campaign(spec, bots, seed..seed + 1, schedule, 1_000);
         assert_no_failure(&r, &format!("{name} seed {seed}"));
     }
     // The saved traces are kept as the failing build recorded them (a replay by this one
@@ -1159,5 +1162,5 @@ fn the_fixed_failures_stay_fixed() {
         assert_eq!(t.controller, "safe");
         n += 1;
     }
-    assert_eq!(n, 4);
+    assert_eq!(n, 5);
 }

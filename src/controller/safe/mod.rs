@@ -251,6 +251,10 @@ pub struct SafeMemory {
     pub backoff: u32,
     /// Activations spent in [`Mode::Leave`] without reaching a parking cell.
     pub leaving: u32,
+    /// Activations in a row spent waiting at a lane's mouth for its direction's turn
+    /// (a successful move resets it); after [`plan::Lane::half`] of them the bot enters
+    /// anyway (see `step_to`).
+    pub gate_waits: u32,
     /// A stream seeded by the run's seed and the start cell (not the bot's id), for the
     /// coin flips that break symmetric stand-offs.
     pub rng: SplitMix64,
@@ -378,7 +382,10 @@ fn learn(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan) {
             mem.path.clear();
             mem.stalls += 1;
         }
-        Some(Action::Move(_)) => mem.stalls = 0,
+        Some(Action::Move(_)) => {
+            mem.stalls = 0;
+            mem.gate_waits = 0;
+        }
         _ => {}
     }
     mem.idle = mem.idle.saturating_add(1);
@@ -717,8 +724,15 @@ fn step_to(
     let next = *mem.path.last().expect("a planned path has a step");
     let heading = plan.heading(at, next);
     if !taken(view, next) {
-        if gated(view, plan, at, next) {
-            // Not this direction's turn in the lane: wait at the mouth.
+        if gated(view, plan, at, next) && mem.gate_waits < gate_patience(plan, next) {
+            // Not this direction's turn in the lane: wait at the mouth. A legitimate wait
+            // is at most `2·half − window` ticks; a pause that takes the bot's window
+            // makes it two cycles, and the last active bot of a corridor run, waiting
+            // so with a crashed bot in view, outlasted the engine's no-progress bound. So
+            // after half a cycle of activations in a row it goes in out of turn: the
+            // lane's rules for a bot whose direction is not privileged still apply (it
+            // backs out from any bot it meets).
+            mem.gate_waits += 1;
             dec.tally.bump(tally::LANE_WAITS);
             mem.waits = 0;
             return Action::Wait;
@@ -820,6 +834,14 @@ fn pocket(view: &View<'_>, plan: &Plan, at: CellId, next: CellId) -> bool {
         }
     }
     true
+}
+
+/// Activations in a row a bot waits at a lane's mouth before it enters out of turn: half a
+/// cycle of the lane `next` is in.
+fn gate_patience(plan: &Plan, next: CellId) -> u32 {
+    plan.lane(next).map_or(u32::MAX, |(_, l)| {
+        u32::try_from(l.half()).unwrap_or(u32::MAX)
+    })
 }
 
 /// Whether the step from `at` to `next` enters a lane out of its direction's turn, with
