@@ -14,7 +14,9 @@
 //! world that is not proved; a counterexample would be a bug of `safe`, and is saved to
 //! `corpus/` with `--save`.
 //!
-//! `cargo run --release --example tiny_worlds -- 6 --safe [--max-states N] [--save]`
+//! `cargo run --release --example tiny_worlds -- 6 --safe [--max-states N] [--save]
+//! [--bots N] [--only tiny5-0,tiny5-11] [--threads N]` (`--bots` and `--only` run part
+//! of the enumeration, to give the worlds left inconclusive a larger `--max-states`)
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -106,8 +108,21 @@ fn tiny(name: &str, bots: u32, radius: u32, map: &str) -> Scenario {
         .expect("a valid tiny world")
 }
 
+/// Which part of the `--safe` enumeration to run, and with what.
+struct SafeRun {
+    max_states: u64,
+    save: bool,
+    /// Only these bot counts (`--bots N`); all of 2 and 3 when empty.
+    bots: Vec<u32>,
+    /// Only these worlds (`--only tiny5-0,tiny5-11`); all when empty.
+    only: Vec<String>,
+    /// Search threads per world (`--threads N`).
+    threads: usize,
+}
+
 /// `safe` on every shape, 2 and 3 bots, radius 1 and 2.
-fn prove_safe(shapes: &[Vec<Shape>], max: usize, max_states: u64, save: bool) {
+fn prove_safe(shapes: &[Vec<Shape>], max: usize, run: &SafeRun) {
+    let (max_states, save) = (run.max_states, run.save);
     let started = std::time::Instant::now();
     // (bots, radius) -> (holds, holds without reaching completion, inconclusive, counterexamples, states)
     type Row = (u32, u32, u32, u32, u64);
@@ -119,12 +134,18 @@ fn prove_safe(shapes: &[Vec<Shape>], max: usize, max_states: u64, save: bool) {
             for bots in 2..=3u32 {
                 for radius in 1..=2u32 {
                     let name = format!("tiny{cells}-{i}");
+                    if (!run.bots.is_empty() && !run.bots.contains(&bots))
+                        || (!run.only.is_empty() && !run.only.contains(&name))
+                    {
+                        continue;
+                    }
                     let s = tiny(&name, bots, radius, &map);
                     let cfg = Config {
                         schedule: ScheduleSpace::Permutations,
                         symmetry: true,
                         por: true,
                         max_states,
+                        threads: run.threads,
                         ..Config::default()
                     };
                     let r = verify(&Safe, &s, &cfg);
@@ -186,12 +207,22 @@ fn main() {
     let save = args.iter().any(|a| a == "--save");
     let shapes = polyominoes(max);
     if args.iter().any(|a| a == "--safe") {
-        let max_states = args
-            .iter()
-            .position(|a| a == "--max-states")
-            .and_then(|i| args.get(i + 1)?.parse().ok())
-            .unwrap_or(300_000);
-        prove_safe(&shapes, max, max_states, save);
+        let value = |flag: &str| {
+            args.iter()
+                .position(|a| a == flag)
+                .and_then(|i| args.get(i + 1))
+                .cloned()
+        };
+        let run = SafeRun {
+            max_states: value("--max-states").and_then(|v| v.parse().ok()).unwrap_or(300_000),
+            save,
+            bots: value("--bots").and_then(|v| v.parse().ok()).into_iter().collect(),
+            only: value("--only")
+                .map(|v| v.split(',').map(str::to_string).collect())
+                .unwrap_or_default(),
+            threads: value("--threads").and_then(|v| v.parse().ok()).unwrap_or(1),
+        };
+        prove_safe(&shapes, max, &run);
         return;
     }
     // (failure, radius) -> (cells, bots, shape index, map, trace ticks)
