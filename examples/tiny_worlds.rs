@@ -214,9 +214,14 @@ fn main() {
                 .cloned()
         };
         let run = SafeRun {
-            max_states: value("--max-states").and_then(|v| v.parse().ok()).unwrap_or(300_000),
+            max_states: value("--max-states")
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(300_000),
             save,
-            bots: value("--bots").and_then(|v| v.parse().ok()).into_iter().collect(),
+            bots: value("--bots")
+                .and_then(|v| v.parse().ok())
+                .into_iter()
+                .collect(),
             only: value("--only")
                 .map(|v| v.split(',').map(str::to_string).collect())
                 .unwrap_or_default(),
