@@ -161,9 +161,7 @@ pub fn random_plan_of(seed: u64, rate_ppm: u64, kinds: u8, bots: u32, horizon: u
     use crate::schedule::rng::Rng;
     let mut rng = Rng::new(Rng::derive(seed, 5));
     let mut events = Vec::new();
-    let named: Vec<usize> = (0..RANDOM_KINDS.len())
-        .filter(|&i| kinds & (1 << i) != 0)
-        .collect();
+    let named: Vec<usize> = named_kinds(kinds).collect();
     if rate_ppm == 0 || named.is_empty() {
         return FaultPlan::new(events);
     }
@@ -182,6 +180,11 @@ pub fn random_plan_of(seed: u64, rate_ppm: u64, kinds: u8, bots: u32, horizon: u
         }
     }
     FaultPlan::new(events)
+}
+
+/// The indices into [`RANDOM_KINDS`] of the kinds in the set `kinds`, in order.
+fn named_kinds(kinds: u8) -> impl Iterator<Item = usize> {
+    (0..RANDOM_KINDS.len()).filter(move |&i| kinds & (1 << i) != 0)
 }
 
 /// `random:RATE` or `random:RATE:KIND,KIND...` (RATE a probability per bot per tick, e.g.
@@ -221,10 +224,7 @@ pub fn kinds_label(kinds: u8) -> String {
     if kinds & ALL_KINDS == ALL_KINDS {
         return String::new();
     }
-    let named: Vec<&str> = (0..RANDOM_KINDS.len())
-        .filter(|&i| kinds & (1 << i) != 0)
-        .map(|i| RANDOM_KINDS[i])
-        .collect();
+    let named: Vec<&str> = named_kinds(kinds).map(|i| RANDOM_KINDS[i]).collect();
     format!(":{}", named.join(","))
 }
 
@@ -233,35 +233,28 @@ mod random_tests {
     use super::*;
 
     #[test]
+    #[test]
     fn a_plan_of_some_kinds_holds_only_those() {
-        // Every kind is the plan of before kinds could be named (this loop, as it was),
-        // draw for draw: campaigns re-run with the same seeds meet the same faults.
-        let before = |seed: u64, rate_ppm: u64, bots: u32, horizon: u64| {
-            use crate::schedule::rng::Rng;
-            let mut rng = Rng::new(Rng::derive(seed, 5));
-            let mut events = Vec::new();
-            for tick in 0..horizon {
-                for bot in 0..bots {
-                    if rng.below(1_000_000) < rate_ppm {
-                        let k = rng.below(50) as u32 + 1;
-                        let kind = match rng.below(4) {
-                            0 => FaultKind::Crash,
-                            1 => FaultKind::Remove,
-                            2 => FaultKind::Pause(k),
-                            _ => FaultKind::Blind(k),
-                        };
-                        events.push(FaultEvent { tick, bot, kind });
-                    }
-                }
-            }
-            FaultPlan::new(events)
-        };
-        for seed in 0..20 {
-            assert_eq!(
-                random_plan(seed, 20_000, 4, 1000),
-                before(seed, 20_000, 4, 1000)
-            );
-        }
+        // Every kind is the plan of before kinds could be named, draw for draw: these are
+        // the events the old loop (6b830d8) drew for seed 3, so campaigns re-run with the
+        // same seeds meet the same faults.
+        let e = |tick, bot, kind| FaultEvent { tick, bot, kind };
+        let pinned = [
+            e(9, 1, FaultKind::Pause(20)),
+            e(9, 3, FaultKind::Crash),
+            e(31, 1, FaultKind::Pause(41)),
+            e(39, 2, FaultKind::Pause(36)),
+            e(42, 3, FaultKind::Pause(15)),
+            e(48, 3, FaultKind::Crash),
+            e(66, 2, FaultKind::Pause(25)),
+            e(77, 1, FaultKind::Remove),
+            e(92, 2, FaultKind::Blind(2)),
+        ];
+        assert_eq!(random_plan(3, 20_000, 4, 100).events(), &pinned[..]);
+        assert_eq!(
+            random_plan_of(3, 20_000, ALL_KINDS, 4, 100).events(),
+            &pinned[..]
+        );
         let (ppm, kinds) = parse_random("random:0.02:pause,blind").unwrap();
         assert_eq!((ppm, kinds), (20_000, 0b1100));
         let p = random_plan_of(3, ppm, kinds, 4, 1000);

@@ -1078,6 +1078,13 @@ fn an_incomplete_run_says_why() {
     assert_eq!((lo.cells, lo.reachable, lo.shut_in), (1, 0, 1), "{lo:?}");
 }
 
+/// One run of the spec file `name` (in specs/), as a one-seed campaign reports it.
+fn one_run(name: &str, bots: u32, seed: u64, schedule: &str, faults_ppm: u64) -> Report {
+    let spec: Vec<_> = specs().into_iter().filter(|(n, _)| n == name).collect();
+    assert_eq!(spec.len(), 1, "no spec {name}");
+    campaign(spec, bots, seed..seed + 1, schedule, faults_ppm)
+}
+
 /// Under lag and random faults, the last active bot, shut into a slot by a crashed bot,
 /// finishes before the engine's no-progress bound. It did not while a removal in its view
 /// counted as traffic moving (a bot leaving the view, as it does when removed, is no sign
@@ -1091,8 +1098,7 @@ fn a_bot_shut_in_by_a_crash_finishes_in_time() {
         ("square.toml", 681),
         ("u-trap.toml", 418),
     ] {
-        let spec: Vec<_> = specs().into_iter().filter(|(n, _)| n == name).collect();
-        let r = campaign(spec, 16, seed..seed + 1, "lag:0.3", 1_000);
+        let r = one_run(name, 16, seed, "lag:0.3", 1_000);
         assert_no_failure(&r, &format!("{name} seed {seed}"));
     }
 }
@@ -1115,8 +1121,7 @@ fn work_that_could_be_done_is_done() {
         ("fig2.toml", 289),
         ("cross.toml", 9477),
     ] {
-        let spec: Vec<_> = specs().into_iter().filter(|(n, _)| n == name).collect();
-        let r = campaign(spec, 16, seed..seed + 1, "shuffle", 1_000);
+        let r = one_run(name, 16, seed, "shuffle", 1_000);
         assert_eq!(
             r.runs[0].outcome, "complete",
             "{name} seed {seed}: {:?}",
@@ -1143,8 +1148,7 @@ fn the_fixed_failures_stay_fixed() {
         ("corridor.toml", 337, 16, "lag:0.3"),
         ("corridor.toml", 7174, 4, "shuffle"),
     ] {
-        let spec: Vec<_> = specs().into_iter().filter(|(n, _)| n == name).collect();
-        let r = campaign(spec, bots, seed..seed + 1, schedule, 1_000);
+        let r = one_run(name, bots, seed, schedule, 1_000);
         assert_no_failure(&r, &format!("{name} seed {seed}"));
     }
     // The saved traces are kept as the failing build recorded them (a replay by this one
