@@ -233,7 +233,6 @@ mod random_tests {
     use super::*;
 
     #[test]
-    #[test]
     fn a_plan_of_some_kinds_holds_only_those() {
         // Every kind is the plan of before kinds could be named, draw for draw: these are
         // the events the old loop (6b830d8) drew for seed 3, so campaigns re-run with the
