@@ -43,6 +43,26 @@ fn campaign(
     schedule: &str,
     faults_ppm: u64,
 ) -> Report {
+    campaign_of(
+        scenarios,
+        bots,
+        seeds,
+        schedule,
+        faults_ppm,
+        swarmcheck::fault::ALL_KINDS,
+    )
+}
+
+/// [`campaign`] with random faults of the kinds in `kinds` only (a mask, as
+/// [`swarmcheck::fault::parse_random`] gives).
+fn campaign_of(
+    scenarios: Vec<(String, Scenario)>,
+    bots: u32,
+    seeds: std::ops::Range<u64>,
+    schedule: &str,
+    faults_ppm: u64,
+    kinds: u8,
+) -> Report {
     let scenarios = scenarios
         .into_iter()
         .map(|(n, mut s)| {
@@ -58,7 +78,7 @@ fn campaign(
         schedule: schedule.to_string(),
         faults: Vec::new(),
         random_faults_ppm: faults_ppm,
-        random_fault_kinds: swarmcheck::fault::ALL_KINDS,
+        random_fault_kinds: kinds,
         check: CheckMode::Fast,
         corpus,
     };
@@ -630,8 +650,8 @@ const SQ4: &str = "F...\n.##.\n.##.\n....\n";
 #[test]
 fn verify_holds_with_a_bot_starting_in_a_hole() {
     for (map, f0, f1) in [
-        ("F....\n.###.\n.#B#.\n.###.\n.....\n", 178, 27235),
-        ("F.....\n.####.\n.#B.#.\n.####.\n......\n", 1805, 264113),
+        ("F....\n.###.\n.#B#.\n.###.\n.....\n", 145, 20766),
+        ("F.....\n.####.\n.#B.#.\n.####.\n......\n", 1805, 255063),
     ] {
         let s = tiny(map, 2, 1);
         let mut got = Vec::new();
@@ -669,16 +689,16 @@ const PINNED: &[(&str, u32, u32, u32, u64)] = &[
     // (world, bots, radius, faults, states)
     ("ring3", 2, 1, 0, 67),
     ("ring3", 2, 2, 0, 267),
-    ("ring3", 2, 1, 1, 7080),
-    ("ring3", 2, 2, 1, 21212),
-    ("line2", 2, 1, 1, 108),
-    ("line2", 2, 2, 1, 133),
-    ("ell3", 2, 1, 1, 325),
-    ("ell3", 2, 2, 1, 469),
-    ("sq4", 2, 1, 1, 935),
-    ("sq4", 2, 2, 1, 1945),
+    ("ring3", 2, 1, 1, 6940),
+    ("ring3", 2, 2, 1, 19186),
+    ("line2", 2, 1, 1, 102),
+    ("line2", 2, 2, 1, 123),
+    ("ell3", 2, 1, 1, 291),
+    ("ell3", 2, 2, 1, 399),
+    ("sq4", 2, 1, 1, 867),
+    ("sq4", 2, 2, 1, 1603),
     ("line2", 3, 1, 0, 438),
-    ("sq4", 3, 1, 0, 194912),
+    ("sq4", 3, 1, 0, 333061),
 ];
 
 #[test]
@@ -715,6 +735,55 @@ fn verify_holds_on_tiny_worlds() {
         got, PINNED,
         "state counts (world, bots, radius, faults, states)"
     );
+}
+
+/// `safe` reads the tick through the lanes' timetables and its give-up clocks, so
+/// `verify` must key its states by the timetables' phase and by the clocks' ages, not by
+/// neither (merging states whose timetables differ) nor by the absolute tick (never
+/// merging anything): the corridor's states a whole period apart, clocks shifted alike,
+/// are one node; half a period apart they are two; a bot that never acts again has no
+/// clock in the key.
+#[test]
+fn verify_keys_safe_states_by_the_timetables_phase_and_the_clocks_ages() {
+    use swarmcheck::verify::model::{Canon, Keyer, Node};
+    let by_name = |name: &str| specs().into_iter().find(|(n, _)| n == name).unwrap().1;
+    let corridor = by_name("corridor.toml");
+    let half = Plan::new(&corridor.arena).lanes()[0].half();
+    assert_eq!(Safe.tick_period(&corridor.arena), Some(2 * half));
+    assert_eq!(Safe.tick_period(&by_name("square.toml").arena), None);
+    let at = |tick: u64, shift: u64| {
+        let mut state = State::new(&Safe, &corridor, 7);
+        state.tick = tick;
+        // The judge's timers alike in both.
+        (state.last_progress, state.last_drop) = (tick - 1, tick - 1);
+        for b in &mut state.bots {
+            b.mem.clock.idle_since += shift;
+            b.mem.clock.looked += shift;
+        }
+        Node {
+            state,
+            faults_left: 0,
+        }
+    };
+    let mut keyer = Keyer::default();
+    let mut key = |n: &Node<SafeMemory>| keyer.key(&Safe, n, &Canon::none()).full;
+    let base = key(&at(3, 0));
+    assert_eq!(base, key(&at(3 + 2 * half, 2 * half)), "a period apart");
+    assert_ne!(base, key(&at(3 + half, half)), "half a period apart");
+    assert_ne!(
+        base,
+        key(&at(3 + 2 * half, 0)),
+        "the same phase, older clocks"
+    );
+    // A finished bot's clock is never read again.
+    let finished = |shift: u64| {
+        let mut n = at(3, 0);
+        let b = &mut n.state.bots[0];
+        b.status = swarmcheck::engine::Status::Finished;
+        b.mem.clock.idle_since += shift;
+        n
+    };
+    assert_eq!(key(&finished(0)), key(&finished(1)));
 }
 
 /// The corridor's passage is one lane of 13 cells between (19, 3) and (5, 3), the only lane
@@ -1125,6 +1194,33 @@ fn work_that_could_be_done_is_done() {
         assert_eq!(
             r.runs[0].outcome, "complete",
             "{name} seed {seed}: {:?}",
+            r.runs[0]
+        );
+    }
+}
+
+/// Sixteen bots crowding the corridor's one-cell passage for nine cells take long, and
+/// the surplus ones, far from the work, see no drop. Counting their give-up clocks in
+/// activations, for a 70 % activation rate, every bot gave up after less than half the
+/// engine's livelock bound where all act every tick: these runs ended `incomplete`, every
+/// bot finished, one cell left (`pct:3` seed 1462, and `lag:0.3` with pauses and
+/// blindness, seeds 284 and 421). Counted in ticks, the clocks last nearly the bound.
+#[test]
+fn the_corridor_crowd_does_not_give_up_too_soon() {
+    let corridor: Vec<_> = specs()
+        .into_iter()
+        .filter(|(n, _)| n == "corridor.toml")
+        .collect();
+    let (ppm, kinds) = swarmcheck::fault::parse_random("random:0.001:pause,blind").unwrap();
+    for (seed, schedule, ppm) in [
+        (1462, "pct:3", 0),
+        (284, "lag:0.3", ppm),
+        (421, "lag:0.3", ppm),
+    ] {
+        let r = campaign_of(corridor.clone(), 16, seed..seed + 1, schedule, ppm, kinds);
+        assert_eq!(
+            r.runs[0].outcome, "complete",
+            "seed {seed} {schedule}: {:?}",
             r.runs[0]
         );
     }

@@ -278,4 +278,25 @@ pub trait Controller: Sync {
         bincode::serde::encode_into_std_write(mem, out, bincode::config::standard())
             .expect("writing to a Vec cannot fail");
     }
+
+    /// [`Controller::encode_memory`] for `verify`'s state key at tick `now`: two memories
+    /// must encode alike exactly when they decide alike from every later tick on, as seen
+    /// from `now`. A memory that holds absolute ticks (read from [`View::tick`]) writes
+    /// them relative to `now` here, so that states differing only in when they happened
+    /// are one node; `now` is `None` for a bot that never decides again (finished, crashed
+    /// or removed), whose ticks nothing reads. The default is
+    /// [`Controller::encode_memory`], for memories without absolute ticks.
+    fn encode_memory_at(&self, mem: &Self::Memory, now: Option<u64>, out: &mut Vec<u8>) {
+        let _ = now;
+        self.encode_memory(mem, out);
+    }
+
+    /// How the decisions read the absolute tick ([`View::tick`]), for `verify`'s state
+    /// key: `None`, not at all (the default); `Some(p)`, only modulo `p` (a timetable of
+    /// period `p`), so that equal views and memories decide alike at ticks `t` and `t + p`.
+    /// `verify` keys states by the tick modulo `p`; `Some(u64::MAX)` keeps ticks apart.
+    fn tick_period(&self, arena: &Arena) -> Option<u64> {
+        let _ = arena;
+        None
+    }
 }

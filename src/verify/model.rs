@@ -7,10 +7,11 @@
 //!
 //! - absolute ticks are replaced by ticks *relative to now* (time since the last progress,
 //!   since the last drop, since the wait-for cycle appeared; ticks left of a pause or a
-//!   blindness), because nothing in the engine, the oracle or the controllers reads the
-//!   absolute tick (`View::tick` is unread by every built-in controller). States that differ
-//!   only in the tick are therefore the same node, which is what makes cycles (livelocks)
-//!   visible and the space finite;
+//!   blindness; a memory's own ticks, through [`Controller::encode_memory_at`]), because
+//!   nothing in the engine or the oracle reads the absolute tick, and a controller reads it
+//!   only modulo its [`Controller::tick_period`] (`safe`'s lane timetables), which the key
+//!   holds. States that differ only in the tick are therefore the same node, which is what
+//!   makes cycles (livelocks) visible and the space finite;
 //! - the per-bot counters ([`crate::engine::BotStats`]) are instrumentation that no
 //!   controller, judge or oracle reads, and are left out;
 //! - cell occupancy follows from the bots' cells and is not encoded again;
@@ -176,6 +177,8 @@ pub struct Keyer {
     bots: Vec<Vec<u8>>,
     bits: FixedBitSet,
     cells: Vec<u32>,
+    /// The controller's [`Controller::tick_period`] on the search's arena, asked once.
+    period: Option<Option<u64>>,
 }
 
 fn put_bits(out: &mut Vec<u8>, bits: &FixedBitSet) {
@@ -265,10 +268,17 @@ impl Keyer {
     ) -> (u64, u128) {
         let st = &node.state;
         let map = |c: CellId| perm.map_or(c, |p| p[c as usize]);
+        let t = st.tick;
+        let period = *self
+            .period
+            .get_or_insert_with(|| ctrl.tick_period(&st.world.arena));
         let buf = &mut self.buf;
         buf.clear();
-        let t = st.tick;
         buf.extend_from_slice(&node.faults_left.to_le_bytes());
+        // The tick as far as the controller reads it (its timetable's phase), nothing more.
+        if let Some(p) = period {
+            put_u64(buf, t % p);
+        }
         put_bits_mapped(buf, st.world.blocks(), perm, &mut self.bits);
         put_u64(buf, st.loaded);
         put_u64(buf, st.lost);
@@ -360,7 +370,8 @@ fn encode_bot<C: Controller>(
         }
     }
     crate::trace::put_opt_cell(out, b.waiting_for.map(map));
-    ctrl.encode_memory(&b.mem, out);
+    let decides = matches!(b.status, Status::Active | Status::Paused { .. });
+    ctrl.encode_memory_at(&b.mem, decides.then_some(t), out);
 }
 
 /// The fault choices of a tick: every set of events on distinct bots, at most `budget` of

@@ -223,9 +223,12 @@ pub struct SafeMemory {
     pub hold: u32,
     /// Activations in a row without a successful move, load or drop.
     pub stalls: u32,
-    /// Activations since the last successful drop, or the last witnessed one (loads do
-    /// not count: see `learn`).
-    pub idle: u32,
+    /// The ticks the give-up clocks run from (see [`Clock`]). Kept out of serde because
+    /// they are absolute ticks: [`Controller::encode_memory`] writes them as they are (for
+    /// trace fingerprints), [`Controller::encode_memory_at`] relative to the tick (for
+    /// `verify`'s state key, which must not tell ticks apart).
+    #[serde(skip)]
+    pub clock: Clock,
     /// The map's block count at the last activation.
     pub known: u32,
     /// A digest of the cells of the bots seen at the last activation: when it changes, the
@@ -264,16 +267,44 @@ pub struct SafeMemory {
     pub scratch: nav::Scratch,
 }
 
+/// The least common multiple, `None` on overflow.
+fn lcm(a: u64, b: u64) -> Option<u64> {
+    let (mut x, mut y) = (a, b);
+    while y != 0 {
+        (x, y) = (y, x % y);
+    }
+    (a / x).checked_mul(b)
+}
+
+/// The ticks a bot's give-up clocks run from, read from [`View::tick`]. The engine's
+/// livelock bound counts ticks from the last drop, so the give-up clock counts ticks too:
+/// counted in activations, it had to assume a rate (70 %) and gave up after less than half
+/// the bound where every bot acts every tick (16 bots in the corridor under `pct:3` gave
+/// up with one cell left and one of them 4 cells from it).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct Clock {
+    /// The give-up clock runs from here: the tick of the bot's last drop, or of its last
+    /// look before a witnessed drop (no later than the drop itself). 0 at the start.
+    pub idle_since: u64,
+    /// The tick of the previous activation (the last look).
+    pub looked: u64,
+    /// The tick the bot gave up in (entered [`Mode::Leave`]).
+    pub gave_up: u64,
+}
+
 /// The bounds of giving up, from the grid size alone (the bot cannot read the run's
 /// bounds). `stall`: activations in a row without any success, well below the engine's
 /// no-progress bound `2·(w + h) + 64` ticks even when a bot acts in only 70 % of the ticks;
-/// `idle`: activations without a drop (its own or a witnessed one), so that every bot gives
-/// up (and the run ends `incomplete`) before the livelock bound `4·w·h + 256` ticks, with
-/// a whole leave (`4·stall`) after it, at a 70 % activation rate.
-fn limits(arena: &Arena) -> (u32, u32) {
+/// `idle`: ticks without a drop (its own or a witnessed one), so that every bot gives up
+/// (and the run ends `incomplete`) before the livelock bound `4·w·h + 256` ticks, with a
+/// whole leave (`4·stall` ticks), a pause of up to 64 ticks and `stall` to spare after it.
+fn limits(arena: &Arena) -> (u32, u64) {
     let (w, h) = (arena.width(), arena.height());
     let stall = w + h + 16;
-    let idle = w.saturating_mul(h).saturating_mul(9) / 4 + 32;
+    let livelock = 4 * u64::from(w) * u64::from(h) + 256;
+    let idle = livelock
+        .saturating_sub(5 * u64::from(stall) + 64)
+        .max(u64::from(stall));
     (stall, idle)
 }
 
@@ -286,6 +317,63 @@ impl Controller for Safe {
 
     fn tally_names(&self) -> &'static [&'static str] {
         &tally::NAMES
+    }
+
+    /// Bincode's encoding, then the clock's ticks as they are.
+    fn encode_memory(&self, mem: &SafeMemory, out: &mut Vec<u8>) {
+        bincode::serde::encode_into_std_write(mem, out, bincode::config::standard())
+            .expect("writing to a Vec cannot fail");
+        let Clock {
+            idle_since,
+            looked,
+            gave_up,
+        } = mem.clock;
+        for t in [idle_since, looked, gave_up] {
+            out.extend_from_slice(&t.to_le_bytes());
+        }
+    }
+
+    /// The clock's ticks as ages at `now`, and only those a later decision reads: a bot
+    /// that gave up never reads its idle clock again, one that has not never reads when
+    /// it gave up, and one that never decides again reads none (else every tick after a
+    /// bot finished would make a new state).
+    fn encode_memory_at(&self, mem: &SafeMemory, now: Option<u64>, out: &mut Vec<u8>) {
+        bincode::serde::encode_into_std_write(mem, out, bincode::config::standard())
+            .expect("writing to a Vec cannot fail");
+        let Clock {
+            idle_since,
+            looked,
+            gave_up,
+        } = mem.clock;
+        let ages = match now {
+            None => [0; 3],
+            Some(now) => {
+                let age = |t: u64| now.saturating_sub(t);
+                if mem.mode == Mode::Leave {
+                    [0, age(looked), age(gave_up)]
+                } else {
+                    [age(idle_since), age(looked), 0]
+                }
+            }
+        };
+        for t in ages {
+            out.extend_from_slice(&t.to_le_bytes());
+        }
+    }
+
+    /// The lanes' timetables: each repeats every two halves, all of them together every
+    /// least common multiple of those.
+    fn tick_period(&self, arena: &Arena) -> Option<u64> {
+        let plan = shared_plan(arena);
+        let mut period: Option<u64> = None;
+        for lane in plan.lanes() {
+            let p = 2 * lane.half();
+            period = Some(match period {
+                None => p,
+                Some(q) => lcm(q, p).unwrap_or(u64::MAX),
+            });
+        }
+        period
     }
 
     /// `decide` never reads [`View::id`] and the memory's stream is seeded by the start
@@ -327,8 +415,10 @@ impl Controller for Safe {
             dec.tally.bump(tally::FINISHED_IN_PLACE);
             Action::Finish
         } else {
-            if mem.mode != Mode::Leave && (mem.stalls >= stall || mem.idle >= idle) {
+            let idle_for = view.tick.saturating_sub(mem.clock.idle_since);
+            if mem.mode != Mode::Leave && (mem.stalls >= stall || idle_for >= idle) {
                 mem.mode = Mode::Leave;
+                mem.clock.gave_up = view.tick;
                 mem.path.clear();
                 mem.goal = Goal::None;
                 mem.leaving = 0;
@@ -364,7 +454,7 @@ fn learn(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan) {
             mem.rejected.clear();
             mem.path.clear();
             mem.goal = Goal::None;
-            mem.idle = 0;
+            mem.clock.idle_since = mem.clock.looked;
             mem.stalls = 0;
         }
         Some(Action::Drop(d)) => {
@@ -388,11 +478,10 @@ fn learn(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan) {
         }
         _ => {}
     }
-    mem.idle = mem.idle.saturating_add(1);
     // New blocks in view: the work goes on round this bot, so it is not stuck.
     if view.known_count != mem.known {
         if witnessed_drop(view, mem) {
-            mem.idle = 0;
+            mem.clock.idle_since = mem.clock.looked;
         }
         mem.known = view.known_count;
         mem.stalls = 0;
@@ -413,6 +502,7 @@ fn learn(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan) {
         mem.seen_n = n;
     }
     mem.saw_bots = !view.bots_seen.is_empty();
+    mem.clock.looked = view.tick;
     if mem.path.last() == Some(&view.at) {
         mem.path.pop();
     }
@@ -934,7 +1024,8 @@ fn leave(
     // of 48 ticks in it, outlasted the engine's no-progress bound (a corridor under
     // `lag:0.3` with random faults).
     let stuck_again = mem.leaving > mem.stalls && mem.stalls >= stall / 2;
-    if mem.leaving > 4 * stall || mem.stalls >= stall + stall / 8 || stuck_again {
+    let left_for = view.tick.saturating_sub(mem.clock.gave_up);
+    if left_for > 4 * u64::from(stall) || mem.stalls >= stall + stall / 8 || stuck_again {
         dec.tally.bump(tally::FINISHED_IN_PLACE);
         return Action::Finish;
     }
