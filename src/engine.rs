@@ -384,7 +384,7 @@ impl<M> State<M> {
             self.bots
                 .iter()
                 .enumerate()
-                .filter(|(_, b)| b.status == Status::Active)
+                .filter(|(_, b)| matches!(b.status, Status::Active))
                 .map(|(i, _)| i as BotId),
         );
     }
@@ -526,14 +526,17 @@ pub fn act<C: Controller>(
     acted.grow(state.bots.len());
     for &id in order {
         let i = id as usize;
-        if i >= state.bots.len() || acted.put(i) || state.bots[i].status != Status::Active {
+        if i >= state.bots.len() || acted.put(i) || !matches!(state.bots[i].status, Status::Active)
+        {
             continue;
         }
         let world = &mut state.world;
-        sense_bots(world, &state.bots, id, t, state.radius, seen);
+        // The window, once for both senses.
+        let wbox = world.arena.window_box(state.bots[i].at, state.radius);
+        sense_bots(world, &state.bots, id, t, wbox, seen);
         let bot = &mut state.bots[i];
         bot.stats.activations += 1;
-        sense(world, bot, t, state.radius);
+        sense(world, bot, t, state.radius, wbox);
         let view = View {
             arena: &world.arena,
             known_blocks: &bot.known,
@@ -548,8 +551,11 @@ pub fn act<C: Controller>(
         };
         let decision = ctrl.decide(&view, &mut bot.mem);
         bot.stats.replans += u64::from(decision.replans);
-        for (s, v) in bot.stats.tally.iter_mut().zip(decision.tally.0) {
-            *s += u64::from(v);
+        // Most decisions bump no counter: one comparison instead of a dozen additions.
+        if decision.tally.0 != [0; crate::controller::MAX_TALLIES] {
+            for (s, v) in bot.stats.tally.iter_mut().zip(decision.tally.0) {
+                *s += u64::from(v);
+            }
         }
         bot.waiting_for = match decision.action {
             Action::Wait => decision.wants,
@@ -595,7 +601,10 @@ pub fn act<C: Controller>(
         (Some(c), _) => Some((c.to_vec(), t)),
         (None, _) => None,
     };
-    state.outcome = judge(state);
+    // Set only when there is one: most ticks there is none to drop or write.
+    if let Some(o) = judge(state) {
+        state.outcome = Some(o);
+    }
 }
 
 /// Bits in a word of a [`FixedBitSet`].
@@ -622,7 +631,13 @@ fn for_words(lo: usize, hi: usize, mut each: impl FnMut(usize, usize)) {
 /// Sensing is physics, so the engine does it for the bot: unless blind, its map learns
 /// every block within Chebyshev distance `radius` ([`sense_bots`] gives it the cells of
 /// the other bots there, not their ids, not whether they carry).
-fn sense<M>(world: &World, bot: &mut Bot<M>, t: u64, radius: u32) {
+fn sense<M>(
+    world: &World,
+    bot: &mut Bot<M>,
+    t: u64,
+    radius: u32,
+    (x0, y0, x1, y1): (u32, u32, u32, u32),
+) {
     if t < bot.blind_until {
         return;
     }
@@ -630,7 +645,6 @@ fn sense<M>(world: &World, bot: &mut Bot<M>, t: u64, radius: u32) {
     // cell-by-cell scan's; only the cost differs.
     let arena = &*world.arena;
     let w = arena.width();
-    let (x0, y0, x1, y1) = arena.window_box(bot.at, radius);
     let blocks = world.blocks().as_slice();
     let row = |y: u32, xa: u32, xb: u32| ((y * w + xa) as usize, (y * w + xb) as usize + 1);
     // The new blocks: the world's blocks the map lacks, looked for only where there can be
@@ -658,9 +672,12 @@ fn sense<M>(world: &World, bot: &mut Bot<M>, t: u64, radius: u32) {
                     b.x.checked_sub(radius)
                 };
                 if let Some(x) = x {
+                    // One cell per row: a bit test each, no word loop.
                     for y in y0..=y1 {
-                        let (lo, hi) = row(y, x, x);
-                        learn(bot, lo, hi);
+                        let c = y * w + x;
+                        if world.has_block(c) && !bot.known.contains(c as usize) {
+                            bot.learn(c);
+                        }
                     }
                 }
             } else {
@@ -700,15 +717,13 @@ fn sense_bots<M>(
     bots: &[Bot<M>],
     id: BotId,
     t: u64,
-    radius: u32,
+    (x0, y0, x1, y1): (u32, u32, u32, u32),
     seen: &mut Vec<CellId>,
 ) {
     seen.clear();
-    let me = &bots[id as usize];
-    if t < me.blind_until {
+    if t < bots[id as usize].blind_until || bots.len() == 1 {
         return;
     }
-    let (x0, y0, x1, y1) = world.arena.window_box(me.at, radius);
     let cells = (x1 - x0 + 1) as usize * (y1 - y0 + 1) as usize;
     if bots.len() > cells {
         bots_by_window(world, id, (x0, y0, x1, y1), seen);

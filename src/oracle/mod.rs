@@ -266,7 +266,20 @@ impl Oracle {
         self.stats.actions += 1;
         let w = &st.world;
         let b = &st.bots[bot as usize];
-        if b.status != Status::Removed {
+        let present = !matches!(b.status, Status::Removed);
+        // One pass over the bots for both scans (the cells shared with this bot, the
+        // blocks carried), without branches: at 16 bots the scans are most of the
+        // oracle's cost. (`matches!` tests the variant alone; the derived `==` on a
+        // status also compares a pause's end.)
+        let (mut others_here, mut carried) = (0u32, 0u64);
+        for o in &st.bots {
+            let here = !matches!(o.status, Status::Removed);
+            carried += u64::from(here & o.carrying);
+            others_here += u32::from(here & (o.at == b.at));
+        }
+        // The bot itself is counted when present.
+        let shared = present && others_here > 1;
+        if present {
             if !w.passable(b.at) {
                 let detail = format!(
                     "bot {bot} stands on {}, which is not passable",
@@ -279,15 +292,14 @@ impl Oracle {
                     detail,
                 });
             }
-            let shares = |(i, o): &(usize, &crate::engine::Bot<M>)| {
-                *i as BotId != bot && o.status != Status::Removed && o.at == b.at
-            };
-            if st.bots.iter().enumerate().any(|x| shares(&x)) {
+            if shared {
                 let others = st
                     .bots
                     .iter()
                     .enumerate()
-                    .filter(shares)
+                    .filter(|(i, o)| {
+                        *i as BotId != bot && o.status != Status::Removed && o.at == b.at
+                    })
                     .map(|(i, _)| i as BotId);
                 let bots: Vec<BotId> = std::iter::once(bot).chain(others).collect();
                 let detail = format!("bots {bots:?} share {}", w.arena.pos(b.at));
@@ -313,11 +325,6 @@ impl Oracle {
                 });
             }
         }
-        let carried = st
-            .bots
-            .iter()
-            .filter(|b| b.carrying && b.status != Status::Removed)
-            .count() as u64;
         let placed = u64::from(w.placed());
         if st.loaded != placed + carried + st.lost {
             let detail = format!(
@@ -359,6 +366,17 @@ impl Oracle {
     /// cell, and petgraph's strongly connected components find the cycle. The smallest such
     /// cycle (sorted, compared as a list of ids) is returned, sorted.
     pub fn wait_for_cycle<M>(&mut self, st: &State<M>) -> Option<&[BotId]> {
+        // A cycle needs two edges, and most ticks fewer than two bots wait on anybody: a
+        // count first, before any buffer is touched.
+        let waiting = st
+            .bots
+            .iter()
+            .filter(|b| b.waiting_for.is_some() && matches!(b.status, Status::Active))
+            .take(2)
+            .count();
+        if waiting < 2 {
+            return None;
+        }
         let w = &mut self.wait_for;
         // Sized for the worst case at once (each bot waits on at most one other), so that
         // no later tick allocates when more bots wait than ever before.
@@ -374,7 +392,7 @@ impl Oracle {
             st.bots
                 .iter()
                 .enumerate()
-                .filter(|(_, b)| b.status == Status::Active)
+                .filter(|(_, b)| matches!(b.status, Status::Active))
                 .filter_map(|(i, b)| {
                     let o = b.waiting_for.and_then(|c| st.world.occupant(c))?;
                     (o as usize != i).then_some((i as u32, o))
