@@ -1199,30 +1199,35 @@ fn work_that_could_be_done_is_done() {
     }
 }
 
-/// Sixteen bots crowding the corridor's one-cell passage for nine cells take long, and
-/// the surplus ones, far from the work, see no drop. Counting their give-up clocks in
-/// activations, for a 70 % activation rate, every bot gave up after less than half the
-/// engine's livelock bound where all act every tick: these runs ended `incomplete`, every
-/// bot finished, one cell left (`pct:3` seed 1462, and `lag:0.3` with pauses and
-/// blindness, seeds 284 and 421). Counted in ticks, the clocks last nearly the bound.
+/// Sixteen bots crowding the corridor's one-cell passage for nine cells. Counting their
+/// give-up clocks in activations, for a 70 % activation rate, every bot gave up after less
+/// than half the engine's livelock bound where all act every tick: these runs ended
+/// `incomplete`, every bot finished, one cell left (`pct:3` seed 1462, and `lag:0.3` with
+/// pauses and blindness, seeds 284 and 421); counted in ticks, the clocks last nearly the
+/// bound. In seeds 3508 and 5038 no block was dropped for 680 ticks with two cells left:
+/// the empty bots waiting for their turn home stood on every cell round the inner mouth,
+/// the loaded ones in the passage could not get out, and backed out when their turn ran
+/// out; bots now wait for a lane's turn two steps before its mouth. Every run completes,
+/// within a third of the livelock bound.
 #[test]
-fn the_corridor_crowd_does_not_give_up_too_soon() {
+fn the_corridor_crowd_gets_through() {
     let corridor: Vec<_> = specs()
         .into_iter()
         .filter(|(n, _)| n == "corridor.toml")
         .collect();
+    let livelock = corridor[0].1.bounds.livelock_ticks;
     let (ppm, kinds) = swarmcheck::fault::parse_random("random:0.001:pause,blind").unwrap();
     for (seed, schedule, ppm) in [
         (1462, "pct:3", 0),
         (284, "lag:0.3", ppm),
         (421, "lag:0.3", ppm),
+        (3508, "lag:0.3", ppm),
+        (5038, "lag:0.3", ppm),
     ] {
         let r = campaign_of(corridor.clone(), 16, seed..seed + 1, schedule, ppm, kinds);
-        assert_eq!(
-            r.runs[0].outcome, "complete",
-            "seed {seed} {schedule}: {:?}",
-            r.runs[0]
-        );
+        let run = &r.runs[0];
+        assert_eq!(run.outcome, "complete", "seed {seed} {schedule}: {run:?}");
+        assert!(run.ticks < livelock / 3, "seed {seed} {schedule}: {run:?}");
     }
 }
 

@@ -814,7 +814,9 @@ fn step_to(
     let next = *mem.path.last().expect("a planned path has a step");
     let heading = plan.heading(at, next);
     if !taken(view, next) {
-        if gated(view, plan, at, next) && mem.gate_waits < gate_patience(plan, next) {
+        let gate = approaching_gate(view, plan, &mem.path)
+            .or_else(|| gated(view, plan, at, next).then_some(next));
+        if gate.is_some_and(|e| mem.gate_waits < gate_patience(plan, e)) {
             // Not this direction's turn in the lane: wait at the mouth. A legitimate wait
             // is at most `2·half − window` ticks; a pause that takes the bot's window
             // makes it two cycles, and the last active bot of a corridor run, waiting
@@ -932,6 +934,31 @@ fn gate_patience(plan: &Plan, next: CellId) -> u32 {
     plan.lane(next).map_or(u32::MAX, |(_, l)| {
         u32::try_from(l.half()).unwrap_or(u32::MAX)
     })
+}
+
+/// The lane cell a bot two steps before a mouth would enter the lane by, if that is out of
+/// its direction's turn and the bot sees another bot: such a bot waits where it is, off the
+/// mouth's neighbours. Bots that waited for their turn next to the corridor's inner mouth
+/// stood on every cell round it, and the loaded bots coming out of the passage had nowhere
+/// to step: the direction's turn ran out, they backed out, and the work stalled for hundreds
+/// of ticks (16 bots under `lag:0.3` with pauses and blindness).
+fn approaching_gate(view: &View<'_>, plan: &Plan, path: &[CellId]) -> Option<CellId> {
+    let [.., entry, mouth, next] = *path else {
+        return None;
+    };
+    if view.bots_seen.is_empty()
+        || !plan.is_mouth(mouth)
+        || plan.is_mouth(view.at)
+        || plan.is_mouth(next)
+        || plan.lane(view.at).is_some()
+        || plan.lane(next).is_some()
+    {
+        return None;
+    }
+    match plan.heading(mouth, entry) {
+        Some((l, dir, true)) if !plan.lanes()[l as usize].open(dir, view.tick) => Some(entry),
+        _ => None,
+    }
 }
 
 /// Whether the step from `at` to `next` enters a lane out of its direction's turn, with
