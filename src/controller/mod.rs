@@ -90,7 +90,8 @@ pub struct View<'a> {
     pub known_blocks: &'a FixedBitSet,
     /// How many blocks the map holds (kept by the engine, so completeness is O(1)).
     pub known_count: u32,
-    /// Cells of the other bots within sensing range this tick (empty while blind).
+    /// Cells of the other bots within sensing range this tick (empty while blind), in
+    /// ascending order.
     pub bots_seen: &'a [CellId],
     /// This bot's id.
     pub id: BotId,
@@ -156,7 +157,11 @@ impl<'a> View<'a> {
     }
     /// Whether this bot sees another bot on `c` this tick.
     pub fn sees_bot_at(&self, c: CellId) -> bool {
-        self.bots_seen.contains(&c)
+        // The list is ascending: a path search asks about many cells outside its range.
+        match (self.bots_seen.first(), self.bots_seen.last()) {
+            (Some(&lo), Some(&hi)) if (lo..=hi).contains(&c) => self.bots_seen.contains(&c),
+            _ => false,
+        }
     }
 }
 

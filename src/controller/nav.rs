@@ -10,6 +10,9 @@ use std::collections::VecDeque;
 
 const UNSEEN: u32 = u32::MAX;
 
+/// Bits in a word of a [`FixedBitSet`].
+const BITS: usize = usize::BITS as usize;
+
 /// Search buffers kept between activations, so that a search allocates nothing and costs
 /// what it visits, not the size of the grid: cells are marked with a stamp that changes
 /// per search instead of clearing an array.
@@ -109,6 +112,7 @@ pub struct Frontier {
 impl Frontier {
     /// Brings the candidates up to date with the map, given that the bot at `at` has just
     /// sensed the window of radius `r` round it.
+    #[inline]
     pub fn sync(
         &mut self,
         arena: &Arena,
@@ -117,31 +121,71 @@ impl Frontier {
         at: CellId,
         r: u32,
     ) {
-        let n = arena.len() as usize;
-        if self.blocks.len() == n && self.count == known_count {
-            return;
+        // Most activations learn nothing: that test stays inline, the work does not.
+        if self.blocks.len() != arena.len() as usize || self.count != known_count {
+            self.catch_up(arena, known, known_count, at, r);
         }
+    }
+
+    fn catch_up(
+        &mut self,
+        arena: &Arena,
+        known: &FixedBitSet,
+        known_count: u32,
+        at: CellId,
+        r: u32,
+    ) {
+        let n = arena.len() as usize;
+        // Whether a candidate became a block: only then has the list anything to drop.
+        let mut filled = true;
         if self.blocks.len() == n {
             let mut found = 0;
-            for c in arena.window(at, r) {
-                if known.contains(c as usize) && !self.blocks.put(c as usize) {
-                    found += 1;
-                    for t in arena.n4(c) {
-                        if arena.is_target(t)
-                            && !known.contains(t as usize)
-                            && !self.member.put(t as usize)
-                        {
-                            self.cells.push(t);
+            filled = false;
+            // Row by row, as plain loops (the window's iterator costs more than the test),
+            // a word of the map at a time: most of the window was in it last time.
+            let (x0, y0, x1, y1) = arena.window_box(at, r);
+            let w = arena.width();
+            let words = known.as_slice();
+            for y in y0..=y1 {
+                let (lo, hi) = ((y * w + x0) as usize, (y * w + x1) as usize + 1);
+                let mut i = lo;
+                while i < hi {
+                    let (word, bit) = (i / BITS, i % BITS);
+                    let end = hi.min((word + 1) * BITS);
+                    let span = end - i;
+                    let mask = if span == BITS {
+                        usize::MAX
+                    } else {
+                        ((1usize << span) - 1) << bit
+                    };
+                    let mut new = words[word] & !self.blocks.as_slice()[word] & mask;
+                    while new != 0 {
+                        let c = (word * BITS + new.trailing_zeros() as usize) as CellId;
+                        new &= new - 1;
+                        self.blocks.insert(c as usize);
+                        found += 1;
+                        filled |= self.member.contains(c as usize);
+                        for t in arena.n4(c) {
+                            if arena.is_target(t)
+                                && !known.contains(t as usize)
+                                && !self.member.put(t as usize)
+                            {
+                                self.cells.push(t);
+                            }
                         }
                     }
+                    i = end;
                 }
             }
             self.count += found;
         }
         if self.blocks.len() != n || self.count != known_count {
             self.rebuild(arena, known, known_count);
+            filled = true;
         }
-        self.cells.retain(|&c| !known.contains(c as usize));
+        if filled {
+            self.cells.retain(|&c| !known.contains(c as usize));
+        }
     }
 
     fn rebuild(&mut self, arena: &Arena, known: &FixedBitSet, known_count: u32) {
