@@ -13,7 +13,7 @@ use crate::fault::{FaultEvent, FaultKind, FaultPlan};
 use crate::oracle::{CheckMode, Finding, Oracle};
 use crate::scenario::{Bounds, Scenario};
 use crate::schedule::Schedule;
-use crate::world::{BotId, CellId, Pos, World};
+use crate::world::{BITS, BotId, CellId, Pos, World, for_words};
 use fixedbitset::FixedBitSet;
 use serde::{Deserialize, Serialize};
 
@@ -604,27 +604,6 @@ pub fn act<C: Controller>(
     // Set only when there is one: most ticks there is none to drop or write.
     if let Some(o) = judge(state) {
         state.outcome = Some(o);
-    }
-}
-
-/// Bits in a word of a [`FixedBitSet`].
-const BITS: usize = usize::BITS as usize;
-
-/// Calls `each(word, mask)` for each word of the bits `lo..hi`, `mask` selecting the range.
-#[inline(always)]
-fn for_words(lo: usize, hi: usize, mut each: impl FnMut(usize, usize)) {
-    let mut i = lo;
-    while i < hi {
-        let (word, bit) = (i / BITS, i % BITS);
-        let end = hi.min((word + 1) * BITS);
-        let span = end - i;
-        let mask = if span == BITS {
-            usize::MAX
-        } else {
-            ((1usize << span) - 1) << bit
-        };
-        each(word, mask);
-        i = end;
     }
 }
 

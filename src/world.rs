@@ -541,6 +541,29 @@ impl World {
     }
 }
 
+/// Bits in a word of a [`FixedBitSet`].
+pub(crate) const BITS: usize = usize::BITS as usize;
+
+/// Calls `each(word, mask)` for each word of the bits `lo..hi` of a [`FixedBitSet`], `mask`
+/// selecting the range: for scanning a row of the grid a word at a time (sensing, and a
+/// bot's candidate frontier catching up with what it sensed).
+#[inline(always)]
+pub(crate) fn for_words(lo: usize, hi: usize, mut each: impl FnMut(usize, usize)) {
+    let mut i = lo;
+    while i < hi {
+        let (word, bit) = (i / BITS, i % BITS);
+        let end = hi.min((word + 1) * BITS);
+        let span = end - i;
+        let mask = if span == BITS {
+            usize::MAX
+        } else {
+            ((1usize << span) - 1) << bit
+        };
+        each(word, mask);
+        i = end;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

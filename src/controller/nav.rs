@@ -4,14 +4,11 @@
 //! Breadth-first search visits neighbours in [`Dir::ALL`](crate::world::Dir::ALL) order, so
 //! of several shortest paths the same one is always found.
 
-use crate::world::{Arena, CellId};
+use crate::world::{Arena, BITS, CellId, for_words};
 use fixedbitset::FixedBitSet;
 use std::collections::VecDeque;
 
 const UNSEEN: u32 = u32::MAX;
-
-/// Bits in a word of a [`FixedBitSet`].
-const BITS: usize = usize::BITS as usize;
 
 /// Search buffers kept between activations, so that a search allocates nothing and costs
 /// what it visits, not the size of the grid: cells are marked with a stamp that changes
@@ -148,16 +145,7 @@ impl Frontier {
             let words = known.as_slice();
             for y in y0..=y1 {
                 let (lo, hi) = ((y * w + x0) as usize, (y * w + x1) as usize + 1);
-                let mut i = lo;
-                while i < hi {
-                    let (word, bit) = (i / BITS, i % BITS);
-                    let end = hi.min((word + 1) * BITS);
-                    let span = end - i;
-                    let mask = if span == BITS {
-                        usize::MAX
-                    } else {
-                        ((1usize << span) - 1) << bit
-                    };
+                for_words(lo, hi, |word, mask| {
                     let mut new = words[word] & !self.blocks.as_slice()[word] & mask;
                     while new != 0 {
                         let c = (word * BITS + new.trailing_zeros() as usize) as CellId;
@@ -174,8 +162,7 @@ impl Frontier {
                             }
                         }
                     }
-                    i = end;
-                }
+                });
             }
             self.count += found;
         }

@@ -267,6 +267,16 @@ pub struct SafeMemory {
     pub scratch: nav::Scratch,
 }
 
+/// A memory's encoding: bincode's of the serde fields, then the clock's three ticks
+/// (absolute or as ages, as the caller chose), which serde skips.
+fn encode_with_ticks(mem: &SafeMemory, ticks: [u64; 3], out: &mut Vec<u8>) {
+    bincode::serde::encode_into_std_write(mem, out, bincode::config::standard())
+        .expect("writing to a Vec cannot fail");
+    for t in ticks {
+        out.extend_from_slice(&t.to_le_bytes());
+    }
+}
+
 /// The least common multiple, `None` on overflow.
 fn lcm(a: u64, b: u64) -> Option<u64> {
     let (mut x, mut y) = (a, b);
@@ -321,25 +331,21 @@ impl Controller for Safe {
 
     /// Bincode's encoding, then the clock's ticks as they are.
     fn encode_memory(&self, mem: &SafeMemory, out: &mut Vec<u8>) {
-        bincode::serde::encode_into_std_write(mem, out, bincode::config::standard())
-            .expect("writing to a Vec cannot fail");
         let Clock {
             idle_since,
             looked,
             gave_up,
         } = mem.clock;
-        for t in [idle_since, looked, gave_up] {
-            out.extend_from_slice(&t.to_le_bytes());
-        }
+        encode_with_ticks(mem, [idle_since, looked, gave_up], out);
     }
 
-    /// The clock's ticks as ages at `now`, and only those a later decision reads: a bot
-    /// that gave up never reads its idle clock again, one that has not never reads when
-    /// it gave up, and one that never decides again reads none (else every tick after a
-    /// bot finished would make a new state).
+    /// The clock's ticks as ages at `now`. A bot that gave up never reads its idle clock
+    /// again, one that has not never reads when it gave up, and one that never decides
+    /// again reads none (else every tick after a bot finished would make a new state);
+    /// those are written as 0. (The last look's age is written in `Mode::Leave` too, where
+    /// nothing reads it either: leaving it out would merge more states, and move every
+    /// pinned count.)
     fn encode_memory_at(&self, mem: &SafeMemory, now: Option<u64>, out: &mut Vec<u8>) {
-        bincode::serde::encode_into_std_write(mem, out, bincode::config::standard())
-            .expect("writing to a Vec cannot fail");
         let Clock {
             idle_since,
             looked,
@@ -356,9 +362,7 @@ impl Controller for Safe {
                 }
             }
         };
-        for t in ages {
-            out.extend_from_slice(&t.to_le_bytes());
-        }
+        encode_with_ticks(mem, ages, out);
     }
 
     /// The lanes' timetables: each repeats every two halves, all of them together every
