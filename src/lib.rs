@@ -50,6 +50,9 @@
 //! ```
 
 #![warn(missing_docs)]
+// The library is safe Rust throughout: the fuzz targets that run it are built without
+// AddressSanitizer (fuzz/README.md, "Two builds"), which this keeps true.
+#![forbid(unsafe_code)]
 
 /// Makes `$t` no part of any state it sits in: a clone starts from `Default`, any two are
 /// equal, hashing skips it, and it debugs as its name. For the scratch and caches that
