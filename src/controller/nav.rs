@@ -59,7 +59,28 @@ pub struct Scratch {
     /// Step 1's centroid cell of the whole target, for the arena it was computed on
     /// (cells, width, target cells): it depends on nothing else.
     pub centroid: Option<((u32, u32, usize), Option<CellId>)>,
+    /// Floods kept for as long as the map they were made on (see [`Kept`]).
+    kept: Kept,
 }
+
+/// Floods of the map kept for as long as the map they were made on: a map only grows, so
+/// its size names it. A bot that finds no drop cell its rules allow asks the same
+/// questions every activation, up to eight candidates each time, without moving; every
+/// question was a flood of the whole map (in a stalled fuzz case, about half of the run's
+/// instructions). The sets are exactly those the floods mark, so no answer changes.
+#[derive(Default)]
+struct Kept {
+    /// From the loading cells with one cell closed: (cells, map size, the closed cell,
+    /// reached), one per cell of the last [`KEPT_LOADING`] asked, reused in turn.
+    loading: Vec<(u32, u32, CellId, FixedBitSet)>,
+    /// The next slot of `loading` to reuse.
+    next: usize,
+    /// From one cell: (cells, map size, the cell, reached).
+    from: Option<(u32, u32, CellId, FixedBitSet)>,
+}
+
+/// How many loading floods [`Kept`] holds: the eight cells one activation may try.
+const KEPT_LOADING: usize = 8;
 
 /// The table behind [`Est::Table`] and the arena it was made for.
 #[derive(Default)]
@@ -227,6 +248,7 @@ impl Scratch {
             new_piece,
             frontier,
             centroid,
+            kept,
             ..
         } = self;
         *failed = None;
@@ -234,6 +256,13 @@ impl Scratch {
         *new_piece = None;
         *frontier = Frontier::default();
         *centroid = None;
+        // The sets' buffers stay; without their keys none is read again.
+        for k in &mut kept.loading {
+            k.0 = u32::MAX;
+        }
+        if let Some(f) = &mut kept.from {
+            f.0 = u32::MAX;
+        }
     }
 
     /// Starts a search over `n` cells.
@@ -788,6 +817,77 @@ impl Scratch {
         self.flood(arena, usable);
     }
 
+    /// The cells [`Scratch::flood_from_loading`] reaches with `extra` closed, on a map of
+    /// `known_count` blocks: kept, and flooded again only when the map has grown.
+    pub fn reached_from_loading(
+        &mut self,
+        arena: &Arena,
+        known: &FixedBitSet,
+        known_count: u32,
+        extra: CellId,
+    ) -> &FixedBitSet {
+        let n = arena.len();
+        let kept = &mut self.kept;
+        let i = match kept.loading.iter().position(|k| k.0 == n && k.2 == extra) {
+            Some(i) if kept.loading[i].1 == known_count => return &kept.loading[i].3,
+            Some(i) => i,
+            None if kept.loading.len() < KEPT_LOADING => {
+                kept.loading.push((n, 0, extra, FixedBitSet::new()));
+                kept.loading.len() - 1
+            }
+            None => {
+                let i = kept.next;
+                kept.next = (i + 1) % KEPT_LOADING;
+                i
+            }
+        };
+        let (queue, slot) = (&mut self.queue, &mut kept.loading[i]);
+        *slot = (n, known_count, extra, std::mem::take(&mut slot.3));
+        let reached = &mut slot.3;
+        reached.clear();
+        reached.grow(n as usize);
+        let usable = |c: CellId| c != extra && open(arena, known, c);
+        queue.clear();
+        for &f in arena.factories() {
+            for c in arena.n4(f) {
+                if usable(c) && !reached.put(c as usize) {
+                    queue.push_back(c);
+                }
+            }
+        }
+        flood_bits(arena, queue, reached, usable);
+        &slot.3
+    }
+
+    /// The cells [`Scratch::flood_from`] reaches from `from` on a map of `known_count`
+    /// blocks: kept, and flooded again only when the map has grown or `from` differs.
+    pub fn reached_from(
+        &mut self,
+        arena: &Arena,
+        known: &FixedBitSet,
+        known_count: u32,
+        from: CellId,
+    ) -> &FixedBitSet {
+        let n = arena.len();
+        let fresh = matches!(&self.kept.from, Some((kn, kc, kf, _))
+            if *kn == n && *kc == known_count && *kf == from);
+        let slot = self
+            .kept
+            .from
+            .get_or_insert_with(|| (n, known_count, from, FixedBitSet::new()));
+        if !fresh {
+            *slot = (n, known_count, from, std::mem::take(&mut slot.3));
+            let reached = &mut slot.3;
+            reached.clear();
+            reached.grow(n as usize);
+            reached.insert(from as usize);
+            self.queue.clear();
+            self.queue.push_back(from);
+            flood_bits(arena, &mut self.queue, reached, |c| open(arena, known, c));
+        }
+        &slot.3
+    }
+
     /// Floods the map from `from` through open cells (`from` itself need not be open):
     /// afterwards [`Scratch::reached`] answers exactly where [`distances`] is finite, with
     /// no allocation once the buffers have grown.
@@ -907,6 +1007,24 @@ impl Scratch {
     }
 }
 
+/// Empties `queue` breadth-first through `usable` cells, marking each in `reached`: the
+/// flood of [`Scratch::flood`], into a set that outlives the next search.
+fn flood_bits(
+    arena: &Arena,
+    queue: &mut VecDeque<CellId>,
+    reached: &mut FixedBitSet,
+    usable: impl Fn(CellId) -> bool,
+) {
+    while let Some(c) = queue.pop_front() {
+        for n in arena.n4(c) {
+            if !reached.contains(n as usize) && usable(n) {
+                reached.insert(n as usize);
+                queue.push_back(n);
+            }
+        }
+    }
+}
+
 /// Whether filling `c` can change which open cells are connected to which, judged from its
 /// 3×3 neighbourhood alone: true when the open N4 neighbours of `c` form at most one group
 /// linked through open cells of the ring around `c`. Then every path through `c` can go
@@ -960,21 +1078,27 @@ pub fn window_groups(
         let (p, q) = (arena.pos(c), arena.pos(centre));
         p.x.abs_diff(q.x) <= r && p.y.abs_diff(q.y) <= r
     };
+    // The groups are disjoint (a cell of an earlier group next to this one would have
+    // brought this group's cells into that one), so one set of every group's cells tells
+    // both whether a start is taken and whether a neighbour is already in its group.
+    for &c in &out.cells {
+        out.member.remove(c as usize);
+    }
+    out.member.grow(arena.len() as usize);
     out.cells.clear();
     out.ends.clear();
     for start in arena.n4(d) {
-        if !open(arena, known, start) || !inside(start) || out.cells.contains(&start) {
+        if !open(arena, known, start) || !inside(start) || out.member.contains(start as usize) {
             continue;
         }
-        let first = out.cells.len();
+        out.member.insert(start as usize);
         out.cells.push(start);
-        let mut i = first;
+        let mut i = out.cells.len() - 1;
         while i < out.cells.len() {
             let c = out.cells[i];
             i += 1;
             for n in arena.n4(c) {
-                if n != d && inside(n) && open(arena, known, n) && !out.cells[first..].contains(&n)
-                {
+                if n != d && inside(n) && open(arena, known, n) && !out.member.put(n as usize) {
                     out.cells.push(n);
                 }
             }
@@ -988,6 +1112,8 @@ pub fn window_groups(
 pub struct Groups {
     cells: Vec<CellId>,
     ends: Vec<usize>,
+    /// Exactly the cells of `cells`, as a set over the arena.
+    member: FixedBitSet,
 }
 
 impl Groups {
@@ -1051,5 +1177,61 @@ mod tests {
         known.insert(3);
         known.insert(7);
         assert!(locally_simple(&a, &known, 4));
+    }
+
+    /// The kept floods answer exactly as fresh floods do, through a map growing block by
+    /// block, other searches in between, the same question asked twice, and more closed
+    /// cells asked about than there are slots.
+    #[test]
+    fn kept_floods_are_the_floods_they_stand_for() {
+        let a = arena(&[
+            "F.........",
+            "..######..",
+            "..#....#..",
+            "..#.##.#..",
+            "..######..",
+        ]);
+        let n = a.len();
+        let mut known = FixedBitSet::with_capacity(n as usize);
+        let (mut kept, mut fresh) = (Scratch::default(), Scratch::default());
+        let mut x = 7u64;
+        let mut next = move || {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (x >> 33) as u32
+        };
+        let mut count = 0;
+        let mut order: Vec<CellId> = a.targets().to_vec();
+        for i in (1..order.len()).rev() {
+            order.swap(i, next() as usize % (i + 1));
+        }
+        for &b in &order {
+            for _ in 0..12 {
+                let extra = next() % n;
+                for _ in 0..2 {
+                    fresh.flood_from_loading(&a, &known, extra);
+                    let want: Vec<bool> = (0..n).map(|c| fresh.reached(c)).collect();
+                    let got = kept.reached_from_loading(&a, &known, count, extra);
+                    let got: Vec<bool> = (0..n).map(|c| got.contains(c as usize)).collect();
+                    assert_eq!(
+                        got, want,
+                        "from the loading cells, {extra} closed, {count} blocks"
+                    );
+                    kept.flood_from(&a, &known, next() % n);
+                }
+                let from = next() % n;
+                for _ in 0..2 {
+                    fresh.flood_from(&a, &known, from);
+                    let want: Vec<bool> = (0..n).map(|c| fresh.reached(c)).collect();
+                    let got = kept.reached_from(&a, &known, count, from);
+                    let got: Vec<bool> = (0..n).map(|c| got.contains(c as usize)).collect();
+                    assert_eq!(got, want, "from {from}, {count} blocks");
+                    kept.flood_from_loading(&a, &known, next() % n);
+                }
+            }
+            known.insert(b as usize);
+            count += 1;
+        }
     }
 }

@@ -397,16 +397,19 @@ pub fn check_drop(view: &View<'_>, d: CellId, cautious: bool, s: &mut nav::Scrat
 /// Rules 3 and 4 by a flood of the bot's map from the loading cells, `d` filled.
 fn check_on_map(view: &View<'_>, d: CellId, s: &mut nav::Scratch) -> Verdict {
     let (arena, known) = (view.arena, view.known_blocks);
-    s.flood_from_loading(arena, known, d);
+    let reached = s.reached_from_loading(arena, known, view.known_count, d);
     let me = std::iter::once(&view.at);
-    if me.chain(view.bots_seen).any(|&b| b == d || !s.reached(b)) {
+    if me
+        .chain(view.bots_seen)
+        .any(|&b| b == d || !reached.contains(b as usize))
+    {
         return Verdict::WallsIn;
     }
     let orphans: Vec<CellId> = arena
         .targets()
         .iter()
         .copied()
-        .filter(|&c| c != d && !known.contains(c as usize) && !s.reached(c))
+        .filter(|&c| c != d && !known.contains(c as usize) && !reached.contains(c as usize))
         .collect();
     if orphans.is_empty() {
         Verdict::Ok

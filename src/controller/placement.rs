@@ -261,7 +261,7 @@ pub fn next_position_searched(
             return *found;
         }
     }
-    let found = new_piece_searched(arena, known, from, excluded, s);
+    let found = new_piece_searched(arena, known, known_count, from, excluded, s);
     let mut ex = s.new_piece.take().map(|m| m.2).unwrap_or_default();
     ex.clear();
     ex.extend_from_slice(excluded);
@@ -276,20 +276,17 @@ pub fn next_position_searched(
 fn new_piece_searched(
     arena: &Arena,
     known: &FixedBitSet,
+    known_count: u32,
     from: CellId,
     excluded: &[CellId],
     s: &mut nav::Scratch,
 ) -> Option<CellId> {
-    s.flood_from(arena, known, from);
     let mut empty = std::mem::take(&mut s.tmp);
+    let reached = s.reached_from(arena, known, known_count, from);
     empty.clear();
-    empty.extend(
-        arena
-            .targets()
-            .iter()
-            .copied()
-            .filter(|&c| !known.contains(c as usize) && !excluded.contains(&c) && s.reached(c)),
-    );
+    empty.extend(arena.targets().iter().copied().filter(|&c| {
+        !known.contains(c as usize) && !excluded.contains(&c) && reached.contains(c as usize)
+    }));
     let found = centroid_cell(arena, &empty);
     s.tmp = empty;
     found
