@@ -75,7 +75,7 @@ struct Kept {
     loading: Vec<(u32, u32, CellId, FixedBitSet)>,
     /// The next slot of `loading` to reuse.
     next: usize,
-    /// From one cell: (cells, map size, the cell, reached).
+    /// From one cell: (cells, map size, the cell flooded from, reached).
     from: Option<(u32, u32, CellId, FixedBitSet)>,
 }
 
@@ -860,7 +860,9 @@ impl Scratch {
     }
 
     /// The cells [`Scratch::flood_from`] reaches from `from` on a map of `known_count`
-    /// blocks: kept, and flooded again only when the map has grown or `from` differs.
+    /// blocks: kept, and flooded again only when the map has grown or `from` is outside
+    /// the kept piece. A flood from an open cell is the whole open piece it lies in, so
+    /// every open cell of that piece, where a walking bot asks next, has the same answer.
     pub fn reached_from(
         &mut self,
         arena: &Arena,
@@ -869,8 +871,11 @@ impl Scratch {
         from: CellId,
     ) -> &FixedBitSet {
         let n = arena.len();
-        let fresh = matches!(&self.kept.from, Some((kn, kc, kf, _))
-            if *kn == n && *kc == known_count && *kf == from);
+        let fresh = matches!(&self.kept.from, Some((kn, kc, kf, set))
+            if *kn == n && *kc == known_count
+                && (*kf == from
+                    || (open(arena, known, *kf) && open(arena, known, from)
+                        && set.contains(from as usize))));
         let slot = self
             .kept
             .from
@@ -1220,8 +1225,8 @@ mod tests {
                     );
                     kept.flood_from(&a, &known, next() % n);
                 }
-                let from = next() % n;
-                for _ in 0..2 {
+                for _ in 0..3 {
+                    let from = next() % n;
                     fresh.flood_from(&a, &known, from);
                     let want: Vec<bool> = (0..n).map(|c| fresh.reached(c)).collect();
                     let got = kept.reached_from(&a, &known, count, from);
