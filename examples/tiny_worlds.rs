@@ -3,7 +3,8 @@
 //! cell), for 1 and 2 bots and radius 1 and 2. Prints the table of docs/FINDINGS.md and
 //! saves each row's counterexample into `corpus/` (with `--save`).
 //!
-//! `cargo run --release --example tiny_worlds [-- MAX_CELLS [--save]]`
+//! `cargo run --release --example tiny_worlds [-- MAX_CELLS [--save]]` (MAX_CELLS 1 to 7,
+//! default 5; bad input is refused with exit status 2)
 //!
 //! With `--safe`, proves `safe` instead (issue 11): the same shapes with 2 and 3 bots at
 //! radius 1 and 2, every order of every tick, bot symmetry and partial-order reduction on
@@ -201,31 +202,63 @@ fn prove_safe(shapes: &[Vec<Shape>], max: usize, run: &SafeRun) {
     }
 }
 
+/// The command line. Bad input (an unparsable or out-of-range number, a `--safe` option
+/// without `--safe`, a world `--only` names that the enumeration does not hold) is refused
+/// with exit status 2 rather than ignored: a sweep that silently ran the defaults would be
+/// reported as the one asked for.
+#[derive(clap::Parser)]
+#[command(
+    about = "The smallest worlds on which `paper` can fail; with --safe, proves `safe` on them"
+)]
+struct Args {
+    /// Shapes of up to this many cells.
+    #[arg(default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..=7))]
+    max_cells: u64,
+    /// Save each counterexample into corpus/.
+    #[arg(long)]
+    save: bool,
+    /// Prove `safe` (2 and 3 bots) instead of searching for `paper`'s failures.
+    #[arg(long)]
+    safe: bool,
+    /// At most this many states a world.
+    #[arg(long, requires = "safe", default_value_t = 300_000,
+          value_parser = clap::value_parser!(u64).range(1..))]
+    max_states: u64,
+    /// Only this bot count.
+    #[arg(long, requires = "safe", value_parser = clap::value_parser!(u32).range(2..=3))]
+    bots: Option<u32>,
+    /// Only these worlds, by name (tiny5-0,tiny5-11).
+    #[arg(long, requires = "safe", value_delimiter = ',')]
+    only: Vec<String>,
+    /// Search threads per world.
+    #[arg(long, requires = "safe", default_value_t = 1,
+          value_parser = clap::value_parser!(u64).range(1..=256))]
+    threads: u64,
+}
+
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let max: usize = args.iter().find_map(|a| a.parse().ok()).unwrap_or(5);
-    let save = args.iter().any(|a| a == "--save");
+    let args = <Args as clap::Parser>::parse();
+    let (max, save) = (args.max_cells as usize, args.save);
     let shapes = polyominoes(max);
-    if args.iter().any(|a| a == "--safe") {
-        let value = |flag: &str| {
-            args.iter()
-                .position(|a| a == flag)
-                .and_then(|i| args.get(i + 1))
-                .cloned()
-        };
+    if args.safe {
+        let names: BTreeSet<String> = shapes
+            .iter()
+            .enumerate()
+            .flat_map(|(cells, list)| (0..list.len()).map(move |i| format!("tiny{cells}-{i}")))
+            .collect();
+        if let Some(bad) = args.only.iter().find(|n| !names.contains(*n)) {
+            eprintln!(
+                "tiny_worlds: --only: no world '{bad}' among the shapes of up to {max} cells (tiny1-0 to tiny{max}-{})",
+                shapes[max].len() - 1
+            );
+            std::process::exit(2);
+        }
         let run = SafeRun {
-            max_states: value("--max-states")
-                .and_then(|v| v.parse().ok())
-                .unwrap_or(300_000),
+            max_states: args.max_states,
             save,
-            bots: value("--bots")
-                .and_then(|v| v.parse().ok())
-                .into_iter()
-                .collect(),
-            only: value("--only")
-                .map(|v| v.split(',').map(str::to_string).collect())
-                .unwrap_or_default(),
-            threads: value("--threads").and_then(|v| v.parse().ok()).unwrap_or(1),
+            bots: args.bots.into_iter().collect(),
+            only: args.only,
+            threads: args.threads as usize,
         };
         prove_safe(&shapes, max, &run);
         return;
