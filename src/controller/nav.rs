@@ -54,8 +54,6 @@ pub struct Scratch {
     pub frontier: Frontier,
     /// Placement's candidates by score level, reused.
     pub levels: [Vec<CellId>; 8],
-    /// Rules 3 and 4's groups of a drop's neighbours in the window, reused.
-    pub groups: Groups,
     /// Step 1's centroid cell of the whole target, for the arena it was computed on
     /// (cells, width, target cells): it depends on nothing else.
     pub centroid: Option<((u32, u32, usize), Option<CellId>)>,
@@ -77,9 +75,15 @@ struct Kept {
     next: usize,
     /// From one cell: (cells, map size, the cell flooded from, reached).
     from: Option<(u32, u32, CellId, FixedBitSet)>,
+    /// Rules 3 and 4's [`window_groups`]: (cells, map size, window centre, radius, drop
+    /// cell, groups), one per drop cell of the last [`KEPT_LOADING`] judged, reused in turn.
+    groups: Vec<(u32, u32, CellId, u32, CellId, Groups)>,
+    /// The next slot of `groups` to reuse.
+    next_groups: usize,
 }
 
-/// How many loading floods [`Kept`] holds: the eight cells one activation may try.
+/// How many loading floods and window groupings [`Kept`] holds: the eight cells one
+/// activation may try.
 const KEPT_LOADING: usize = 8;
 
 /// The table behind [`Est::Table`] and the arena it was made for.
@@ -262,6 +266,9 @@ impl Scratch {
         }
         if let Some(f) = &mut kept.from {
             f.0 = u32::MAX;
+        }
+        for g in &mut kept.groups {
+            g.0 = u32::MAX;
         }
     }
 
@@ -859,6 +866,42 @@ impl Scratch {
         &slot.3
     }
 
+    /// [`window_groups`] of `d` in the window of radius `r` round `centre`, on a map of
+    /// `known_count` blocks: kept, and grouped again only when the map has grown.
+    pub fn kept_window_groups(
+        &mut self,
+        arena: &Arena,
+        known: &FixedBitSet,
+        known_count: u32,
+        centre: CellId,
+        r: u32,
+        d: CellId,
+    ) -> &Groups {
+        let n = arena.len();
+        let kept = &mut self.kept;
+        let i = match kept
+            .groups
+            .iter()
+            .position(|g| g.0 == n && g.2 == centre && g.3 == r && g.4 == d)
+        {
+            Some(i) if kept.groups[i].1 == known_count => return &kept.groups[i].5,
+            Some(i) => i,
+            None if kept.groups.len() < KEPT_LOADING => {
+                kept.groups.push((n, 0, centre, r, d, Groups::default()));
+                kept.groups.len() - 1
+            }
+            None => {
+                let i = kept.next_groups;
+                kept.next_groups = (i + 1) % KEPT_LOADING;
+                i
+            }
+        };
+        let slot = &mut kept.groups[i];
+        (slot.0, slot.1, slot.2, slot.3, slot.4) = (n, known_count, centre, r, d);
+        window_groups(arena, known, centre, r, d, &mut slot.5);
+        &slot.5
+    }
+
     /// The cells [`Scratch::flood_from`] reaches from `from` on a map of `known_count`
     /// blocks: kept, and flooded again only when the map has grown or `from` is outside
     /// the kept piece. A flood from an open cell is the whole open piece it lies in, so
@@ -1233,6 +1276,19 @@ mod tests {
                     let got: Vec<bool> = (0..n).map(|c| got.contains(c as usize)).collect();
                     assert_eq!(got, want, "from {from}, {count} blocks");
                     kept.flood_from_loading(&a, &known, next() % n);
+                }
+                // From few keys, so that the same one comes back after the map has grown,
+                // and more of them than there are slots.
+                let centre = [23, 25][next() as usize % 2];
+                let d = [13, 22, 33, 24][next() as usize % 4];
+                let r = 1 + next() % 2;
+                for _ in 0..2 {
+                    let mut want = Groups::default();
+                    window_groups(&a, &known, centre, r, d, &mut want);
+                    let want: Vec<Vec<CellId>> = want.iter().map(<[CellId]>::to_vec).collect();
+                    let got = kept.kept_window_groups(&a, &known, count, centre, r, d);
+                    let got: Vec<Vec<CellId>> = got.iter().map(<[CellId]>::to_vec).collect();
+                    assert_eq!(got, want, "groups of {d} round {centre}, radius {r}");
                 }
             }
             known.insert(b as usize);

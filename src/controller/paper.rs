@@ -372,8 +372,7 @@ pub fn check_drop(view: &View<'_>, d: CellId, cautious: bool, s: &mut nav::Scrat
         if nav::locally_simple(arena, known, d) {
             return Verdict::Ok;
         }
-        let groups = &mut s.groups;
-        nav::window_groups(arena, known, view.at, view.radius, d, groups);
+        let groups = s.kept_window_groups(arena, known, view.known_count, view.at, view.radius, d);
         if groups.len() <= 1 {
             return Verdict::Ok;
         }
