@@ -18,7 +18,9 @@ pub const DEFAULT_MEMORY_LIMIT: u64 = 4 << 30;
 /// Bytes a bot holds per cell of the grid, covering every built-in controller. Measured
 /// (tests/alloc.rs, filled squares of side 64 to 300): `paper` 26 to 29 (the map's bit, a
 /// search record of four `u32`s and a `u32` target stamp, the table of the bound towards the
-/// factories, the candidate frontier's bit sets), the baselines 21 to 24, `safe` 21 to 29
+/// factories, the candidate frontier's bit sets, and since stop 26 up to 17 bit sets of
+/// kept floods and groupings: 22 to 25 measured then, these squares' runs stalling little),
+/// the baselines 21 to 24, `safe` 21 to 29
 /// (its static plan is shared by the bots of an arena). A controller of your own that keeps more per cell
 /// needs a higher `--memory-limit` than the estimate suggests.
 pub const BOT_BYTES_PER_CELL: u128 = 48;

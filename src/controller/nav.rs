@@ -15,8 +15,15 @@ const UNSEEN: u32 = u32::MAX;
 /// per search instead of clearing an array.
 ///
 /// A scratch never decides anything: every search reads only cells it has stamped in this
-/// search. So a copy of a bot's memory may start with an empty scratch, and two memories
-/// that differ only in their scratch are equal ([`PartialEq`], [`Hash`] and serde ignore it).
+/// search, and what is kept across activations ([`Kept`], the failed-search records) is
+/// read only under a key naming everything its answer depends on. So a copy of a bot's
+/// memory may start with an empty scratch, and two memories that differ only in their
+/// scratch are equal ([`PartialEq`], [`Hash`] and serde ignore it).
+///
+/// The keys name a map by its block count, which holds for one bot's map over one run (it
+/// only grows). A scratch must not be carried to another bot's map, or to a map that
+/// differs with the same count: a caller building its own [`crate::controller::View`]s
+/// for [`crate::controller::paper::check_drop`] gives each map its own scratch.
 #[derive(Default)]
 pub struct Scratch {
     stamp: u32,
@@ -69,14 +76,15 @@ pub struct Scratch {
 #[derive(Default)]
 struct Kept {
     /// From the loading cells with one cell closed: (cells, map size, the closed cell,
-    /// reached), one per cell of the last [`KEPT_LOADING`] asked, reused in turn.
+    /// reached), one slot per closed cell, at most [`KEPT_LOADING`], the slots reused
+    /// round-robin once all are taken.
     loading: Vec<(u32, u32, CellId, FixedBitSet)>,
     /// The next slot of `loading` to reuse.
     next: usize,
     /// From one cell: (cells, map size, the cell flooded from, reached).
     from: Option<(u32, u32, CellId, FixedBitSet)>,
     /// Rules 3 and 4's [`window_groups`]: (cells, map size, window centre, radius, drop
-    /// cell, groups), one per drop cell of the last [`KEPT_LOADING`] judged, reused in turn.
+    /// cell, groups), slots as `loading`'s.
     groups: Vec<(u32, u32, CellId, u32, CellId, Groups)>,
     /// The next slot of `groups` to reuse.
     next_groups: usize,

@@ -366,6 +366,9 @@ pub enum Verdict {
 /// splits into pieces that do not rejoin within view, more than one holding a seen bot, the
 /// dropper or an empty target cell in view, is [`Verdict::Unsure`] even when the remembered
 /// map shows them joined.
+///
+/// `s` keeps floods and groupings keyed by `view.known_count` (see [`nav::Scratch`]): pass
+/// the scratch of the bot whose map `view` shows.
 pub fn check_drop(view: &View<'_>, d: CellId, cautious: bool, s: &mut nav::Scratch) -> Verdict {
     let (arena, known) = (view.arena, view.known_blocks);
     if !arena.is_loading(d) {
