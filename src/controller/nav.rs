@@ -1235,6 +1235,42 @@ mod tests {
         assert!(locally_simple(&a, &known, 4));
     }
 
+    /// `window_groups` as it was before its membership set: each group's own list scanned.
+    fn groups_by_lists(
+        arena: &Arena,
+        known: &FixedBitSet,
+        centre: CellId,
+        r: u32,
+        d: CellId,
+    ) -> Vec<Vec<CellId>> {
+        let inside = |c: CellId| {
+            let (p, q) = (arena.pos(c), arena.pos(centre));
+            p.x.abs_diff(q.x) <= r && p.y.abs_diff(q.y) <= r
+        };
+        let mut groups: Vec<Vec<CellId>> = Vec::new();
+        for start in arena.n4(d) {
+            if !open(arena, known, start)
+                || !inside(start)
+                || groups.iter().flatten().any(|&c| c == start)
+            {
+                continue;
+            }
+            let mut g = vec![start];
+            let mut i = 0;
+            while i < g.len() {
+                let c = g[i];
+                i += 1;
+                for n in arena.n4(c) {
+                    if n != d && inside(n) && open(arena, known, n) && !g.contains(&n) {
+                        g.push(n);
+                    }
+                }
+            }
+            groups.push(g);
+        }
+        groups
+    }
+
     /// The kept floods answer exactly as fresh floods do, through a map growing block by
     /// block, other searches in between, the same question asked twice, and more closed
     /// cells asked about than there are slots.
@@ -1291,9 +1327,7 @@ mod tests {
                 let d = [13, 22, 33, 24][next() as usize % 4];
                 let r = 1 + next() % 2;
                 for _ in 0..2 {
-                    let mut want = Groups::default();
-                    window_groups(&a, &known, centre, r, d, &mut want);
-                    let want: Vec<Vec<CellId>> = want.iter().map(<[CellId]>::to_vec).collect();
+                    let want = groups_by_lists(&a, &known, centre, r, d);
                     let got = kept.kept_window_groups(&a, &known, count, centre, r, d);
                     let got: Vec<Vec<CellId>> = got.iter().map(<[CellId]>::to_vec).collect();
                     assert_eq!(got, want, "groups of {d} round {centre}, radius {r}");
