@@ -75,24 +75,65 @@ pub struct Scratch {
 /// instructions). The sets are exactly those the floods mark, so no answer changes.
 #[derive(Default)]
 struct Kept {
-    /// From the loading cells with one cell closed: (cells, map size, the closed cell,
-    /// reached), one slot per closed cell, at most [`KEPT_LOADING`], the slots reused
-    /// round-robin once all are taken.
-    loading: Vec<(u32, u32, CellId, FixedBitSet)>,
-    /// The next slot of `loading` to reuse.
-    next: usize,
+    /// From the loading cells with one cell closed, keyed by (cells, the closed cell).
+    loading: Slots<(u32, CellId), FixedBitSet>,
     /// From one cell: (cells, map size, the cell flooded from, reached).
     from: Option<(u32, u32, CellId, FixedBitSet)>,
-    /// Rules 3 and 4's [`window_groups`]: (cells, map size, window centre, radius, drop
-    /// cell, groups), slots as `loading`'s.
-    groups: Vec<(u32, u32, CellId, u32, CellId, Groups)>,
-    /// The next slot of `groups` to reuse.
-    next_groups: usize,
+    /// Rules 3 and 4's [`window_groups`], keyed by (cells, window centre, radius, drop cell).
+    groups: Slots<(u32, CellId, u32, CellId), Groups>,
 }
 
 /// How many loading floods and window groupings [`Kept`] holds: the eight cells one
 /// activation may try.
 const KEPT_LOADING: usize = 8;
+
+/// Answers in at most [`KEPT_LOADING`] slots, one per key, each for the map size it was
+/// made on (`None` once forgotten); slots are reused round-robin once all are taken.
+struct Slots<K, V> {
+    slots: Vec<(K, Option<u32>, V)>,
+    next: usize,
+}
+
+impl<K, V> Default for Slots<K, V> {
+    fn default() -> Self {
+        Slots {
+            slots: Vec::new(),
+            next: 0,
+        }
+    }
+}
+
+impl<K: PartialEq + Copy, V: Default> Slots<K, V> {
+    /// The slot for `key` on a map of `count` blocks, and whether it already holds that
+    /// map's answer; if not, the caller fills it (it is marked as holding it).
+    fn slot(&mut self, key: K, count: u32) -> (&mut V, bool) {
+        let i = match self.slots.iter().position(|s| s.0 == key) {
+            Some(i) => i,
+            None if self.slots.len() < KEPT_LOADING => {
+                self.slots.push((key, None, V::default()));
+                self.slots.len() - 1
+            }
+            None => {
+                let i = self.next;
+                self.next = (i + 1) % KEPT_LOADING;
+                self.slots[i].0 = key;
+                self.slots[i].1 = None;
+                i
+            }
+        };
+        let slot = &mut self.slots[i];
+        let hit = slot.1 == Some(count);
+        slot.1 = Some(count);
+        (&mut slot.2, hit)
+    }
+
+    /// Forgets every answer, keeping the buffers.
+    fn forget(&mut self) {
+        for s in &mut self.slots {
+            s.1 = None;
+        }
+    }
+}
 
 /// The table behind [`Est::Table`] and the arena it was made for.
 #[derive(Default)]
@@ -269,15 +310,11 @@ impl Scratch {
         *frontier = Frontier::default();
         *centroid = None;
         // The sets' buffers stay; without their keys none is read again.
-        for k in &mut kept.loading {
-            k.0 = u32::MAX;
-        }
+        kept.loading.forget();
         if let Some(f) = &mut kept.from {
             f.0 = u32::MAX;
         }
-        for g in &mut kept.groups {
-            g.0 = u32::MAX;
-        }
+        kept.groups.forget();
     }
 
     /// Starts a search over `n` cells.
@@ -842,36 +879,23 @@ impl Scratch {
         extra: CellId,
     ) -> &FixedBitSet {
         let n = arena.len();
-        let kept = &mut self.kept;
-        let i = match kept.loading.iter().position(|k| k.0 == n && k.2 == extra) {
-            Some(i) if kept.loading[i].1 == known_count => return &kept.loading[i].3,
-            Some(i) => i,
-            None if kept.loading.len() < KEPT_LOADING => {
-                kept.loading.push((n, 0, extra, FixedBitSet::new()));
-                kept.loading.len() - 1
-            }
-            None => {
-                let i = kept.next;
-                kept.next = (i + 1) % KEPT_LOADING;
-                i
-            }
-        };
-        let (queue, slot) = (&mut self.queue, &mut kept.loading[i]);
-        *slot = (n, known_count, extra, std::mem::take(&mut slot.3));
-        let reached = &mut slot.3;
-        reached.clear();
-        reached.grow(n as usize);
-        let usable = |c: CellId| c != extra && open(arena, known, c);
-        queue.clear();
-        for &f in arena.factories() {
-            for c in arena.n4(f) {
-                if usable(c) && !reached.put(c as usize) {
-                    queue.push_back(c);
+        let (reached, hit) = self.kept.loading.slot((n, extra), known_count);
+        if !hit {
+            reached.clear();
+            reached.grow(n as usize);
+            let usable = |c: CellId| c != extra && open(arena, known, c);
+            let queue = &mut self.queue;
+            queue.clear();
+            for &f in arena.factories() {
+                for c in arena.n4(f) {
+                    if usable(c) && !reached.put(c as usize) {
+                        queue.push_back(c);
+                    }
                 }
             }
+            flood_bits(arena, queue, reached, usable);
         }
-        flood_bits(arena, queue, reached, usable);
-        &slot.3
+        reached
     }
 
     /// [`window_groups`] of `d` in the window of radius `r` round `centre`, on a map of
@@ -885,29 +909,14 @@ impl Scratch {
         r: u32,
         d: CellId,
     ) -> &Groups {
-        let n = arena.len();
-        let kept = &mut self.kept;
-        let i = match kept
+        let (groups, hit) = self
+            .kept
             .groups
-            .iter()
-            .position(|g| g.0 == n && g.2 == centre && g.3 == r && g.4 == d)
-        {
-            Some(i) if kept.groups[i].1 == known_count => return &kept.groups[i].5,
-            Some(i) => i,
-            None if kept.groups.len() < KEPT_LOADING => {
-                kept.groups.push((n, 0, centre, r, d, Groups::default()));
-                kept.groups.len() - 1
-            }
-            None => {
-                let i = kept.next_groups;
-                kept.next_groups = (i + 1) % KEPT_LOADING;
-                i
-            }
-        };
-        let slot = &mut kept.groups[i];
-        (slot.0, slot.1, slot.2, slot.3, slot.4) = (n, known_count, centre, r, d);
-        window_groups(arena, known, centre, r, d, &mut slot.5);
-        &slot.5
+            .slot((arena.len(), centre, r, d), known_count);
+        if !hit {
+            window_groups(arena, known, centre, r, d, groups);
+        }
+        groups
     }
 
     /// The cells [`Scratch::flood_from`] reaches from `from` on a map of `known_count`
