@@ -1269,3 +1269,83 @@ fn the_fixed_failures_stay_fixed() {
     }
     assert_eq!(n, 5);
 }
+
+/// `verify`'s key of a `safe` memory is written by hand (`Controller::encode_memory_at`);
+/// it must tell memories apart exactly as the encoding it replaced did, bincode's of the
+/// serde fields followed by the clock's ages, or state counts would move (merged states
+/// would be a search that misses some). Both encodings of every bot's memory after every
+/// tick of runs with lanes (the corridor), holes, a bot that starts in a hole (gates and
+/// duties), 16 bots, and crashes, removals, pauses and blindness, must induce the same
+/// partition: equal under one exactly when equal under the other.
+#[test]
+fn the_key_encoding_tells_memories_apart_as_bincode_does() {
+    let reference = |m: &SafeMemory, now: Option<u64>| {
+        let mut out = bincode::serde::encode_to_vec(m, bincode::config::standard()).unwrap();
+        let age = |t: u64| now.map_or(0, |n| n.saturating_sub(t));
+        let c = m.clock;
+        let ages = match now {
+            None => [0; 3],
+            Some(_) if m.mode == swarmcheck::controller::safe::Mode::Leave => {
+                [0, age(c.looked), age(c.gave_up)]
+            }
+            Some(_) => [age(c.idle_since), age(c.looked), 0],
+        };
+        for t in ages {
+            out.extend_from_slice(&t.to_le_bytes());
+        }
+        out
+    };
+    let mut worlds: Vec<(Scenario, u32)> = specs()
+        .into_iter()
+        .filter(|(n, _)| ["corridor.toml", "ring.toml", "cross.toml"].contains(&n.as_str()))
+        .map(|(_, s)| (s, 16))
+        .collect();
+    worlds.push((bot_in_hole(), 3));
+    let (mut fast_to_slow, mut slow_to_fast) = (BTreeMap::new(), BTreeMap::new());
+    let (mut memories, mut gated) = (0u64, 0u64);
+    for (s, bots) in &worlds {
+        let mut s = s.clone();
+        s.set_bots(*bots).unwrap();
+        for seed in 0..3u64 {
+            let faults = swarmcheck::fault::random_plan(seed, 3_000, *bots, 4_000);
+            let mut sim = Sim::new(&Safe, &s, Box::new(Shuffle::new(seed)), faults, seed);
+            let mut events = Vec::new();
+            while sim.state.outcome.is_none() {
+                events.clear();
+                sim.tick(&mut events);
+                let t = sim.state.tick;
+                for b in &sim.state.bots {
+                    for now in [Some(t), None] {
+                        let mut fast = Vec::new();
+                        Safe.encode_memory_at(&b.mem, now, &mut fast);
+                        let slow = reference(&b.mem, now);
+                        assert_eq!(
+                            fast_to_slow
+                                .entry(fast.clone())
+                                .or_insert_with(|| slow.clone()),
+                            &slow,
+                            "two memories that bincode tells apart share a key"
+                        );
+                        assert_eq!(
+                            slow_to_fast.entry(slow).or_insert_with(|| fast.clone()),
+                            &fast,
+                            "two memories that bincode encodes alike have different keys"
+                        );
+                    }
+                    memories += 1;
+                    gated += u64::from(b.mem.gates.is_some());
+                }
+            }
+        }
+    }
+    // Enough distinct memories, some of them gated, for the comparison to mean something.
+    assert!(
+        fast_to_slow.len() > 50_000,
+        "{} distinct",
+        fast_to_slow.len()
+    );
+    assert!(
+        gated > 500 && memories > 50_000,
+        "{gated} gated of {memories}"
+    );
+}

@@ -237,20 +237,15 @@ impl Keyer {
                 exact: full as u64,
             };
         }
-        let (core, mut full) = self.encode(ctrl, node, None, canon.bots);
+        // The exact core (bots in place, no image) comes with the identity's encoding:
+        // under bot symmetry the bots' encodings are made in place before they are sorted.
+        let (core, mut full, exact) = self.encode(ctrl, node, None, canon.bots);
         let mut least_core = core;
         for (_, perm) in &canon.grid {
-            let (c, f) = self.encode(ctrl, node, Some(perm), canon.bots);
+            let (c, f, _) = self.encode(ctrl, node, Some(perm), canon.bots);
             least_core = least_core.min(c);
             full = full.min(f);
         }
-        let exact = if canon.is_trivial() {
-            core
-        } else if canon.bots {
-            self.encode(ctrl, node, None, false).0
-        } else {
-            core
-        };
         Key {
             full,
             core: least_core,
@@ -258,14 +253,16 @@ impl Keyer {
         }
     }
 
-    /// (core digest, full key) of `node`'s image under `perm`, bots sorted if `sort`.
+    /// (core digest, full key, exact core digest) of `node`'s image under `perm`, bots
+    /// sorted if `sort`. The exact core digest is that of the image with its bots in place
+    /// (the core digest itself when not `sort`).
     fn encode<C: Controller>(
         &mut self,
         ctrl: &C,
         node: &Node<C::Memory>,
         perm: Option<&[CellId]>,
         sort: bool,
-    ) -> (u64, u128) {
+    ) -> (u64, u128, u64) {
         let st = &node.state;
         let map = |c: CellId| perm.map_or(c, |p| p[c as usize]);
         let t = st.tick;
@@ -284,6 +281,7 @@ impl Keyer {
         put_u64(buf, st.lost);
         // Bots, each as its length and its encoding; sorted by their encodings under bot
         // symmetry, else written in place (the same bytes as through `self.bots`).
+        let mut exact = None;
         if sort {
             self.bots.resize_with(st.bots.len(), Vec::new);
             for (i, b) in st.bots.iter().enumerate() {
@@ -292,6 +290,13 @@ impl Keyer {
                 encode_bot(ctrl, b, t, perm, &mut self.bits, out);
             }
             let n = st.bots.len();
+            let head = buf.len();
+            for b in &self.bots[..n] {
+                buf.extend_from_slice(&(b.len() as u32).to_le_bytes());
+                buf.extend_from_slice(b);
+            }
+            exact = Some(xxh3_128(buf) as u64);
+            buf.truncate(head);
             self.bots[..n].sort_unstable();
             for b in &self.bots[..n] {
                 buf.extend_from_slice(&(b.len() as u32).to_le_bytes());
@@ -309,6 +314,7 @@ impl Keyer {
         // The full key hashes the core's 128-bit digest with the judge's timers, so that
         // the core's bytes are hashed once.
         let core = xxh3_128(buf);
+        let exact = exact.unwrap_or(core as u64);
         buf.clear();
         buf.extend_from_slice(&core.to_le_bytes());
         // The judge's timers.
@@ -334,7 +340,7 @@ impl Keyer {
                 }
             }
         }
-        (core as u64, xxh3_128(buf))
+        (core as u64, xxh3_128(buf), exact)
     }
 }
 
@@ -545,6 +551,12 @@ pub struct Work<M> {
     events: Vec<Event>,
     ev: Vec<Event>,
     active: Vec<BotId>,
+    /// With partial-order reduction, the orders depend on the set of active bots and on
+    /// which pairs of them are independent this tick, nothing else: by (bit mask of the set,
+    /// [`super::reduce::Regions::pair_mask`]).
+    por_orders: std::collections::HashMap<(u64, u64), Vec<Vec<BotId>>>,
+    /// The regions of the state being expanded (buffers reused from state to state).
+    regions: super::reduce::Regions,
     /// The judge of every successor, reset before each (it keeps only buffers).
     oracle: Oracle,
     /// The fault choices depend only on the budget and on which bots are removed, crashed
@@ -557,6 +569,8 @@ impl<M> Default for Work<M> {
         Work {
             spares: Spares(Vec::new()),
             orders: Default::default(),
+            por_orders: Default::default(),
+            regions: Default::default(),
             decision: Decision {
                 faults: Vec::new(),
                 order: Vec::new(),
@@ -782,17 +796,24 @@ pub fn each_successor<C: Controller>(
                 .orders
                 .entry(m)
                 .or_insert_with(|| orders(&active, space.schedule, None)),
-            _ => {
-                let regions = space
-                    .por
-                    .then(|| super::reduce::Regions::new(&after, &active));
-                let ind = regions
-                    .as_ref()
-                    .map(|r| move |a: BotId, b: BotId| r.independent(a, b));
-                let ind_dyn: Option<&dyn Fn(BotId, BotId) -> bool> =
-                    ind.as_ref().map(|f| f as &dyn Fn(BotId, BotId) -> bool);
-                computed = orders(&active, space.schedule, ind_dyn);
+            (false, None) => {
+                computed = orders(&active, space.schedule, None);
                 &computed
+            }
+            (true, m) => {
+                let r = &mut work.regions;
+                r.refill(&after, &active);
+                let ind = |a: BotId, b: BotId| r.independent(a, b);
+                match m.zip(r.pair_mask(&active)) {
+                    Some(k) => work
+                        .por_orders
+                        .entry(k)
+                        .or_insert_with(|| orders(&active, space.schedule, Some(&ind))),
+                    None => {
+                        computed = orders(&active, space.schedule, Some(&ind));
+                        &computed
+                    }
+                }
             }
         };
         let last_order = all.len() - 1;

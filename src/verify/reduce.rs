@@ -43,6 +43,7 @@ use crate::world::BotId;
 use fixedbitset::FixedBitSet;
 
 /// The read and write regions of the active bots at the start of a tick.
+#[derive(Default)]
 pub struct Regions {
     reads: Vec<FixedBitSet>,
     writes: Vec<FixedBitSet>,
@@ -52,31 +53,60 @@ pub struct Regions {
 impl Regions {
     /// The bots of `active` whose actions this tick are independent of each other.
     pub fn new<M>(st: &State<M>, active: &[BotId]) -> Self {
+        let mut r = Regions::default();
+        r.refill(st, active);
+        r
+    }
+
+    /// [`Regions::new`] into this one's allocations (a search refills one per worker for
+    /// every state it expands).
+    pub fn refill<M>(&mut self, st: &State<M>, active: &[BotId]) {
         let a = &st.world.arena;
         let n = a.len() as usize;
-        let mut index = vec![None; st.bots.len()];
-        let mut reads = Vec::with_capacity(active.len());
-        let mut writes = Vec::with_capacity(active.len());
+        self.index.clear();
+        self.index.resize(st.bots.len(), None);
+        let k = active.len();
+        self.reads
+            .resize_with(k.max(self.reads.len()), FixedBitSet::new);
+        self.writes
+            .resize_with(k.max(self.writes.len()), FixedBitSet::new);
         for (k, &id) in active.iter().enumerate() {
-            index[id as usize] = Some(k);
+            self.index[id as usize] = Some(k);
             let at = st.bots[id as usize].at;
-            let mut w = FixedBitSet::with_capacity(n);
+            let w = &mut self.writes[k];
+            w.clear();
+            w.grow(n);
             w.insert(at as usize);
             for c in a.n4(at) {
                 w.insert(c as usize);
             }
-            let mut r = w.clone();
+            let r = &mut self.reads[k];
+            r.clone_from(w);
             for c in a.window(at, st.radius) {
                 r.insert(c as usize);
             }
-            reads.push(r);
-            writes.push(w);
         }
-        Regions {
-            reads,
-            writes,
-            index,
+    }
+
+    /// The independence relation over `active` (the list this was filled for) as a bit
+    /// per pair `(i, j)`, `i < j`, of positions in it, in lexicographic order of pairs:
+    /// what the reduced orders depend on besides the list. `None` for more than 11 bots
+    /// (more pairs than bits).
+    pub fn pair_mask(&self, active: &[BotId]) -> Option<u64> {
+        if active.len() > 11 {
+            return None;
         }
+        let mut m = 0u64;
+        let mut bit = 0;
+        for (i, &a) in active.iter().enumerate() {
+            for &b in &active[i + 1..] {
+                if self.independent(a, b) {
+                    m |= 1 << bit;
+                }
+                bit += 1;
+            }
+        }
+        Some(m)
     }
 
     /// Whether activations of `a` and `b` commute in this tick.

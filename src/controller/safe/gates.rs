@@ -45,6 +45,30 @@ pub struct Gates {
 }
 
 impl Gates {
+    /// Appends every field, length-prefixed (`verify`'s key of a memory holds its gates).
+    pub fn encode(&self, out: &mut Vec<u8>) {
+        let Gates {
+            duties,
+            signals,
+            ring,
+            waits,
+        } = self;
+        let pairs = |out: &mut Vec<u8>, v: &[(CellId, CellId)]| {
+            out.extend_from_slice(&(v.len() as u32).to_le_bytes());
+            for (a, b) in v {
+                out.extend_from_slice(&a.to_le_bytes());
+                out.extend_from_slice(&b.to_le_bytes());
+            }
+        };
+        pairs(out, duties);
+        crate::trace::put_cells(out, signals);
+        pairs(out, ring);
+        out.extend_from_slice(&(waits.len() as u32).to_le_bytes());
+        for w in waits {
+            crate::trace::put_cells(out, w);
+        }
+    }
+
     /// The gates for bots starting on `starts` (all of them; those outside holes are
     /// ignored). `None` when no bot starts in a hole: then nothing is gated.
     pub fn new(arena: &Arena, plan: &Plan, starts: &[CellId]) -> Option<Gates> {

@@ -277,6 +277,145 @@ fn encode_with_ticks(mem: &SafeMemory, ticks: [u64; 3], out: &mut Vec<u8>) {
     }
 }
 
+/// `verify`'s key of a memory, written by hand: it is a third of the search's
+/// instructions with three bots when bincode's serde path writes it (a varint and a
+/// capacity check per field and per path cell). Fixed-width fields, tagged enums and
+/// length-prefixed lists make it injective as bincode's is, so two memories encode alike
+/// exactly when bincode's encodings are alike (test `the_key_encoding_tells_memories_apart_as_bincode_does`)
+/// and every state count stays what it was. Trace fingerprints keep bincode's
+/// ([`Controller::encode_memory`]), so saved traces still replay. Every field is named,
+/// so a new one fails to compile until it is written here.
+fn encode_key(mem: &SafeMemory, ticks: [u64; 3], out: &mut Vec<u8>) {
+    let SafeMemory {
+        plan: _,
+        mode,
+        drop_at,
+        path,
+        goal,
+        rejected,
+        last,
+        waits,
+        hold,
+        stalls,
+        clock: _,
+        known,
+        seen,
+        seen_n,
+        duty,
+        gates,
+        saw_bots,
+        backoff,
+        leaving,
+        gate_waits,
+        rng,
+        scratch: _,
+    } = mem;
+    // Written into a slice sized for the most it can take, then cut to what it took: one
+    // capacity check instead of one per field (they were half of this function's cost).
+    let start = out.len();
+    out.resize(start + 128 + 4 * (path.len() + rejected.len()), 0);
+    let mut w = Put {
+        buf: &mut out[start..],
+        at: 0,
+    };
+    w.u8(match mode {
+        Mode::Work => 0,
+        Mode::Yield => 1,
+        Mode::Leave => 2,
+    });
+    w.opt_cell(*drop_at);
+    w.cells(path);
+    match *goal {
+        Goal::None => w.u8(0),
+        Goal::Loading => w.u8(1),
+        Goal::Beside(c) => {
+            w.u8(2);
+            w.u32(c);
+        }
+        Goal::Roomy => w.u8(3),
+        Goal::Park => w.u8(4),
+        Goal::Off => w.u8(5),
+        Goal::OutOfHole => w.u8(6),
+    }
+    w.cells(rejected);
+    match *last {
+        None => w.u8(0),
+        Some(Action::Move(d)) => {
+            w.u8(1);
+            w.u8(d as u8);
+        }
+        Some(Action::Load) => w.u8(2),
+        Some(Action::Drop(c)) => {
+            w.u8(3);
+            w.u32(c);
+        }
+        Some(Action::Wait) => w.u8(4),
+        Some(Action::Finish) => w.u8(5),
+    }
+    for v in [
+        *waits,
+        *hold,
+        *stalls,
+        *known,
+        *seen_n,
+        *backoff,
+        *leaving,
+        *gate_waits,
+    ] {
+        w.u32(v);
+    }
+    w.u64(*seen);
+    w.u64(rng.0);
+    w.opt_cell(*duty);
+    w.u8(u8::from(*saw_bots));
+    for t in ticks {
+        w.u64(t);
+    }
+    w.u8(u8::from(gates.is_some()));
+    let end = start + w.at;
+    out.truncate(end);
+    if let Some(g) = gates {
+        g.encode(out);
+    }
+}
+
+/// A cursor writing little-endian fields into a slice known to be long enough.
+struct Put<'a> {
+    buf: &'a mut [u8],
+    at: usize,
+}
+
+impl Put<'_> {
+    fn bytes<const N: usize>(&mut self, b: [u8; N]) {
+        self.buf[self.at..self.at + N].copy_from_slice(&b);
+        self.at += N;
+    }
+    fn u8(&mut self, v: u8) {
+        self.bytes([v]);
+    }
+    fn u32(&mut self, v: u32) {
+        self.bytes(v.to_le_bytes());
+    }
+    fn u64(&mut self, v: u64) {
+        self.bytes(v.to_le_bytes());
+    }
+    fn opt_cell(&mut self, c: Option<CellId>) {
+        match c {
+            None => self.u8(0),
+            Some(c) => {
+                self.u8(1);
+                self.u32(c);
+            }
+        }
+    }
+    fn cells(&mut self, cells: &[CellId]) {
+        self.u32(cells.len() as u32);
+        for &c in cells {
+            self.u32(c);
+        }
+    }
+}
+
 /// The least common multiple, `None` on overflow.
 fn lcm(a: u64, b: u64) -> Option<u64> {
     let (mut x, mut y) = (a, b);
@@ -362,7 +501,7 @@ impl Controller for Safe {
                 }
             }
         };
-        encode_with_ticks(mem, ages, out);
+        encode_key(mem, ages, out);
     }
 
     /// The lanes' timetables: each repeats every two halves, all of them together every
