@@ -196,7 +196,7 @@ pub enum Goal {
 }
 
 /// One bot's memory beyond its map.
-#[derive(Clone, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct SafeMemory {
     /// The plan every bot computes from the arena. Not part of the state (equality, hashing
     /// and serde skip it); a memory without it builds it again at its next activation.
@@ -265,6 +265,70 @@ pub struct SafeMemory {
     /// and serde ignore them, and they never decide anything).
     #[serde(skip)]
     pub scratch: nav::Scratch,
+}
+
+/// Written by hand for `clone_from`, which `verify` copies every successor's memories
+/// with: the derived one is a clone, which frees the destination's lists and search
+/// buffers to allocate them again. Every field is named, so a new one fails to compile
+/// until it is copied here.
+impl Clone for SafeMemory {
+    fn clone(&self) -> Self {
+        let mut m = SafeMemory::default();
+        m.clone_from(self);
+        m
+    }
+
+    /// Copies every field into this memory's allocations. The search buffers are kept and
+    /// their caches forgotten ([`nav::Scratch::forget`]): what a clone starts with, as far
+    /// as any decision can tell.
+    fn clone_from(&mut self, src: &Self) {
+        let SafeMemory {
+            plan,
+            mode,
+            drop_at,
+            path,
+            goal,
+            rejected,
+            last,
+            waits,
+            hold,
+            stalls,
+            clock,
+            known,
+            seen,
+            seen_n,
+            duty,
+            gates,
+            saw_bots,
+            backoff,
+            leaving,
+            gate_waits,
+            rng,
+            scratch: _,
+        } = src;
+        self.plan.clone_from(plan);
+        self.mode = *mode;
+        self.drop_at = *drop_at;
+        self.path.clone_from(path);
+        self.goal = *goal;
+        self.rejected.clone_from(rejected);
+        self.last = *last;
+        self.waits = *waits;
+        self.hold = *hold;
+        self.stalls = *stalls;
+        self.clock = *clock;
+        self.known = *known;
+        self.seen = *seen;
+        self.seen_n = *seen_n;
+        self.duty = *duty;
+        self.gates.clone_from(gates);
+        self.saw_bots = *saw_bots;
+        self.backoff = *backoff;
+        self.leaving = *leaving;
+        self.gate_waits = *gate_waits;
+        self.rng = *rng;
+        self.scratch.forget();
+    }
 }
 
 /// A memory's encoding: bincode's of the serde fields, then the clock's three ticks
