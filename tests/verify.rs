@@ -861,3 +861,77 @@ fn explore_writes_the_whole_graph() {
         r["states"].as_u64().unwrap()
     );
 }
+
+/// `verify` makes successors by copying a state into a spent one (`clone_from`), which
+/// keeps the spent memories' search buffers and forgets their caches (`nav::Scratch`).
+/// A run continued from such a copy must go exactly as the run itself and as one continued
+/// from a clone: the same events every tick, the same outcome. The spent memories are
+/// warm (another run's, 60 ticks in, their caches full of other maps), so a cache that
+/// outlived its forgetting, or a buffer that decides something, shows as a different run.
+#[test]
+fn a_memory_copied_into_a_spent_one_decides_as_a_clone() {
+    fn check<C: Controller>(ctrl: &C, name: &str) -> u64
+    where
+        C::Memory: Default,
+    {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("specs")
+            .join(name);
+        let mut s = Scenario::load(&path).unwrap();
+        s.set_bots(6).unwrap();
+        let mut compared = 0;
+        for seed in 0..3u64 {
+            let faults = || swarmcheck::fault::random_plan(seed, 1_000, 6, 3_000);
+            let sim = |seed| {
+                swarmcheck::engine::Sim::new(ctrl, &s, Box::new(Shuffle::new(seed)), faults(), seed)
+            };
+            let (mut ahead, mut copied, mut cloned) = (sim(seed), sim(seed), sim(seed));
+            // Another run's memories, 60 ticks in: their caches are of other maps.
+            let mut behind = sim(seed + 100);
+            let mut ev = Vec::new();
+            for t in 0..120 {
+                if t < 60 {
+                    behind.tick(&mut ev);
+                }
+                ahead.tick(&mut ev);
+                copied.tick(&mut ev);
+                cloned.tick(&mut ev);
+            }
+            if ahead.state.outcome.is_some() {
+                continue;
+            }
+            cloned.state = ahead.state.clone();
+            let mut st = ahead.state.clone();
+            for (b, warm) in st.bots.iter_mut().zip(behind.state.bots.iter_mut().rev()) {
+                let mut m = std::mem::take(&mut warm.mem);
+                m.clone_from(&b.mem);
+                b.mem = m;
+            }
+            copied.state = st;
+            let (mut e1, mut e2, mut e3) = (Vec::new(), Vec::new(), Vec::new());
+            while ahead.state.outcome.is_none() {
+                e1.clear();
+                e2.clear();
+                e3.clear();
+                ahead.tick(&mut e1);
+                copied.tick(&mut e2);
+                cloned.tick(&mut e3);
+                assert_eq!(
+                    e1, e2,
+                    "{name} seed {seed}: the copy into a spent memory differs"
+                );
+                assert_eq!(e1, e3, "{name} seed {seed}: the clone differs");
+                compared += 1;
+            }
+            assert_eq!(ahead.state.outcome, copied.state.outcome);
+            assert_eq!(ahead.state.outcome, cloned.state.outcome);
+        }
+        compared
+    }
+    let mut ticks = 0;
+    for name in ["pentagram.toml", "ring.toml", "corridor.toml"] {
+        ticks += check(&Paper::default(), name);
+        ticks += check(&swarmcheck::controller::Safe, name);
+    }
+    assert!(ticks > 1_000, "only {ticks} ticks compared");
+}

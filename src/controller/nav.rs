@@ -178,6 +178,8 @@ pub struct Frontier {
     member: FixedBitSet,
     /// Candidates a search proved unreachable.
     dead: FixedBitSet,
+    /// Forgotten ([`Frontier::forget`]): the next sync rebuilds, as a fresh one would.
+    stale: bool,
 }
 
 impl Frontier {
@@ -193,9 +195,17 @@ impl Frontier {
         r: u32,
     ) {
         // Most activations learn nothing: that test stays inline, the work does not.
-        if self.blocks.len() != arena.len() as usize || self.count != known_count {
+        if self.stale || self.blocks.len() != arena.len() as usize || self.count != known_count {
             self.catch_up(arena, known, known_count, at, r);
         }
+    }
+
+    /// Forgets everything, as a fresh frontier knows nothing, but keeps the allocations
+    /// (a memory copied into a spent one forgets its caches: `verify` does that for every
+    /// successor, and dropping and allocating the sets again was most of the cost).
+    pub fn forget(&mut self) {
+        self.stale = true;
+        self.dead.clear();
     }
 
     fn catch_up(
@@ -209,7 +219,7 @@ impl Frontier {
         let n = arena.len() as usize;
         // Whether a candidate became a block: only then has the list anything to drop.
         let mut filled = true;
-        if self.blocks.len() == n {
+        if self.blocks.len() == n && !self.stale {
             let mut found = 0;
             filled = false;
             // Row by row, as plain loops (the window's iterator costs more than the test),
@@ -240,7 +250,7 @@ impl Frontier {
             }
             self.count += found;
         }
-        if self.blocks.len() != n || self.count != known_count {
+        if self.stale || self.blocks.len() != n || self.count != known_count {
             self.rebuild(arena, known, known_count);
             filled = true;
         }
@@ -253,7 +263,12 @@ impl Frontier {
         let n = arena.len() as usize;
         self.blocks.clone_from(known);
         self.count = known_count;
-        self.member = FixedBitSet::with_capacity(n);
+        self.stale = false;
+        if self.member.len() == n {
+            self.member.clear();
+        } else {
+            self.member = FixedBitSet::with_capacity(n);
+        }
         if self.dead.len() != n {
             self.dead = FixedBitSet::with_capacity(n);
         }
@@ -269,9 +284,17 @@ impl Frontier {
         }
     }
 
-    /// The candidates not proven unreachable, unordered.
+    /// Whether the frontier is kept for a map of `n` cells: synced since it was made or
+    /// last forgotten (only then may a search bury cells in it).
+    fn in_use(&self, n: usize) -> bool {
+        !self.stale && self.dead.len() == n
+    }
+
+    /// The candidates not proven unreachable, unordered (none while forgotten, as in a
+    /// fresh frontier).
     pub fn cells(&self) -> impl Iterator<Item = CellId> + '_ {
-        self.cells
+        let cells: &[CellId] = if self.stale { &[] } else { &self.cells };
+        cells
             .iter()
             .copied()
             .filter(|&c| !self.dead.contains(c as usize))
@@ -307,7 +330,7 @@ impl Scratch {
         *failed = None;
         *failed_plan = None;
         *new_piece = None;
-        *frontier = Frontier::default();
+        frontier.forget();
         *centroid = None;
         // The sets' buffers stay; without their keys none is read again.
         kept.loading.forget();
@@ -1009,7 +1032,7 @@ impl Scratch {
     /// Buries every candidate of the frontier (if it is in use) that the last search did
     /// not settle. Sound only after a search from the bot's own cell that ran out of cells.
     fn bury_unreached(&mut self) {
-        if self.frontier.dead.len() != self.node.len() {
+        if !self.frontier.in_use(self.node.len()) {
             return;
         }
         let st = self.stamp;
@@ -1058,7 +1081,7 @@ impl Scratch {
                 break false;
             }
         };
-        if closed && self.frontier.dead.len() == arena.len() as usize {
+        if closed && self.frontier.in_use(arena.len() as usize) {
             self.frontier.bury(&piece);
         }
         self.tmp_cells_piece = piece;
