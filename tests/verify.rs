@@ -935,3 +935,40 @@ fn a_memory_copied_into_a_spent_one_decides_as_a_clone() {
     }
     assert!(ticks > 1_000, "only {ticks} ticks compared");
 }
+
+/// A search that would outgrow `--memory-limit` stops there, inconclusive, and says so,
+/// instead of taking the machine's memory: after the same state at any thread count (the
+/// limit is checked against an estimate, at the same points), and not at all under a
+/// limit it stays below.
+#[test]
+fn verify_stops_at_the_memory_limit() {
+    let d = tempfile::tempdir().unwrap();
+    let spec = spec_file(d.path(), "ring3", RING3);
+    let run = |limit: &str, threads: &str| {
+        let out = bin()
+            .args(["verify", "--faults", "1", "--json", "--memory-limit", limit])
+            .args(["--threads", threads])
+            .arg(&spec)
+            .output()
+            .unwrap();
+        let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        (out.status.code(), j["results"][0].clone())
+    };
+    let (code, full) = run("4G", "1");
+    assert_eq!(code, Some(1), "ring3 with a fault has a counterexample");
+    assert_eq!(full["verdict"], "counterexample");
+    let (code, small) = run("3M", "1");
+    assert_eq!(code, Some(0), "inconclusive exits 0");
+    assert_eq!(small["verdict"], "inconclusive");
+    let states = small["states"].as_u64().unwrap();
+    assert!(states > 0 && states < full["states"].as_u64().unwrap());
+    let notes = small["notes"].to_string();
+    assert!(notes.contains("stopped at the memory limit"), "{notes}");
+    assert!(
+        notes.contains("3.0 MiB") || notes.contains("3 MiB"),
+        "{notes}"
+    );
+    let (_, threaded) = run("3M", "2");
+    assert_eq!(threaded["states"], small["states"]);
+    assert_eq!(threaded["transitions"], small["transitions"]);
+}

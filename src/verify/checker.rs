@@ -82,6 +82,8 @@ pub struct Search {
     pub complete_reached: bool,
     /// Whether the search stopped at the state limit.
     pub hit_state_limit: bool,
+    /// Whether it stopped at the memory limit (the estimate then, in bytes).
+    pub hit_memory_limit: Option<u64>,
     /// Edges of the core graph (between non-terminal states whose cores differ).
     pub core_edges: Vec<(u32, u32)>,
     /// States in the core graph (for livelock cycles).
@@ -122,6 +124,13 @@ pub struct Params {
     pub collect_keys: bool,
     /// Record the graph (every state's picture, every transition) for `--explore`.
     pub explore: bool,
+    /// Stop (inconclusive) once the estimate of what the search holds passes this many
+    /// bytes: the stored records (from their capacities) and the states waiting to be
+    /// expanded, each counted as `state_bytes`. An estimate, not a measurement, so that the
+    /// same search stops at the same state on every machine.
+    pub memory_limit: u64,
+    /// The estimated bytes of one state held in the frontier ([`crate::limits::verify_state_bytes`]).
+    pub state_bytes: u64,
 }
 
 struct Book {
@@ -133,6 +142,28 @@ struct Book {
 }
 
 impl Book {
+    /// Bytes held by the visited set, the records and the core graph, from their
+    /// capacities (the same on every machine for the same search).
+    fn stored_bytes(&self) -> u64 {
+        (self.visited.capacity() * (16 + 4 + 1)
+            + self.core_ids.capacity() * (8 + 4 + 1)
+            + self.s.recs.capacity() * std::mem::size_of::<Rec>()
+            + self.s.core_rep.capacity() * 4
+            + self.s.core_edges.capacity() * 8) as u64
+    }
+
+    /// Whether the search, holding `held` states still to expand, is over its memory
+    /// limit; if so, records it (the search then stops, inconclusive).
+    fn over_memory(&mut self, held: usize, p: &Params) -> bool {
+        let est = self
+            .stored_bytes()
+            .saturating_add((held as u64).saturating_mul(p.state_bytes));
+        if est > p.memory_limit {
+            self.s.hit_memory_limit = Some(est);
+        }
+        self.s.hit_memory_limit.is_some()
+    }
+
     fn core_id(&mut self, core: u64, rep: u32) -> u32 {
         let next = self.core_ids.len() as u32;
         let id = *self.core_ids.entry(core).or_insert(next);
@@ -220,6 +251,7 @@ pub fn search<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params) -> Sea
             covered: FixedBitSet::with_capacity(targets),
             complete_reached: false,
             hit_state_limit: false,
+            hit_memory_limit: None,
             core_edges: Vec::new(),
             cores: 0,
             core_rep: Vec::new(),
@@ -251,15 +283,12 @@ pub fn search<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params) -> Sea
     } else {
         bfs(ctrl, init, p, &mut book);
     }
+    let stored = book.stored_bytes();
     let mut s = book.s;
     s.graph = book.graph;
     s.cores = book.core_ids.len() as u32;
     s.core_of = book.core_ids.iter().map(|(&k, &v)| (k, v)).collect();
-    s.stored_bytes = (book.visited.capacity() * (16 + 4 + 1)
-        + book.core_ids.capacity() * (8 + 4 + 1)
-        + s.recs.capacity() * std::mem::size_of::<Rec>()
-        + s.core_rep.capacity() * 4
-        + s.core_edges.capacity() * 8) as u64;
+    s.stored_bytes = stored;
     if p.collect_keys {
         let mut keys: Vec<u128> = book.visited.keys().copied().collect();
         keys.sort_unstable();
@@ -329,7 +358,7 @@ impl Merge {
         mut item: Item<M>,
         p: &Params,
         dfs: bool,
-        out: &mut Vec<(u32, Node<M>)>,
+        out: &mut Vec<Job<M>>,
         spares: &mut Spares<M>,
     ) {
         if let Some(node) = self.book(book, &mut item, p, dfs, out) {
@@ -344,7 +373,7 @@ impl Merge {
         item: &mut Item<M>,
         p: &Params,
         dfs: bool,
-        out: &mut Vec<(u32, Node<M>)>,
+        out: &mut Vec<Job<M>>,
     ) -> Option<Node<M>> {
         book.s.transitions += 1;
         for (seen, &k) in book.canon_seen.iter_mut().zip(&item.canon) {
@@ -384,7 +413,7 @@ impl Merge {
                     r.depth = d;
                     let c = r.core;
                     self.edge(book, c, key.exact);
-                    out.push((j, node));
+                    out.push((j, key.exact, node));
                     return None;
                 }
                 if !terminal {
@@ -434,7 +463,7 @@ impl Merge {
             self.stopped = true;
             return Some(node);
         }
-        out.push((new_idx, node));
+        out.push((new_idx, key.exact, node));
         None
     }
 
@@ -471,15 +500,27 @@ fn counts_as_failure(o: &Outcome, p: &Params) -> bool {
     }
 }
 
-/// Under a symmetry reduction, the exact core of a state about to be expanded.
-fn parent_exact<C: Controller>(
+/// Under a symmetry reduction, the exact core of a state about to be expanded (the one
+/// its booking kept).
+fn parent_exact(exact: u64, p: &Params) -> Option<u64> {
+    (!p.canon.is_trivial()).then_some(exact)
+}
+
+/// The initial state as a job: index 0, its exact core (its key's, as a booked state's).
+fn init_job<C: Controller>(
     ctrl: &C,
     keyer: &mut Keyer,
-    node: &Node<C::Memory>,
+    init: Node<C::Memory>,
     p: &Params,
-) -> Option<u64> {
-    (!p.canon.is_trivial()).then(|| keyer.key(ctrl, node, &Canon::none()).core)
+) -> Job<C::Memory> {
+    let exact = keyer.key(ctrl, &init, &p.canon).exact;
+    (0, exact, init)
 }
+
+/// A state to expand: its index, its exact core (see [`Key::exact`]; what its successors'
+/// cores are compared with under a symmetry reduction, kept from its own booking so that
+/// it is not encoded again) and the state.
+type Job<M> = (u32, u64, Node<M>);
 
 /// Frontier states expanded in parallel before their successors are booked.
 const CHUNK: usize = 4096;
@@ -491,14 +532,13 @@ fn expand_and_merge<C: Controller>(
     keyer: &mut Keyer,
     work: &mut Work<C::Memory>,
     book: &mut Book,
-    (idx, node): (u32, Node<C::Memory>),
+    (idx, exact, node): Job<C::Memory>,
     p: &Params,
     dfs: bool,
-    out: &mut Vec<(u32, Node<C::Memory>)>,
+    out: &mut Vec<Job<C::Memory>>,
 ) -> bool {
     let depth = book.s.recs[idx as usize].depth;
-    let exact = parent_exact(ctrl, keyer, &node, p);
-    let mut m = Merge::new(book, idx, depth, exact);
+    let mut m = Merge::new(book, idx, depth, parent_exact(exact, p));
     each_successor(ctrl, node, &p.space, work, &mut |d, n, _, spares| {
         let it = item(ctrl, keyer, n, p, d);
         m.push(book, it, p, dfs, out, spares);
@@ -518,15 +558,20 @@ fn bfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Bo
         .flatten();
     let mut keyer = Keyer::default();
     let mut work = Work::default();
-    let mut frontier = vec![(0u32, init)];
+    let mut frontier = vec![init_job(ctrl, &mut keyer, init, p)];
     let mut depth = 0u32;
     while !frontier.is_empty() {
         book.s.peak_frontier = book.s.peak_frontier.max(frontier.len());
         let mut next = Vec::new();
         match &pool {
             None => {
-                for job in frontier {
+                // Memory is checked where the threaded search checks it, after each chunk
+                // of the level, so that both stop at the same state.
+                let level = frontier.len();
+                for (i, job) in frontier.into_iter().enumerate() {
+                    let chunk_done = (i + 1) % CHUNK == 0 || i + 1 == level;
                     if expand_and_merge(ctrl, &mut keyer, &mut work, book, job, p, false, &mut next)
+                        || (chunk_done && book.over_memory(level - i - 1 + next.len(), p))
                     {
                         return;
                     }
@@ -536,12 +581,14 @@ fn bfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Bo
                 // Expanded in parallel chunk by chunk, booked in frontier order: the same
                 // bookings as one thread makes. A successor whose key was booked before
                 // its chunk is dropped by the worker (the merge would drop it too).
+                let mut left = frontier.len();
                 let mut jobs = frontier.into_iter();
                 loop {
-                    let chunk: Vec<(u32, Node<C::Memory>)> = jobs.by_ref().take(CHUNK).collect();
+                    let chunk: Vec<Job<C::Memory>> = jobs.by_ref().take(CHUNK).collect();
                     if chunk.is_empty() {
                         break;
                     }
+                    left -= chunk.len();
                     let known = &book.visited;
                     type Exp<M> = (u32, Option<u64>, Vec<Item<M>>);
                     let exps: Vec<Exp<C::Memory>> = pool.install(|| {
@@ -549,8 +596,8 @@ fn bfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Bo
                             .into_par_iter()
                             .map_init(
                                 || (Keyer::default(), Work::default()),
-                                |(k, w), (idx, node)| {
-                                    let exact = parent_exact(ctrl, k, &node, p);
+                                |(k, w), (idx, exact, node)| {
+                                    let exact = parent_exact(exact, p);
                                     (idx, exact, expand(ctrl, k, node, p, known, w))
                                 },
                             )
@@ -565,6 +612,9 @@ fn bfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Bo
                             return;
                         }
                     }
+                    if book.over_memory(left + next.len(), p) {
+                        return;
+                    }
                 }
             }
         }
@@ -576,12 +626,16 @@ fn bfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Bo
 fn dfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Book) {
     let mut keyer = Keyer::default();
     let mut work = Work::default();
-    let mut stack = vec![(0u32, init)];
+    let mut stack = vec![init_job(ctrl, &mut keyer, init, p)];
     let mut next = Vec::new();
+    let mut expanded = 0u64;
     while let Some(job) = stack.pop() {
         book.s.peak_frontier = book.s.peak_frontier.max(stack.len() + 1);
         next.clear();
-        if expand_and_merge(ctrl, &mut keyer, &mut work, book, job, p, true, &mut next) {
+        expanded += 1;
+        if expand_and_merge(ctrl, &mut keyer, &mut work, book, job, p, true, &mut next)
+            || (expanded % 1024 == 0 && book.over_memory(stack.len() + next.len(), p))
+        {
             return;
         }
         // Explore in canonical order: the first successor on top.

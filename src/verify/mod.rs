@@ -44,6 +44,9 @@ pub struct Config {
     pub threads: usize,
     /// Stop (inconclusive) after this many states.
     pub max_states: u64,
+    /// Stop (inconclusive) once the search is estimated to hold more than this many bytes
+    /// (see [`checker::Params::memory_limit`]); default 4 GiB, as `--memory-limit`.
+    pub memory_limit: u64,
     /// How drops are judged.
     pub check: CheckMode,
     /// The seed of the controllers' memories (their random streams).
@@ -65,6 +68,7 @@ impl Default for Config {
             dfs: false,
             threads: 1,
             max_states: 50_000_000,
+            memory_limit: crate::limits::DEFAULT_MEMORY_LIMIT,
             check: CheckMode::Fast,
             seed: 0,
             collect_keys: false,
@@ -147,8 +151,17 @@ pub fn verify<C: Controller>(ctrl: &C, scenario: &Scenario, cfg: &Config) -> Rep
         max_states: cfg.max_states,
         collect_keys: cfg.collect_keys,
         explore: cfg.explore,
+        memory_limit: cfg.memory_limit,
+        state_bytes: crate::limits::verify_state_bytes(scenario),
     };
     let search = checker::search(ctrl, init, &params);
+    if let Some(est) = search.hit_memory_limit {
+        notes.push(format!(
+            "stopped at the memory limit: the search was estimated to hold {}, over the limit of {} (raise it with --memory-limit, or search depth-first with --dfs)",
+            crate::limits::show(est.into()),
+            crate::limits::show(cfg.memory_limit.into())
+        ));
+    }
     let secs = started.elapsed().as_secs_f64();
     report::build(ctrl, scenario, cfg, &params, search, secs, notes)
 }

@@ -105,6 +105,8 @@ pub struct Report {
     pub grid_keys: Option<Vec<u128>>,
     /// The same under both.
     pub sym_grid_keys: Option<Vec<u128>>,
+    /// Whether the memory limit (rather than the state limit) stopped the search.
+    pub memory_limited: bool,
     /// What the user should know about the settings.
     pub notes: Vec<String>,
     /// With `explore`: the explored graph as a self-contained HTML page.
@@ -200,7 +202,12 @@ impl Report {
                 );
             }
             Verdict::Inconclusive => {
-                let _ = write!(s, ": the state limit stopped the search");
+                let limit = if self.memory_limited {
+                    "memory"
+                } else {
+                    "state"
+                };
+                let _ = write!(s, ": the {limit} limit stopped the search");
             }
         }
         let _ = writeln!(s);
@@ -353,7 +360,9 @@ pub(super) fn build<C: Controller>(
                 Some(decisions.len() as u32),
             )
         }
-        None if s.hit_state_limit => (Verdict::Inconclusive, None, None, None),
+        None if s.hit_state_limit || s.hit_memory_limit.is_some() => {
+            (Verdict::Inconclusive, None, None, None)
+        }
         None => (Verdict::Holds, None, None, None),
     };
     let livelocks = if verdict == Verdict::Holds {
@@ -418,6 +427,7 @@ pub(super) fn build<C: Controller>(
         grid_keys: canon.next(),
         sym_grid_keys: canon.next(),
         explore_html,
+        memory_limited: s.hit_memory_limit.is_some(),
         notes,
     }
 }
