@@ -16,8 +16,10 @@
 //! `corpus/` with `--save`.
 //!
 //! `cargo run --release --example tiny_worlds -- 6 --safe [--max-states N] [--save]
-//! [--bots N] [--only tiny5-0,tiny5-11] [--threads N]` (`--bots` and `--only` run part
-//! of the enumeration, to give the worlds left inconclusive a larger `--max-states`)
+//! [--bots N] [--only tiny5-0,tiny5-11] [--threads N] [--memory-limit SIZE]` (`--bots`
+//! and `--only` run part of the enumeration, to give the worlds left inconclusive a larger
+//! `--max-states`; a search is also stopped, inconclusive, past `--memory-limit`, 4G by
+//! default)
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -119,6 +121,8 @@ struct SafeRun {
     only: Vec<String>,
     /// Search threads per world (`--threads N`).
     threads: usize,
+    /// Bytes a search may hold (`--memory-limit SIZE`); past it the world is inconclusive.
+    memory_limit: u64,
 }
 
 /// `safe` on every shape, 2 and 3 bots, radius 1 and 2.
@@ -147,6 +151,7 @@ fn prove_safe(shapes: &[Vec<Shape>], max: usize, run: &SafeRun) {
                         por: true,
                         max_states,
                         threads: run.threads,
+                        memory_limit: run.memory_limit,
                         ..Config::default()
                     };
                     let r = verify(&Safe, &s, &cfg);
@@ -161,8 +166,13 @@ fn prove_safe(shapes: &[Vec<Shape>], max: usize, run: &SafeRun) {
                         Verdict::Inconclusive => {
                             row.2 += 1;
                             unproved.push(format!(
-                                "{name} {bots} bots r{radius}: inconclusive after {} states",
-                                r.states
+                                "{name} {bots} bots r{radius}: inconclusive after {} states{}",
+                                r.states,
+                                if r.memory_limited {
+                                    " (memory limit)"
+                                } else {
+                                    ""
+                                }
                             ));
                         }
                         Verdict::Counterexample => {
@@ -234,6 +244,11 @@ struct Args {
     #[arg(long, requires = "safe", default_value_t = 1,
           value_parser = clap::value_parser!(u64).range(1..=256))]
     threads: u64,
+    /// What a search may hold (bytes, or with K, M, G, T), as `verify --memory-limit`; a
+    /// world whose search would hold more is inconclusive.
+    #[arg(long, requires = "safe", default_value = "4G",
+          value_parser = swarmcheck::limits::parse_size)]
+    memory_limit: u64,
 }
 
 fn main() {
@@ -259,6 +274,7 @@ fn main() {
             bots: args.bots.into_iter().collect(),
             only: args.only,
             threads: args.threads as usize,
+            memory_limit: args.memory_limit,
         };
         prove_safe(&shapes, max, &run);
         return;
