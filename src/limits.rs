@@ -25,17 +25,17 @@ pub const DEFAULT_MEMORY_LIMIT: u64 = 4 << 30;
 /// needs a higher `--memory-limit` than the estimate suggests.
 pub const BOT_BYTES_PER_CELL: u128 = 48;
 /// Bytes one state waiting in `verify`'s frontier is counted as: the world, and each bot's
-/// map and memory with the search buffers its last decision filled, with a few hundred
-/// bytes of allocation overhead each. Measured (peak RSS against states held, release
-/// build): about 2.5 KiB a state on tiny worlds of 16 to 25 cells with 2 and 3 bots
-/// (`paper` and `safe`); this gives 2.5 to 3.6 KiB there, and on larger grids grows with
-/// them as `BOT_BYTES_PER_CELL / 2` a cell a bot (a frontier state's buffers hold a
-/// decision's searches, not a whole run's kept floods).
+/// map and memory with the search buffers its last decision filled, plus allocation
+/// overhead. Measured by stopping searches at `--memory-limit 1G` and reading their peak
+/// RSS (release build): 4.8 to 5.9 KiB per waiting state on tiny worlds of 21 to 25 cells
+/// with 2 and 3 bots (`paper` under `subsets`, `safe`); this gives 6.1 to 8.1 KiB there,
+/// 1.26 to 1.39 times that (three such searches peaked at 0.73 to 0.86 GiB), so the limit
+/// holds with room for the allocator's slack.
 pub fn verify_state_bytes(s: &Scenario) -> u64 {
     let cells = u64::from(s.arena.len());
     let bots = s.starts.len() as u64;
-    let per_bot = 300 + cells * (BOT_BYTES_PER_CELL as u64 / 2);
-    1024 + cells * 8 + bots * per_bot
+    let per_bot = 800 + cells * BOT_BYTES_PER_CELL as u64;
+    2048 + cells * 8 + bots * per_bot
 }
 
 /// Bytes a campaign's report holds per finished run (in memory, and as JSON).
