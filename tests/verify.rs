@@ -972,3 +972,77 @@ fn verify_stops_at_the_memory_limit() {
     assert_eq!(threaded["states"], small["states"]);
     assert_eq!(threaded["transitions"], small["transitions"]);
 }
+
+/// Finishes at its first activation, whatever is left: every run ends `incomplete`.
+struct Quitter;
+
+impl Controller for Quitter {
+    type Memory = ();
+    fn name(&self) -> &'static str {
+        "quitter"
+    }
+    fn init(&self, _: &Arena, _: BotId, _: CellId, _: u64) {}
+    fn decide(&self, _: &View<'_>, _: &mut ()) -> Decision {
+        Decision::new(Action::Finish)
+    }
+}
+
+/// An `incomplete` end is a terminal state like any other, until `--fail-incomplete` makes
+/// it a failure: then it is the counterexample, and its trace replays to that outcome.
+#[test]
+fn an_incomplete_end_fails_only_when_asked() {
+    let s = scenario("quitter", RING3, "radius = 1\nbots = 2");
+    let plain = verify(&Quitter, &s, &cfg(P, 0));
+    assert_eq!(plain.verdict, Verdict::Holds);
+    assert_eq!(plain.terminals.keys().collect::<Vec<_>>(), ["incomplete"]);
+    assert!(plain.vacuous(), "no state completes");
+    let asked = Config {
+        fail_incomplete: true,
+        ..cfg(P, 0)
+    };
+    let r = verify(&Quitter, &s, &asked);
+    assert_eq!(r.verdict, Verdict::Counterexample);
+    assert_eq!(r.failure.as_deref(), Some("incomplete"));
+    assert_eq!(r.failure_depth, Some(1));
+    assert_eq!(r.exit_code(), 1);
+    let t = r.trace.expect("a counterexample has a trace");
+    let rep = replay(&Quitter, &t, |_| {});
+    assert!(rep.divergence.is_none());
+    assert_eq!(rep.outcome, Some(Outcome::Incomplete));
+}
+
+/// `--progress` reports each breadth-first level on stderr and changes nothing on stdout.
+#[test]
+fn verify_progress_goes_to_stderr() {
+    let d = tempfile::tempdir().unwrap();
+    let spec = spec_file(d.path(), "ring3", RING3);
+    let run = |progress: bool| {
+        let mut c = bin();
+        c.current_dir(d.path())
+            .args(["verify", "--json"])
+            .arg(&spec);
+        if progress {
+            c.arg("--progress");
+        }
+        c.output().unwrap()
+    };
+    let (quiet, loud) = (run(false), run(true));
+    assert_eq!(quiet.status.code(), loud.status.code());
+    let j = |o: &std::process::Output| {
+        let mut v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        v["results"][0]["seconds"] = 0.into();
+        v["results"][0]["states_per_second"] = 0.into();
+        v
+    };
+    assert_eq!(j(&quiet), j(&loud));
+    assert!(quiet.stderr.is_empty());
+    let levels = j(&loud)["results"][0]["max_depth"].as_u64().unwrap();
+    let err = String::from_utf8(loud.stderr).unwrap();
+    assert!(err.starts_with("verify: depth 1 done: "), "{err}");
+    // A line per level done: every level but the one a counterexample stops, if any.
+    assert!(err.lines().all(|l| l.starts_with("verify: depth ")), "{err}");
+    assert!(
+        err.lines().count() as u64 + 1 >= levels,
+        "a line per level: {err}"
+    );
+}

@@ -78,6 +78,16 @@ pub struct VerifyArgs {
     /// Print the reports as one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Print a line to standard error after each breadth-first level (every 2^20
+    /// expansions depth-first): states, transitions, states waiting and the memory estimate.
+    #[arg(long)]
+    pub progress: bool,
+    /// Count a reachable `incomplete` end (every bot finished, crashed or removed while
+    /// work is left) as a failure, with its trace: for a controller that claims to finish.
+    /// Without faults such an end is work given up; with crash or remove faults it may be
+    /// work no bot could still reach.
+    #[arg(long)]
+    pub fail_incomplete: bool,
 }
 
 pub(super) fn cmd_verify(registry: &Registry, args: &VerifyArgs) -> Result<i32, String> {
@@ -120,6 +130,8 @@ pub(super) fn cmd_verify(registry: &Registry, args: &VerifyArgs) -> Result<i32, 
         seed: args.seed,
         collect_keys: false,
         explore: args.explore.is_some(),
+        fail_incomplete: args.fail_incomplete,
+        progress: args.progress,
     };
     let mut code = 0;
     let mut json = Vec::new();

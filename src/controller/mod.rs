@@ -296,6 +296,14 @@ pub trait Controller: Sync {
         self.encode_memory(mem, out);
     }
 
+    /// Frees what a memory holds only to save work (search buffers, caches), for a state
+    /// that `verify` keeps waiting in a breadth-first level, where such buffers would take
+    /// most of the memory. The contract: a shed memory decides as a clone of it does, at
+    /// every later activation. The default sheds nothing.
+    fn shed_memory(&self, mem: &mut Self::Memory) {
+        let _ = mem;
+    }
+
     /// How the decisions read the absolute tick ([`View::tick`]), for `verify`'s state
     /// key: `None`, not at all (the default); `Some(p)`, only modulo `p` (a timetable of
     /// period `p`), so that equal views and memories decide alike at ticks `t` and `t + p`.

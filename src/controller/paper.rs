@@ -510,6 +510,11 @@ impl Controller for Paper {
     fn decide(&self, view: &View<'_>, mem: &mut PaperMemory) -> Decision {
         decide_with(view, mem, Placement::CentreOut, self.options)
     }
+
+    /// The search buffers: a fresh set is what a clone starts with.
+    fn shed_memory(&self, mem: &mut PaperMemory) {
+        mem.scratch = nav::Scratch::default();
+    }
 }
 
 impl Controller for Baseline {
@@ -548,6 +553,10 @@ impl Controller for Baseline {
             Baseline::RandomOrder => Placement::RandomOrder,
         };
         decide_with(view, mem, p, Options::PRACTICAL)
+    }
+
+    fn shed_memory(&self, mem: &mut PaperMemory) {
+        Paper::DEFAULT.shed_memory(mem);
     }
 }
 

@@ -7,7 +7,9 @@
 //! order and, within a state, in the canonical decision order, so counts, verdicts and the
 //! counterexample are the same at any thread count.
 
-use super::model::{Canon, Key, Keyer, Node, Space, Spares, Work, each_successor, outcome_class};
+use super::model::{
+    Canon, Key, Keyer, Node, Space, Spares, Work, each_successor, outcome_class, shed,
+};
 use crate::controller::Controller;
 use crate::engine::Outcome;
 use fixedbitset::FixedBitSet;
@@ -131,6 +133,12 @@ pub struct Params {
     pub memory_limit: u64,
     /// The estimated bytes of one state held in the frontier ([`crate::limits::verify_state_bytes`]).
     pub state_bytes: u64,
+    /// Count a terminal `incomplete` state (no bot left to work, work left) as a failure:
+    /// for a controller that claims to finish, it is a run that gave up.
+    pub fail_incomplete: bool,
+    /// Print a line to standard error after each breadth-first level (and every 2^20
+    /// depth-first expansions): a long search says how far it is and how much it holds.
+    pub progress: bool,
 }
 
 struct Book {
@@ -162,6 +170,22 @@ impl Book {
             self.s.hit_memory_limit = Some(est);
         }
         self.s.hit_memory_limit.is_some()
+    }
+
+    /// One line of `--progress`: where the search is and what it holds (no clock, so the
+    /// same search prints the same lines).
+    fn progress(&self, what: std::fmt::Arguments<'_>, held: usize, p: &Params) {
+        if p.progress {
+            let est = self
+                .stored_bytes()
+                .saturating_add((held as u64).saturating_mul(p.state_bytes));
+            eprintln!(
+                "verify: {what}: {} states, {} transitions, {held} waiting, about {} held",
+                self.s.recs.len(),
+                self.s.transitions,
+                crate::limits::show(est.into())
+            );
+        }
     }
 
     fn core_id(&mut self, core: u64, rep: u32) -> u32 {
@@ -492,10 +516,12 @@ impl Merge {
 /// Whether a terminal outcome is a failure of the controller. Under `subsets` the engine's
 /// progress bounds (deadlock, livelock) are not: a schedule that activates nobody reaches
 /// them on every world, so they say nothing about the controller; they are counted among
-/// the terminal states. Invariant violations always are.
+/// the terminal states. Invariant violations always are; `incomplete` is when asked for
+/// ([`Params::fail_incomplete`]).
 fn counts_as_failure(o: &Outcome, p: &Params) -> bool {
     match o {
         Outcome::Violation { .. } => true,
+        Outcome::Incomplete => p.fail_incomplete,
         _ => o.is_failure() && p.space.schedule == super::model::ScheduleSpace::Permutations,
     }
 }
@@ -541,7 +567,11 @@ fn expand_and_merge<C: Controller>(
     let mut m = Merge::new(book, idx, depth, parent_exact(exact, p));
     each_successor(ctrl, node, &p.space, work, &mut |d, n, _, spares| {
         let it = item(ctrl, keyer, n, p, d);
+        let held = out.len();
         m.push(book, it, p, dfs, out, spares);
+        if !dfs && out.len() > held {
+            shed(ctrl, &mut out[held].2);
+        }
         true
     });
     m.finish(book)
@@ -606,7 +636,11 @@ fn bfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Bo
                     for (idx, exact, items) in exps {
                         let mut m = Merge::new(book, idx, depth, exact);
                         for it in items {
+                            let held = next.len();
                             m.push(book, it, p, false, &mut next, &mut work.spares);
+                            if next.len() > held {
+                                shed(ctrl, &mut next[held].2);
+                            }
                         }
                         if m.finish(book) {
                             return;
@@ -618,8 +652,9 @@ fn bfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Bo
                 }
             }
         }
-        frontier = next;
         depth += 1;
+        book.progress(format_args!("depth {depth} done"), next.len(), p);
+        frontier = next;
     }
 }
 
@@ -640,6 +675,9 @@ fn dfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Bo
         }
         // Explore in canonical order: the first successor on top.
         stack.extend(next.drain(..).rev());
+        if expanded % (1 << 20) == 0 {
+            book.progress(format_args!("{expanded} expansions"), stack.len(), p);
+        }
     }
 }
 

@@ -55,6 +55,11 @@ pub struct Config {
     pub collect_keys: bool,
     /// Record the explored graph and write it as a page (`Report::explore_html`).
     pub explore: bool,
+    /// Count a reachable `incomplete` end (every bot finished, crashed or removed, work
+    /// left) as a failure (see [`checker::Params::fail_incomplete`]).
+    pub fail_incomplete: bool,
+    /// Say on standard error how far the search is (see [`checker::Params::progress`]).
+    pub progress: bool,
 }
 
 impl Default for Config {
@@ -73,6 +78,8 @@ impl Default for Config {
             seed: 0,
             collect_keys: false,
             explore: false,
+            fail_incomplete: false,
+            progress: false,
         }
     }
 }
@@ -153,6 +160,8 @@ pub fn verify<C: Controller>(ctrl: &C, scenario: &Scenario, cfg: &Config) -> Rep
         explore: cfg.explore,
         memory_limit: cfg.memory_limit,
         state_bytes: crate::limits::verify_state_bytes(scenario),
+        fail_incomplete: cfg.fail_incomplete,
+        progress: cfg.progress,
     };
     let search = checker::search(ctrl, init, &params);
     if let Some(est) = search.hit_memory_limit {

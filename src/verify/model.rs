@@ -71,6 +71,17 @@ pub struct Node<M> {
     pub faults_left: u32,
 }
 
+/// Frees what `node` holds only to save work: the engine's per-tick lists and each
+/// memory's search buffers ([`Controller::shed_memory`]). For a state that waits in a
+/// breadth-first level: it is expanded as the same state (clones start without them too),
+/// and held in a fraction of the memory.
+pub fn shed<C: Controller>(ctrl: &C, node: &mut Node<C::Memory>) {
+    node.state.buffers = Default::default();
+    for b in &mut node.state.bots {
+        ctrl.shed_memory(&mut b.mem);
+    }
+}
+
 /// One tick's decision.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Decision {

@@ -568,6 +568,11 @@ impl Controller for Safe {
         encode_key(mem, ages, out);
     }
 
+    /// The search buffers: a fresh set is what a clone starts with.
+    fn shed_memory(&self, mem: &mut SafeMemory) {
+        mem.scratch = nav::Scratch::default();
+    }
+
     /// The lanes' timetables: each repeats every two halves, all of them together every
     /// least common multiple of those.
     fn tick_period(&self, arena: &Arena) -> Option<u64> {
