@@ -7,7 +7,8 @@
 //! default 5; bad input is refused with exit status 2)
 //!
 //! With `--safe`, proves `safe` instead (issue 11): the same shapes with 2 and 3 bots at
-//! radius 1 and 2, every order of every tick, bot symmetry and partial-order reduction on
+//! radius 1 and 2, every order of every tick, no end `incomplete` (`--fail-incomplete`:
+//! without faults, work given up is a failure), bot symmetry and partial-order reduction on
 //! (`safe` is identity-free; it does not declare itself grid-equivariant, its parking cells
 //! being taken in cell order, so `verify` leaves grid symmetry off and says so, and one
 //! orientation of each free polyomino is checked), at most `--max-states N`
@@ -152,6 +153,7 @@ fn prove_safe(shapes: &[Vec<Shape>], max: usize, run: &SafeRun) {
                         max_states,
                         threads: run.threads,
                         memory_limit: run.memory_limit,
+                        fail_incomplete: true,
                         ..Config::default()
                     };
                     let r = verify(&Safe, &s, &cfg);

@@ -650,8 +650,8 @@ const SQ4: &str = "F...\n.##.\n.##.\n....\n";
 #[test]
 fn verify_holds_with_a_bot_starting_in_a_hole() {
     for (map, f0, f1) in [
-        ("F....\n.###.\n.#B#.\n.###.\n.....\n", 145, 20766),
-        ("F.....\n.####.\n.#B.#.\n.####.\n......\n", 1805, 255063),
+        ("F....\n.###.\n.#B#.\n.###.\n.....\n", 145, 23582),
+        ("F.....\n.####.\n.#B.#.\n.####.\n......\n", 1457, 296120),
     ] {
         let s = tiny(map, 2, 1);
         let mut got = Vec::new();
@@ -698,7 +698,7 @@ const PINNED: &[(&str, u32, u32, u32, u64)] = &[
     ("sq4", 2, 1, 1, 867),
     ("sq4", 2, 2, 1, 1603),
     ("line2", 3, 1, 0, 438),
-    ("sq4", 3, 1, 0, 333061),
+    ("sq4", 3, 1, 0, 93629),
 ];
 
 #[test]
@@ -717,6 +717,9 @@ fn verify_holds_on_tiny_worlds() {
             faults,
             symmetry: bots == 3,
             por: bots == 3,
+            // Without faults every end must be `complete`: an `incomplete` one is work
+            // given up, a failure of liveness.
+            fail_incomplete: faults == 0,
             ..Config::default()
         };
         let r = verify(&Safe, &s, &cfg);
@@ -735,6 +738,33 @@ fn verify_holds_on_tiny_worlds() {
         got, PINNED,
         "state counts (world, bots, radius, faults, states)"
     );
+}
+
+/// Three bots on a line of three targets, radius 1, no faults: no order of any tick ends
+/// `incomplete`. Before `to_roomy` stepped aside when no roomy cell was on the map, two
+/// loaded bots held on either side of the empty bot standing on the last empty cell, out
+/// of each other's view, until all three gave up (`verify --fail-incomplete` found it
+/// here and on six more of the tiny worlds: docs/SAFE.md).
+#[test]
+fn no_schedule_leaves_a_line_incomplete() {
+    for radius in [1, 2] {
+        let s = tiny("F..\n.#.\n.#.\n.#.\n...\n", 3, radius);
+        let cfg = Config {
+            schedule: ScheduleSpace::Permutations,
+            symmetry: true,
+            por: true,
+            fail_incomplete: true,
+            ..Config::default()
+        };
+        let r = verify(&Safe, &s, &cfg);
+        assert_eq!(r.verdict, Verdict::Holds, "r{radius}: {:?}", r.failure);
+        assert!(!r.bounded && r.complete_reached, "r{radius}");
+        assert_eq!(
+            r.terminals.keys().collect::<Vec<_>>(),
+            ["complete"],
+            "r{radius}: every end completes"
+        );
+    }
 }
 
 /// `safe` reads the tick through the lanes' timetables and its give-up clocks, so
@@ -1263,11 +1293,69 @@ fn the_fixed_failures_stay_fixed() {
             continue;
         }
         let t = Trace::load(&p).unwrap();
-        assert!(t.outcome.is_failure(), "{}: a saved failure", p.display());
+        // `verify --fail-incomplete` saves work given up as a failure too.
+        assert!(
+            t.outcome.is_failure() || t.outcome == Outcome::Incomplete,
+            "{}: a saved failure",
+            p.display()
+        );
         assert_eq!(t.controller, "safe");
         n += 1;
     }
-    assert_eq!(n, 5);
+    assert_eq!(n, 6);
+}
+
+/// The `incomplete` end `verify` found on a line of five targets with 3 bots at radius 1
+/// (corpus/fixed/tiny5-0-incomplete-*): its recorded orders, played back to today's
+/// `safe` (the bots still active, in the recorded order), and then every active bot in id
+/// order each tick, complete the line. In the recording two loaded bots held on either
+/// side of an empty one standing on the last empty cell until all three gave up.
+#[test]
+fn the_boxed_in_bot_gets_out() {
+    use swarmcheck::engine::{Status, step};
+    use swarmcheck::oracle::Oracle;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let trace = std::fs::read_dir(root.join("corpus/fixed"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| {
+            p.file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with("tiny5-0-incomplete-"))
+        })
+        .expect("the saved trace");
+    let t = Trace::load(&trace).unwrap();
+    assert_eq!(t.outcome, Outcome::Incomplete);
+    let s = Scenario::load(&root.join("specs/verify/line5.toml")).unwrap();
+    let mut st = State::new(&Safe, &s, t.seed);
+    let mut oracle = Oracle::new(CheckMode::Full);
+    let mut events = Vec::new();
+    let active = |st: &State<SafeMemory>, b: u32| st.bots[b as usize].status == Status::Active;
+    for tick in t.ticks.iter() {
+        if st.outcome.is_some() {
+            break;
+        }
+        let order: Vec<u32> = tick
+            .order
+            .iter()
+            .copied()
+            .filter(|&b| active(&st, b))
+            .collect();
+        events.clear();
+        step(&Safe, &mut st, &[], &order, &mut events, &mut oracle);
+    }
+    while st.outcome.is_none() {
+        let order: Vec<u32> = (0..st.bots.len() as u32)
+            .filter(|&b| active(&st, b))
+            .collect();
+        events.clear();
+        step(&Safe, &mut st, &[], &order, &mut events, &mut oracle);
+    }
+    assert_eq!(
+        st.outcome,
+        Some(Outcome::Complete),
+        "after {} ticks",
+        st.tick
+    );
 }
 
 /// `verify`'s key of a `safe` memory is written by hand (`Controller::encode_memory_at`);

@@ -902,8 +902,17 @@ fn choose_by(
 fn to_roomy(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan, dec: &mut Decision) -> Action {
     let a = step_to(view, mem, plan, Goal::Roomy, dec, false);
     if a == Action::Wait && mem.goal == Goal::None && mem.path.is_empty() {
+        // No roomy cell on the map: step aside as a yield does rather than hold where it
+        // stands. Two loaded bots held so on either side of an empty bot in a one-cell
+        // slot of the shape, out of each other's view at radius 1, until all three gave
+        // up with the slot's cell left (`verify --fail-incomplete`, 3 bots on a line of
+        // five targets: docs/SAFE.md).
         mem.mode = Mode::Work;
-        mem.hold = hold(mem, view.arena);
+        let a = sidestep(view, mem, plan, dec, view.at);
+        if a == Action::Wait {
+            mem.hold = hold(mem, view.arena);
+        }
+        return a;
     }
     a
 }
@@ -1204,6 +1213,19 @@ fn give_way(
         }
         (mem.path, mem.goal) = keep;
     }
+    sidestep(view, mem, plan, dec, blocked)
+}
+
+/// One step to a random free neighbour other than `blocked`, then a hold (none where the
+/// step ends in a lane or on a target); a wait where no neighbour is free.
+fn sidestep(
+    view: &View<'_>,
+    mem: &mut SafeMemory,
+    plan: &Plan,
+    dec: &mut Decision,
+    blocked: CellId,
+) -> Action {
+    let arena = view.arena;
     // Off the shape if it can: a bot on an empty target keeps that cell and the cells above
     // it in `T` from being filled, and a root at the mouth of a notch may be the last cell
     // left.
