@@ -1040,7 +1040,10 @@ fn verify_progress_goes_to_stderr() {
     let err = String::from_utf8(loud.stderr).unwrap();
     assert!(err.starts_with("verify: depth 1 done: "), "{err}");
     // A line per level done: every level but the one a counterexample stops, if any.
-    assert!(err.lines().all(|l| l.starts_with("verify: depth ")), "{err}");
+    assert!(
+        err.lines().all(|l| l.starts_with("verify: depth ")),
+        "{err}"
+    );
     assert!(
         err.lines().count() as u64 + 1 >= levels,
         "a line per level: {err}"
