@@ -513,6 +513,8 @@ fn bad_input_exits_2() {
         vec!["--threads", "0"],
         vec!["--symmetry", "maybe"],
         vec!["--controller", "nope"],
+        vec!["--faults", "1", "--fault-kinds", "crash,fire"],
+        vec!["--faults", "1", "--fault-kinds", ""],
     ] {
         let out = bin().arg("verify").arg(&ok).args(&flags).output().unwrap();
         assert_eq!(out.status.code(), Some(2), "{flags:?}");
@@ -1047,5 +1049,59 @@ fn verify_progress_goes_to_stderr() {
     assert!(
         err.lines().count() as u64 + 1 >= levels,
         "a line per level: {err}"
+    );
+}
+
+/// `--fault-kinds` limits the kinds `--faults` places: with pause and blind only, no
+/// successor crashes or removes a bot, and the fault choices of a tick are the empty set
+/// and one event of each allowed kind on each active bot.
+#[test]
+fn fault_kinds_limit_the_faults_placed() {
+    use swarmcheck::fault::FaultKind;
+    use swarmcheck::verify::model::{FaultKinds, fault_choices};
+    let s = scenario("ring3", RING3, "radius = 1\nbots = 2");
+    let st = State::new(&Paper::default(), &s, 0);
+    let all = fault_choices(&st, 1, FaultKinds::ALL);
+    assert_eq!(all.len(), 1 + 2 * 4);
+    let soft: FaultKinds = "pause,blind".parse().unwrap();
+    assert_eq!(soft.names(), ["pause", "blind"]);
+    let some = fault_choices(&st, 1, soft);
+    assert_eq!(some.len(), 1 + 2 * 2);
+    assert!(
+        some.iter()
+            .flatten()
+            .all(|&(_, k)| matches!(k, FaultKind::Pause(1) | FaultKind::Blind(1)))
+    );
+    assert!("pause,fire".parse::<FaultKinds>().is_err());
+    // A whole search (`safe` holds on the line with any one fault): fewer states, and the
+    // report names the kinds.
+    let s = scenario("line2", LINE2, "radius = 1\nbots = 2");
+    let safe = swarmcheck::controller::Safe;
+    let r_all = verify(&safe, &s, &cfg(P, 1));
+    let r_soft = verify(
+        &safe,
+        &s,
+        &Config {
+            fault_kinds: soft,
+            ..cfg(P, 1)
+        },
+    );
+    assert_eq!(
+        (r_all.verdict.clone(), r_soft.verdict.clone()),
+        (Verdict::Holds, Verdict::Holds)
+    );
+    assert!(
+        r_soft.states < r_all.states,
+        "{} {}",
+        r_soft.states,
+        r_all.states
+    );
+    assert_eq!(
+        r_soft.to_json()["fault_kinds"],
+        serde_json::json!(["pause", "blind"])
+    );
+    assert_eq!(
+        r_all.to_json()["fault_kinds"],
+        serde_json::json!(["crash", "remove", "pause", "blind"])
     );
 }

@@ -36,6 +36,11 @@ pub struct VerifyArgs {
     /// Place up to K fault events (crash, remove, pause 1, blind 1) on any bot at any tick.
     #[arg(long, default_value_t = 0)]
     pub faults: u32,
+    /// Which kinds of fault events `--faults` places: a comma-separated list of crash,
+    /// remove, pause and blind (pause and blind for one tick). `pause,blind` with
+    /// `--fail-incomplete` checks that a run still completes after them.
+    #[arg(long, default_value = "crash,remove,pause,blind")]
+    pub fault_kinds: String,
     /// Symmetry reduction: bot symmetry where the controller declares itself identity-free,
     /// and the arena's rotations and reflections where it declares itself equivariant under
     /// them; the report says which were applied.
@@ -119,6 +124,10 @@ pub(super) fn cmd_verify(registry: &Registry, args: &VerifyArgs) -> Result<i32, 
     let cfg = Config {
         schedule,
         faults: args.faults,
+        fault_kinds: args
+            .fault_kinds
+            .parse()
+            .map_err(|e| format!("--fault-kinds: {e}"))?,
         symmetry: args.symmetry == OnOff::On,
         grid: args.symmetry == OnOff::On,
         por: args.por == OnOff::On,

@@ -40,6 +40,37 @@ impl Hasher for IdHasher {
 
 type IdMap<K, V> = HashMap<K, V, BuildHasherDefault<IdHasher>>;
 
+/// A 128-bit key held as four 32-bit words: an entry of it and a `u32` index takes 20
+/// bytes, where `(u128, u32)` takes 32 (a `u128` is 16-byte aligned). The visited set is
+/// most of what a search stores per state.
+#[derive(Clone, Copy, PartialEq, Eq)]
+struct Packed([u32; 4]);
+
+impl Packed {
+    fn new(k: u128) -> Self {
+        Packed([
+            k as u32,
+            (k >> 32) as u32,
+            (k >> 64) as u32,
+            (k >> 96) as u32,
+        ])
+    }
+
+    fn get(self) -> u128 {
+        self.0
+            .iter()
+            .rev()
+            .fold(0u128, |k, &w| (k << 32) | u128::from(w))
+    }
+}
+
+impl std::hash::Hash for Packed {
+    /// The key is a uniform hash already: its low 64 bits are the map's hash.
+    fn hash<H: Hasher>(&self, h: &mut H) {
+        h.write_u64(u64::from(self.0[0]) | (u64::from(self.0[1]) << 32));
+    }
+}
+
 /// What the search keeps per distinct state: how it was first (or most shortly) reached.
 #[derive(Clone, Copy, Debug)]
 pub struct Rec {
@@ -142,7 +173,7 @@ pub struct Params {
 }
 
 struct Book {
-    visited: IdMap<u128, u32>,
+    visited: IdMap<Packed, u32>,
     canon_seen: Vec<std::collections::HashSet<u128>>,
     graph: Option<super::explore::Graph>,
     core_ids: IdMap<u64, u32>,
@@ -153,8 +184,8 @@ impl Book {
     /// Bytes held by the visited set, the records and the core graph, from their
     /// capacities (the same on every machine for the same search).
     fn stored_bytes(&self) -> u64 {
-        (self.visited.capacity() * (16 + 4 + 1)
-            + self.core_ids.capacity() * (8 + 4 + 1)
+        (self.visited.capacity() * (std::mem::size_of::<(Packed, u32)>() + 1)
+            + self.core_ids.capacity() * (std::mem::size_of::<(u64, u32)>() + 1)
             + self.s.recs.capacity() * std::mem::size_of::<Rec>()
             + self.s.core_rep.capacity() * 4
             + self.s.core_edges.capacity() * 8) as u64
@@ -239,14 +270,14 @@ fn expand<C: Controller>(
     keyer: &mut Keyer,
     node: Node<C::Memory>,
     p: &Params,
-    known: &IdMap<u128, u32>,
+    known: &IdMap<Packed, u32>,
     work: &mut Work<C::Memory>,
 ) -> Vec<Item<C::Memory>> {
     let mut out = Vec::new();
     each_successor(ctrl, node, &p.space, work, &mut |d, n, _, spares| {
         let mut it = item(ctrl, keyer, n, p, d);
         if it.node.as_ref().is_some_and(|n| n.state.outcome.is_none())
-            && known.contains_key(&it.key.full)
+            && known.contains_key(&Packed::new(it.key.full))
         {
             spares.spend(it.node.take().expect("just checked").state);
         }
@@ -287,7 +318,7 @@ pub fn search<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params) -> Sea
             graph: None,
         },
     };
-    book.visited.insert(k0.full, 0);
+    book.visited.insert(Packed::new(k0.full), 0);
     for (seen, c) in book.canon_seen.iter_mut().zip(&p.collect) {
         seen.insert(keyer.key(ctrl, &init, c).full);
     }
@@ -314,7 +345,7 @@ pub fn search<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params) -> Sea
     s.core_of = book.core_ids.iter().map(|(&k, &v)| (k, v)).collect();
     s.stored_bytes = stored;
     if p.collect_keys {
-        let mut keys: Vec<u128> = book.visited.keys().copied().collect();
+        let mut keys: Vec<u128> = book.visited.keys().map(|k| k.get()).collect();
         keys.sort_unstable();
         s.keys = Some(keys);
         for seen in &book.canon_seen {
@@ -409,7 +440,7 @@ impl Merge {
             return item.node.take();
         }
         let key = item.key;
-        let found = book.visited.get(&key.full).copied();
+        let found = book.visited.get(&Packed::new(key.full)).copied();
         if let (Some(g), Some(j)) = (&mut book.graph, found) {
             g.edges
                 .push((self.idx, j, item.label.clone().unwrap_or_default()));
@@ -448,7 +479,7 @@ impl Merge {
             }
             None => {
                 let j = book.s.recs.len() as u32;
-                book.visited.insert(key.full, j);
+                book.visited.insert(Packed::new(key.full), j);
                 let core = if terminal {
                     u32::MAX
                 } else {
@@ -720,4 +751,22 @@ pub fn core_cycles(s: &Search) -> Vec<Vec<u32>> {
         .collect();
     out.sort();
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Packed;
+
+    #[test]
+    fn a_packed_key_is_the_key() {
+        for k in [
+            0u128,
+            1,
+            u128::MAX,
+            0x0123_4567_89ab_cdef_fedc_ba98_7654_3210,
+        ] {
+            assert_eq!(Packed::new(k).get(), k);
+        }
+        assert_eq!(std::mem::size_of::<(Packed, u32)>(), 20);
+    }
 }

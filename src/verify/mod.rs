@@ -20,7 +20,7 @@ use crate::controller::Controller;
 use crate::engine::State;
 use crate::oracle::CheckMode;
 use crate::scenario::Scenario;
-pub use model::ScheduleSpace;
+pub use model::{FaultKinds, ScheduleSpace};
 pub use report::{Report, Verdict};
 
 /// Everything a verification run is asked to do (the scenario carries the bots, radius
@@ -31,6 +31,8 @@ pub struct Config {
     pub schedule: ScheduleSpace,
     /// Fault events to place, at most.
     pub faults: u32,
+    /// Which kinds of fault events (`--fault-kinds`; all by default).
+    pub fault_kinds: model::FaultKinds,
     /// Reduce by bot symmetry (where the controller is identity-free).
     pub symmetry: bool,
     /// Reduce by the arena's rotations and reflections (where the controller declares
@@ -67,6 +69,7 @@ impl Default for Config {
         Config {
             schedule: ScheduleSpace::Permutations,
             faults: 0,
+            fault_kinds: model::FaultKinds::ALL,
             symmetry: false,
             grid: false,
             por: false,
@@ -150,6 +153,7 @@ pub fn verify<C: Controller>(ctrl: &C, scenario: &Scenario, cfg: &Config) -> Rep
             schedule: cfg.schedule,
             por: cfg.por,
             check: cfg.check,
+            kinds: cfg.fault_kinds,
         },
         canon,
         collect,

@@ -62,6 +62,52 @@ pub const FAULT_KINDS: [FaultKind; 4] = [
     FaultKind::Blind(1),
 ];
 
+/// Which of [`FAULT_KINDS`] a search places (bit `i` for `FAULT_KINDS[i]`): all by
+/// default; `--fault-kinds pause,blind` checks liveness under the faults after which a
+/// run must still complete.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FaultKinds(u8);
+
+impl FaultKinds {
+    /// Every kind: crash, remove, pause 1, blind 1.
+    pub const ALL: FaultKinds = FaultKinds((1 << FAULT_KINDS.len()) - 1);
+
+    /// Whether `k` is among them.
+    pub fn allows(self, k: FaultKind) -> bool {
+        FAULT_KINDS
+            .iter()
+            .position(|&f| f == k)
+            .is_some_and(|i| self.0 & (1 << i) != 0)
+    }
+
+    /// Their names, in [`FAULT_KINDS`] order.
+    pub fn names(self) -> Vec<&'static str> {
+        FAULT_KINDS
+            .iter()
+            .filter(|&&k| self.allows(k))
+            .map(|k| k.name())
+            .collect()
+    }
+}
+
+impl std::str::FromStr for FaultKinds {
+    type Err = String;
+    /// A comma-separated list of `crash`, `remove`, `pause` and `blind`.
+    fn from_str(s: &str) -> Result<Self, String> {
+        let mut bits = 0u8;
+        for name in s.split(',').map(str::trim) {
+            let i = FAULT_KINDS
+                .iter()
+                .position(|k| k.name() == name)
+                .ok_or_else(|| {
+                    format!("unknown fault kind {name:?}: expected a comma-separated list of crash, remove, pause, blind")
+                })?;
+            bits |= 1 << i;
+        }
+        Ok(FaultKinds(bits))
+    }
+}
+
 /// A state with the fault budget left.
 #[derive(Clone, Debug)]
 pub struct Node<M> {
@@ -394,7 +440,11 @@ fn encode_bot<C: Controller>(
 /// The fault choices of a tick: every set of events on distinct bots, at most `budget` of
 /// them, none a no-op (a crash of a crashed bot, a pause of a bot that is not active, any
 /// fault of a removed bot). The empty set comes first.
-pub fn fault_choices<M>(st: &State<M>, budget: u32) -> Vec<Vec<(BotId, FaultKind)>> {
+pub fn fault_choices<M>(
+    st: &State<M>,
+    budget: u32,
+    kinds: FaultKinds,
+) -> Vec<Vec<(BotId, FaultKind)>> {
     let mut out = vec![Vec::new()];
     if budget == 0 {
         return out;
@@ -404,6 +454,7 @@ pub fn fault_choices<M>(st: &State<M>, budget: u32) -> Vec<Vec<(BotId, FaultKind
         .iter()
         .enumerate()
         .flat_map(|(i, b)| FAULT_KINDS.iter().map(move |&k| (i as BotId, b, k)))
+        .filter(|&(_, _, k)| kinds.allows(k))
         .filter(|(_, b, k)| match (b.status, k) {
             (Status::Removed, _) => false,
             (Status::Crashed, FaultKind::Crash) => false,
@@ -511,6 +562,8 @@ pub struct Space {
     pub por: bool,
     /// How drops are judged.
     pub check: CheckMode,
+    /// The fault kinds placed.
+    pub kinds: FaultKinds,
 }
 
 /// Every successor of `node`, in the canonical decision order (fault sets, then orders),
@@ -743,9 +796,9 @@ pub fn each_successor<C: Controller>(
         Some(c) => work
             .choices
             .entry((node.faults_left, c))
-            .or_insert_with(|| fault_choices(&node.state, node.faults_left)),
+            .or_insert_with(|| fault_choices(&node.state, node.faults_left, space.kinds)),
         None => {
-            computed = fault_choices(&node.state, node.faults_left);
+            computed = fault_choices(&node.state, node.faults_left, space.kinds);
             &computed
         }
     };

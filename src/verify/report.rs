@@ -145,6 +145,7 @@ impl Report {
             "controller": self.controller,
             "schedule": self.config.schedule,
             "faults": self.config.faults,
+            "fault_kinds": self.config.fault_kinds.names(),
             "symmetry": self.symmetric,
             "grid_symmetries": self.grid_symmetries,
             "por": self.config.por,
