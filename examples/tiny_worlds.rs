@@ -12,7 +12,8 @@
 //! (`safe` is identity-free; it does not declare itself grid-equivariant, its parking cells
 //! being taken in cell order, so `verify` leaves grid symmetry off and says so, and one
 //! orientation of each free polyomino is checked), at most `--max-states N`
-//! states a world (default 300,000). Prints the verdicts per (bots, radius) and names every
+//! states a world (default 300,000), breadth-first and, where that is inconclusive, once
+//! more depth-first (which finds failures deep in a large space, not shortest ones). Prints the verdicts per (bots, radius) and names every
 //! world that is not proved; a counterexample would be a bug of `safe`, and is saved to
 //! `corpus/` with `--save`.
 //!
@@ -156,7 +157,25 @@ fn prove_safe(shapes: &[Vec<Shape>], max: usize, run: &SafeRun) {
                         fail_incomplete: true,
                         ..Config::default()
                     };
-                    let r = verify(&Safe, &s, &cfg);
+                    let mut r = verify(&Safe, &s, &cfg);
+                    let mut how = "";
+                    if r.verdict == Verdict::Inconclusive {
+                        // A breadth-first search reaches only the first levels of a large
+                        // space; a depth-first one runs down single runs, and finds a
+                        // failure deep in them if there is one (not a shortest one).
+                        let deep = verify(
+                            &Safe,
+                            &s,
+                            &Config {
+                                dfs: true,
+                                ..cfg.clone()
+                            },
+                        );
+                        if deep.verdict != Verdict::Inconclusive {
+                            r = deep;
+                            how = " (depth-first)";
+                        }
+                    }
                     let row = table.entry((bots, radius)).or_default();
                     row.4 += r.states;
                     match r.verdict {
@@ -188,8 +207,9 @@ fn prove_safe(shapes: &[Vec<Shape>], max: usize, run: &SafeRun) {
                                 _ => "-".to_string(),
                             };
                             unproved.push(format!(
-                                "{name} {bots} bots r{radius}: COUNTEREXAMPLE {:?} -> {path}",
-                                r.failure
+                                "{name} {bots} bots r{radius}: COUNTEREXAMPLE{how} {:?} after {} ticks -> {path}",
+                                r.failure,
+                                r.failure_depth.unwrap_or(0)
                             ));
                         }
                     }

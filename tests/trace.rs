@@ -219,8 +219,12 @@ fn every_corpus_trace_reproduces() {
             continue;
         }
         let t = Trace::load(&p).unwrap_or_else(|e| panic!("{e}"));
+        // Failing runs: a failing outcome, or work given up where `verify
+        // --fail-incomplete` asked for completion (`safe` on tiny worlds).
         assert!(
-            t.outcome.is_failure(),
+            t.outcome.is_failure()
+                || (t.outcome == swarmcheck::engine::Outcome::Incomplete
+                    && t.schedule.starts_with("verify:")),
             "{}: the corpus holds failing runs",
             p.display()
         );
