@@ -1295,7 +1295,8 @@ fn the_fixed_failures_stay_fixed() {
         let t = Trace::load(&p).unwrap();
         // `verify --fail-incomplete` saves work given up as a failure too.
         assert!(
-            t.outcome.is_failure() || t.outcome == Outcome::Incomplete,
+            t.outcome.is_failure()
+                || (t.outcome == Outcome::Incomplete && t.schedule.starts_with("verify:")),
             "{}: a saved failure",
             p.display()
         );

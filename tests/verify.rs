@@ -513,11 +513,22 @@ fn bad_input_exits_2() {
         vec!["--threads", "0"],
         vec!["--symmetry", "maybe"],
         vec!["--controller", "nope"],
-        vec!["--faults", "1", "--fault-kinds", "crash,fire"],
-        vec!["--faults", "1", "--fault-kinds", ""],
     ] {
         let out = bin().arg("verify").arg(&ok).args(&flags).output().unwrap();
         assert_eq!(out.status.code(), Some(2), "{flags:?}");
+    }
+    // Fault kinds: unknown, none, one named twice, or kinds with no fault to place.
+    for flags in [
+        vec!["--faults", "1", "--fault-kinds", "crash,fire"],
+        vec!["--faults", "1", "--fault-kinds", ""],
+        vec!["--faults", "1", "--fault-kinds", "pause,pause"],
+        vec!["--fault-kinds", "pause"],
+    ] {
+        let out = bin().arg("verify").arg(&ok).args(&flags).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{flags:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(err.trim().lines().count(), 1, "{flags:?}: {err}");
+        assert!(err.contains("--fault-kinds"), "{flags:?}: {err}");
     }
 }
 
@@ -1073,6 +1084,7 @@ fn fault_kinds_limit_the_faults_placed() {
             .all(|&(_, k)| matches!(k, FaultKind::Pause(1) | FaultKind::Blind(1)))
     );
     assert!("pause,fire".parse::<FaultKinds>().is_err());
+    assert!("pause,pause".parse::<FaultKinds>().is_err());
     // A whole search (`safe` holds on the line with any one fault): fewer states, and the
     // report names the kinds.
     let s = scenario("line2", LINE2, "radius = 1\nbots = 2");
@@ -1100,6 +1112,7 @@ fn fault_kinds_limit_the_faults_placed() {
         r_soft.to_json()["fault_kinds"],
         serde_json::json!(["pause", "blind"])
     );
+    assert_eq!(r_soft.to_json()["fail_incomplete"], false);
     assert_eq!(
         r_all.to_json()["fault_kinds"],
         serde_json::json!(["crash", "remove", "pause", "blind"])

@@ -4,7 +4,7 @@ use super::{WorldArgs, controller_spec, load_scenario};
 use crate::registry::Registry;
 use crate::scenario::Scenario;
 use crate::trace::{save_to_corpus, write_atomic};
-use crate::verify::{Config, ScheduleSpace};
+use crate::verify::{Config, FaultKinds, ScheduleSpace};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
@@ -39,8 +39,9 @@ pub struct VerifyArgs {
     /// Which kinds of fault events `--faults` places: a comma-separated list of crash,
     /// remove, pause and blind (pause and blind for one tick). `pause,blind` with
     /// `--fail-incomplete` checks that a run still completes after them.
-    #[arg(long, default_value = "crash,remove,pause,blind")]
-    pub fault_kinds: String,
+    /// All four when not given.
+    #[arg(long)]
+    pub fault_kinds: Option<String>,
     /// Symmetry reduction: bot symmetry where the controller declares itself identity-free,
     /// and the arena's rotations and reflections where it declares itself equivariant under
     /// them; the report says which were applied.
@@ -124,10 +125,15 @@ pub(super) fn cmd_verify(registry: &Registry, args: &VerifyArgs) -> Result<i32, 
     let cfg = Config {
         schedule,
         faults: args.faults,
-        fault_kinds: args
-            .fault_kinds
-            .parse()
-            .map_err(|e| format!("--fault-kinds: {e}"))?,
+        fault_kinds: match &args.fault_kinds {
+            None => FaultKinds::ALL,
+            Some(_) if args.faults == 0 => {
+                return Err(
+                    "--fault-kinds: places nothing without --faults K (K at least 1)".into(),
+                );
+            }
+            Some(k) => k.parse().map_err(|e| format!("--fault-kinds: {e}"))?,
+        },
         symmetry: args.symmetry == OnOff::On,
         grid: args.symmetry == OnOff::On,
         por: args.por == OnOff::On,

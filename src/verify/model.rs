@@ -102,6 +102,9 @@ impl std::str::FromStr for FaultKinds {
                 .ok_or_else(|| {
                     format!("unknown fault kind {name:?}: expected a comma-separated list of crash, remove, pause, blind")
                 })?;
+            if bits & (1 << i) != 0 {
+                return Err(format!("fault kind {name:?} named twice"));
+            }
             bits |= 1 << i;
         }
         Ok(FaultKinds(bits))

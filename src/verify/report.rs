@@ -146,6 +146,7 @@ impl Report {
             "schedule": self.config.schedule,
             "faults": self.config.faults,
             "fault_kinds": self.config.fault_kinds.names(),
+            "fail_incomplete": self.config.fail_incomplete,
             "symmetry": self.symmetric,
             "grid_symmetries": self.grid_symmetries,
             "por": self.config.por,

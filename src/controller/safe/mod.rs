@@ -895,10 +895,11 @@ fn choose_by(
 }
 
 /// A yield's walk to a roomy cell. Where the map shows none within reach (a tiny world
-/// whose margin is all passages and cells beside targets), the bot holds where it stands
-/// instead, as it would on a roomy cell, and then looks for work again: waiting for a
-/// roomy cell that is not there made both bots of a 10-cell ring give up while one
-/// waited for the other's signal cell (docs/SAFE.md, "Holes with bots in them").
+/// whose margin is all passages and cells beside targets), the bot steps aside to a free
+/// neighbour and holds there, as it would on a roomy cell, and then looks for work again:
+/// waiting for a roomy cell that is not there made both bots of a 10-cell ring give up
+/// while one waited for the other's signal cell (docs/SAFE.md, "Holes with bots in
+/// them"); holding where it stood boxed an empty bot in (below).
 fn to_roomy(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan, dec: &mut Decision) -> Action {
     let a = step_to(view, mem, plan, Goal::Roomy, dec, false);
     if a == Action::Wait && mem.goal == Goal::None && mem.path.is_empty() {
