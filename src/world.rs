@@ -55,6 +55,16 @@ impl Dir {
     /// Every direction in the fixed neighbour order (docs/CHOICES.md, "Neighbour order"):
     /// iterate this, never a hash set, wherever the order can decide a tie.
     pub const ALL: [Dir; 4] = [Dir::Up, Dir::Right, Dir::Down, Dir::Left];
+
+    /// The move that undoes this one.
+    pub fn opposite(self) -> Dir {
+        match self {
+            Dir::Up => Dir::Down,
+            Dir::Right => Dir::Left,
+            Dir::Down => Dir::Up,
+            Dir::Left => Dir::Right,
+        }
+    }
 }
 
 /// What a cell is for the whole run. Blocks and bots are dynamic and live in [`World`].

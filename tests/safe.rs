@@ -650,8 +650,8 @@ const SQ4: &str = "F...\n.##.\n.##.\n....\n";
 #[test]
 fn verify_holds_with_a_bot_starting_in_a_hole() {
     for (map, f0, f1) in [
-        ("F....\n.###.\n.#B#.\n.###.\n.....\n", 145, 23582),
-        ("F.....\n.####.\n.#B.#.\n.####.\n......\n", 1457, 296120),
+        ("F....\n.###.\n.#B#.\n.###.\n.....\n", 160, 22602),
+        ("F.....\n.####.\n.#B.#.\n.####.\n......\n", 3325, 330064),
     ] {
         let s = tiny(map, 2, 1);
         let mut got = Vec::new();
@@ -689,16 +689,16 @@ const PINNED: &[(&str, u32, u32, u32, u64)] = &[
     // (world, bots, radius, faults, states)
     ("ring3", 2, 1, 0, 67),
     ("ring3", 2, 2, 0, 267),
-    ("ring3", 2, 1, 1, 6940),
-    ("ring3", 2, 2, 1, 19186),
+    ("ring3", 2, 1, 1, 7004),
+    ("ring3", 2, 2, 1, 19310),
     ("line2", 2, 1, 1, 102),
     ("line2", 2, 2, 1, 123),
     ("ell3", 2, 1, 1, 291),
     ("ell3", 2, 2, 1, 399),
     ("sq4", 2, 1, 1, 867),
     ("sq4", 2, 2, 1, 1603),
-    ("line2", 3, 1, 0, 438),
-    ("sq4", 3, 1, 0, 93629),
+    ("line2", 3, 1, 0, 300),
+    ("sq4", 3, 1, 0, 68688),
 ];
 
 #[test]
@@ -1211,6 +1211,9 @@ fn a_bot_shut_in_by_a_crash_finishes_in_time() {
 /// beside a slot kept the target above it empty (the drop rule's fallback). cross 9477: a
 /// crashed bot held the only approach to a leaf, and every bot came back to that leaf
 /// (a drop cell whose every way the bots in view cut is given up until the next drop).
+/// Since the wait before a long detour (stop 29) fig2 289 and cross 9477 take another
+/// course and end `incomplete` with a cell shut in behind a crashed bot, which no
+/// controller could fill: what is asserted is that none leaves completable work.
 #[test]
 fn work_that_could_be_done_is_done() {
     for (name, seed) in [
@@ -1221,12 +1224,32 @@ fn work_that_could_be_done_is_done() {
         ("cross.toml", 9477),
     ] {
         let r = one_run(name, 16, seed, "shuffle", 1_000);
-        assert_eq!(
-            r.runs[0].outcome, "complete",
-            "{name} seed {seed}: {:?}",
-            r.runs[0]
+        let run = &r.runs[0];
+        assert!(
+            run.outcome == "complete"
+                || (run.outcome == "incomplete"
+                    && run.detail.as_deref().is_some_and(|d| !completable(d))),
+            "{name} seed {seed}: {run:?}"
         );
     }
+}
+
+/// Whether the left-over line of an `incomplete` run (`LeftOver::line`) says the run was
+/// completable: no cell shut in behind crashed bots, no crashed bot walled in if finished,
+/// a bot that merely finished (`LeftOver::completable`).
+fn completable(line: &str) -> bool {
+    // The count `words` words before `after`.
+    let count = |after: &str, words: usize| -> u32 {
+        let i = line
+            .find(after)
+            .unwrap_or_else(|| panic!("{after:?} in {line:?}"));
+        let word = line[..i].split_whitespace().rev().nth(words);
+        word.and_then(|w| w.parse().ok())
+            .unwrap_or_else(|| panic!("a count before {after:?} in {line:?}"))
+    };
+    count(" shut in behind", 0) == 0
+        && count(" walled in if finished", 2) == 0
+        && count(" finished,", 0) > 0
 }
 
 /// Sixteen bots crowding the corridor's one-cell passage for nine cells. Counting their
@@ -1303,60 +1326,93 @@ fn the_fixed_failures_stay_fixed() {
         assert_eq!(t.controller, "safe");
         n += 1;
     }
-    assert_eq!(n, 6);
+    assert_eq!(n, 12);
 }
 
-/// The `incomplete` end `verify` found on a line of five targets with 3 bots at radius 1
-/// (corpus/fixed/tiny5-0-incomplete-*): its recorded orders, played back to today's
-/// `safe` (the bots still active, in the recorded order), and then every active bot in id
-/// order each tick, complete the line. In the recording two loaded bots held on either
-/// side of an empty one standing on the last empty cell until all three gave up.
+/// The `incomplete` ends `verify` found (corpus/fixed/tiny5-*-incomplete-*): on a line of
+/// five targets two loaded bots held on either side of an empty one standing on the last
+/// empty cell until all three gave up (stop 28); on the others, depth-first, bots kept in
+/// step rerouted round each other the long way for over a hundred ticks without a drop
+/// (fixed by the wait before a long detour, `safe::DETOUR_PATIENCE`). Each recording's
+/// orders, played back to today's `safe` (the bots still active, in the recorded order),
+/// and then every active bot in id order each tick, complete the shape.
 #[test]
 fn the_boxed_in_bot_gets_out() {
     use swarmcheck::engine::{Status, step};
     use swarmcheck::oracle::Oracle;
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let trace = std::fs::read_dir(root.join("corpus/fixed"))
+    let mut traces: Vec<_> = std::fs::read_dir(root.join("corpus/fixed"))
         .unwrap()
         .map(|e| e.unwrap().path())
-        .find(|p| {
+        .filter(|p| {
             p.file_name()
-                .is_some_and(|n| n.to_string_lossy().starts_with("tiny5-0-incomplete-"))
+                .is_some_and(|n| n.to_string_lossy().starts_with("tiny5-"))
         })
-        .expect("the saved trace");
-    let t = Trace::load(&trace).unwrap();
-    assert_eq!(t.outcome, Outcome::Incomplete);
-    let s = Scenario::load(&root.join("specs/verify/line5.toml")).unwrap();
-    let mut st = State::new(&Safe, &s, t.seed);
-    let mut oracle = Oracle::new(CheckMode::Full);
-    let mut events = Vec::new();
-    let active = |st: &State<SafeMemory>, b: u32| st.bots[b as usize].status == Status::Active;
-    for tick in t.ticks.iter() {
-        if st.outcome.is_some() {
-            break;
+        .collect();
+    traces.sort();
+    assert_eq!(traces.len(), 7, "{traces:?}");
+    for trace in &traces {
+        let t = Trace::load(trace).unwrap();
+        assert_eq!(t.outcome, Outcome::Incomplete);
+        assert!(t.schedule.starts_with("verify:"), "{}", trace.display());
+        let s = &t.scenario;
+        let mut st = State::new(&Safe, s, t.seed);
+        let mut oracle = Oracle::new(CheckMode::Full);
+        let mut events = Vec::new();
+        let active = |st: &State<SafeMemory>, b: u32| st.bots[b as usize].status == Status::Active;
+        for tick in t.ticks.iter() {
+            if st.outcome.is_some() {
+                break;
+            }
+            let order: Vec<u32> = tick
+                .order
+                .iter()
+                .copied()
+                .filter(|&b| active(&st, b))
+                .collect();
+            events.clear();
+            step(&Safe, &mut st, &[], &order, &mut events, &mut oracle);
         }
-        let order: Vec<u32> = tick
-            .order
-            .iter()
-            .copied()
-            .filter(|&b| active(&st, b))
-            .collect();
-        events.clear();
-        step(&Safe, &mut st, &[], &order, &mut events, &mut oracle);
+        while st.outcome.is_none() {
+            let order: Vec<u32> = (0..st.bots.len() as u32)
+                .filter(|&b| active(&st, b))
+                .collect();
+            events.clear();
+            step(&Safe, &mut st, &[], &order, &mut events, &mut oracle);
+        }
+        assert_eq!(
+            st.outcome,
+            Some(Outcome::Complete),
+            "{} after {} ticks",
+            trace.display(),
+            st.tick
+        );
     }
-    while st.outcome.is_none() {
-        let order: Vec<u32> = (0..st.bots.len() as u32)
-            .filter(|&b| active(&st, b))
-            .collect();
-        events.clear();
-        step(&Safe, &mut st, &[], &order, &mut events, &mut oracle);
-    }
+}
+
+/// The line of five with 3 bots at radius 1 (specs/verify/line5.toml): no order of any
+/// tick ends it `incomplete`, nor in any failure. Before the wait before a long detour a
+/// depth-first search found an order that did, after 291 ticks (corpus/fixed/tiny5-0-*).
+#[test]
+fn no_schedule_leaves_the_line_of_five_incomplete() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let s = Scenario::load(&root.join("specs/verify/line5.toml")).unwrap();
+    let cfg = Config {
+        schedule: ScheduleSpace::Permutations,
+        symmetry: true,
+        por: true,
+        fail_incomplete: true,
+        ..Config::default()
+    };
+    let r = verify(&Safe, &s, &cfg);
+    assert_eq!(r.verdict, Verdict::Holds, "{:?}", r.failure);
+    assert!(!r.bounded && r.complete_reached);
     assert_eq!(
-        st.outcome,
-        Some(Outcome::Complete),
-        "after {} ticks",
-        st.tick
+        r.terminals.keys().collect::<Vec<_>>(),
+        ["complete"],
+        "every end completes"
     );
+    assert_eq!(r.states, 90_385);
 }
 
 /// `verify`'s key of a `safe` memory is written by hand (`Controller::encode_memory_at`);
@@ -1437,4 +1493,21 @@ fn the_key_encoding_tells_memories_apart_as_bincode_does() {
         gated > 500 && memories > 50_000,
         "{gated} gated of {memories}"
     );
+}
+
+/// `completable` reads `LeftOver::line` as `LeftOver::completable` would judge.
+#[test]
+fn the_left_over_line_tells_completable_runs() {
+    assert!(!completable(
+        "1 target cells left: 0 reachable (0 fillable), 1 shut in behind crashed bots, 0 crashed bots walled in if finished; bots: 11 finished, 1 crashed, 4 removed"
+    ));
+    assert!(completable(
+        "3 target cells left: 1 reachable (1 fillable), 0 shut in behind crashed bots, 0 crashed bots walled in if finished; bots: 14 finished, 2 crashed, 0 removed"
+    ));
+    assert!(!completable(
+        "3 target cells left: 1 reachable (1 fillable), 0 shut in behind crashed bots, 1 crashed bot walled in if finished; bots: 14 finished, 2 crashed, 0 removed"
+    ));
+    assert!(!completable(
+        "3 target cells left: 1 reachable (1 fillable), 0 shut in behind crashed bots, 0 crashed bots walled in if finished; bots: 0 finished, 2 crashed, 14 removed"
+    ));
 }

@@ -39,6 +39,27 @@ pub const LOADED_PATIENCE: u32 = 3;
 /// them.
 pub const EMPTY_PATIENCE: u32 = 16;
 
+/// Steps a detour round the bots in view (Rule 1) may add to the path it replaces and
+/// still be taken at once, if its first step does not turn back: two is the way round a
+/// bot that stands on a straight path in open ground.
+pub const DETOUR_SLACK: usize = 2;
+
+/// Waits in a row for the bot in the way before a detour that turns back, or adds more
+/// than [`DETOUR_SLACK`] steps, is taken, where at most [`DETOUR_FEW`] bots are in view.
+/// Taken at once, such detours let a few bots kept in step by an adversarial order circle
+/// each other without end: on the one-cell ring round a tiny shape, bots meeting head-on
+/// turned back the long way round, met again, and gave up with work left (`verify
+/// --fail-incomplete` found such an order on six of the 42 three-bot tiny worlds;
+/// docs/SAFE.md, "Traffic and termination"). One wait is not enough there; two settle all
+/// 42.
+pub const DETOUR_PATIENCE: u32 = 2;
+
+/// The most bots in view for which a bot waits before a long detour. In a crowd the waits
+/// cascade, each bot waiting for one that waits in turn: with every bot waiting so, 16
+/// bots on the cross under `lag:0.3` took up to 2.7 times as long (seed 90: 469 → 1,255
+/// ticks), and a crowd is not the orbit of a few bots that the wait is for.
+pub const DETOUR_FEW: usize = 2;
+
 /// The longest a bot holds still after stepping aside or finding nothing to drop, before
 /// back-off (see [`SafeMemory::backoff`]).
 pub const HOLD_MAX: u64 = 6;
@@ -1056,9 +1077,24 @@ fn step_to(
     }
     // Rule 1: a bot on the next step; plan round the bots in view.
     dec.replans += 1;
+    let before = mem.path.len();
     if plan_path(view, mem, plan, goal, holes, true) {
         let next = *mem.path.last().expect("a planned path has a step");
-        if !gated(view, plan, at, next) {
+        // Taken at once only if it keeps on (not back the way the plan went) and adds at
+        // most `DETOUR_SLACK` steps; see `DETOUR_PATIENCE`.
+        let back = mem
+            .scratch
+            .tmp
+            .last()
+            .and_then(|&o| arena.dir_to(at, o))
+            .zip(arena.dir_to(at, next))
+            .is_some_and(|(was, now)| now == was.opposite());
+        let long = back || mem.path.len() > before + DETOUR_SLACK;
+        if long && mem.waits < DETOUR_PATIENCE && view.bots_seen.len() <= DETOUR_FEW {
+            // Keep the replaced path (`plan_path` left it in the scratch) and wait for the
+            // bot in the way.
+            std::mem::swap(&mut mem.path, &mut mem.scratch.tmp);
+        } else if !gated(view, plan, at, next) {
             dec.tally.bump(tally::REROUTES);
             mem.waits = 0;
             return arena.dir_to(at, next).map_or(Action::Wait, Action::Move);
