@@ -1204,7 +1204,7 @@ fn a_bot_shut_in_by_a_crash_finishes_in_time() {
 
 /// Work a controller gave up on with random faults, though it could have been done: each
 /// of these runs (16 bots, `shuffle`, random faults) ended `incomplete` with the rest of
-/// the shape still completable (`LeftOver::completable`), and each now completes.
+/// the shape still completable (`LeftOver::completable`), and none now leaves completable work.
 /// u-trap 4408, l-shape 5696, square 5536: a blind bot kept stepping into a bot it could
 /// not see at the mouth of a notch, gave up there, and the bot inside never got out (a
 /// bump is now taken for a bot on the next step). fig2 289: a bot crashed on a target
@@ -1212,7 +1212,7 @@ fn a_bot_shut_in_by_a_crash_finishes_in_time() {
 /// crashed bot held the only approach to a leaf, and every bot came back to that leaf
 /// (a drop cell whose every way the bots in view cut is given up until the next drop).
 /// Since the wait before a long detour (stop 29) fig2 289 and cross 9477 take another
-/// course and end `incomplete` with a cell shut in behind a crashed bot, which no
+/// course and end `incomplete` with one and two cells shut in behind crashed bots, which no
 /// controller could fill: what is asserted is that none leaves completable work.
 #[test]
 fn work_that_could_be_done_is_done() {

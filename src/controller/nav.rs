@@ -35,7 +35,8 @@ pub struct Scratch {
     /// The open list of the goal-directed search: three stacks for the lowest estimate and
     /// the two above it (see [`search`]).
     buckets: [Vec<CellId>; 3],
-    /// A second path buffer, for searches whose result is kept only if they succeed.
+    /// A second path buffer, for searches whose result is kept only if they succeed (after
+    /// a success `safe` finds the path it replaced here, and may keep that instead).
     pub tmp: Vec<CellId>,
     /// Candidates for a tie in [`closest_of`].
     tmp_cells: Vec<CellId>,

@@ -49,7 +49,7 @@ pub const DETOUR_SLACK: usize = 2;
 /// Taken at once, such detours let a few bots kept in step by an adversarial order circle
 /// each other without end: on the one-cell ring round a tiny shape, bots meeting head-on
 /// turned back the long way round, met again, and gave up with work left (`verify
-/// --fail-incomplete` found such an order on six of the 42 three-bot tiny worlds;
+/// --fail-incomplete` found such an order in six of the 42 three-bot (world, radius) cases;
 /// docs/SAFE.md, "Traffic and termination"). One wait is not enough there; two settle all
 /// 42.
 pub const DETOUR_PATIENCE: u32 = 2;
@@ -991,7 +991,8 @@ fn taken(view: &View<'_>, c: CellId) -> bool {
 
 /// Plans into `mem.path` a shortest path to `goal` on the map through walkable cells (and
 /// hole cells when `holes`), round the bots in view when `round_bots`; never through a
-/// lane when [`keeps_off_lanes`].
+/// lane when [`keeps_off_lanes`]. On success the path it replaced is left in
+/// `mem.scratch.tmp` until the next search, so Rule 1 can keep it instead (see `step_to`).
 fn plan_path(
     view: &View<'_>,
     mem: &mut SafeMemory,
