@@ -749,22 +749,29 @@ fn verify_holds_on_tiny_worlds() {
 fn no_schedule_leaves_a_line_incomplete() {
     for radius in [1, 2] {
         let s = tiny("F..\n.#.\n.#.\n.#.\n...\n", 3, radius);
-        let cfg = Config {
-            schedule: ScheduleSpace::Permutations,
-            symmetry: true,
-            por: true,
-            fail_incomplete: true,
-            ..Config::default()
-        };
-        let r = verify(&Safe, &s, &cfg);
-        assert_eq!(r.verdict, Verdict::Holds, "r{radius}: {:?}", r.failure);
-        assert!(!r.bounded && r.complete_reached, "r{radius}");
-        assert_eq!(
-            r.terminals.keys().collect::<Vec<_>>(),
-            ["complete"],
-            "r{radius}: every end completes"
-        );
+        every_order_completes(&s, &format!("r{radius}"));
     }
+}
+
+/// `verify --fail-incomplete` with bot symmetry and POR: every order of every tick of `s`
+/// keeps every invariant and ends `complete`. Returns the states explored.
+fn every_order_completes(s: &Scenario, what: &str) -> u64 {
+    let cfg = Config {
+        schedule: ScheduleSpace::Permutations,
+        symmetry: true,
+        por: true,
+        fail_incomplete: true,
+        ..Config::default()
+    };
+    let r = verify(&Safe, s, &cfg);
+    assert_eq!(r.verdict, Verdict::Holds, "{what}: {:?}", r.failure);
+    assert!(!r.bounded && r.complete_reached, "{what}");
+    assert_eq!(
+        r.terminals.keys().collect::<Vec<_>>(),
+        ["complete"],
+        "{what}: every end completes"
+    );
+    r.states
 }
 
 /// `safe` reads the tick through the lanes' timetables and its give-up clocks, so
@@ -1397,22 +1404,7 @@ fn the_boxed_in_bot_gets_out() {
 fn no_schedule_leaves_the_line_of_five_incomplete() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let s = Scenario::load(&root.join("specs/verify/line5.toml")).unwrap();
-    let cfg = Config {
-        schedule: ScheduleSpace::Permutations,
-        symmetry: true,
-        por: true,
-        fail_incomplete: true,
-        ..Config::default()
-    };
-    let r = verify(&Safe, &s, &cfg);
-    assert_eq!(r.verdict, Verdict::Holds, "{:?}", r.failure);
-    assert!(!r.bounded && r.complete_reached);
-    assert_eq!(
-        r.terminals.keys().collect::<Vec<_>>(),
-        ["complete"],
-        "every end completes"
-    );
-    assert_eq!(r.states, 90_385);
+    assert_eq!(every_order_completes(&s, "line5"), 90_385);
 }
 
 /// `verify`'s key of a `safe` memory is written by hand (`Controller::encode_memory_at`);

@@ -1081,17 +1081,20 @@ fn step_to(
     let before = mem.path.len();
     if plan_path(view, mem, plan, goal, holes, true) {
         let next = *mem.path.last().expect("a planned path has a step");
-        // Taken at once only if it keeps on (not back the way the plan went) and adds at
-        // most `DETOUR_SLACK` steps; see `DETOUR_PATIENCE`.
-        let back = mem
-            .scratch
-            .tmp
-            .last()
-            .and_then(|&o| arena.dir_to(at, o))
-            .zip(arena.dir_to(at, next))
-            .is_some_and(|(was, now)| now == was.opposite());
-        let long = back || mem.path.len() > before + DETOUR_SLACK;
-        if long && mem.waits < DETOUR_PATIENCE && view.bots_seen.len() <= DETOUR_FEW {
+        // Taken at once unless it turns back (against the replaced path's first step,
+        // which `plan_path` left in the scratch) or adds more than `DETOUR_SLACK` steps;
+        // see `DETOUR_PATIENCE`.
+        let long = || {
+            mem.path.len() > before + DETOUR_SLACK
+                || mem
+                    .scratch
+                    .tmp
+                    .last()
+                    .and_then(|&o| arena.dir_to(at, o))
+                    .zip(arena.dir_to(at, next))
+                    .is_some_and(|(was, now)| now == was.opposite())
+        };
+        if mem.waits < DETOUR_PATIENCE && view.bots_seen.len() <= DETOUR_FEW && long() {
             // Keep the replaced path (`plan_path` left it in the scratch) and wait for the
             // bot in the way.
             std::mem::swap(&mut mem.path, &mut mem.scratch.tmp);
@@ -1240,7 +1243,7 @@ fn give_way(
 ) -> Action {
     let arena = view.arena;
     if matches!(mem.mode, Mode::Work | Mode::Yield) {
-        let keep = (mem.path.clone(), mem.goal);
+        // A failed `plan_path` leaves the path and its goal as they were.
         if plan_path(view, mem, plan, Goal::Roomy, false, true) {
             dec.tally.bump(tally::YIELDS);
             mem.mode = Mode::Yield;
@@ -1249,7 +1252,6 @@ fn give_way(
                 .dir_to(view.at, next)
                 .map_or(Action::Wait, Action::Move);
         }
-        (mem.path, mem.goal) = keep;
     }
     sidestep(view, mem, plan, dec, blocked)
 }
