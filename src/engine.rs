@@ -8,6 +8,7 @@
 //! Within a tick, actions take effect at once (SPEC §3): a bot later in the order sees the
 //! effect of an earlier one, so two bots can never share a cell or swap.
 
+use crate::controller::nav::Scratch;
 use crate::controller::{Action, Controller, Feedback, View};
 use crate::fault::{FaultEvent, FaultKind, FaultPlan};
 use crate::oracle::{CheckMode, Finding, Oracle};
@@ -294,6 +295,34 @@ pub struct State<M> {
     /// Buffers a tick reuses, so that a tick allocates nothing once they have grown.
     #[serde(skip)]
     pub buffers: Buffers,
+    /// What the run's past says for its report, beyond the state.
+    #[serde(skip)]
+    pub history: History,
+}
+
+/// What a report says of a run's past that its state does not hold. No decision and no
+/// outcome reads it, so it is no part of the run state: equality and hashing ignore it and
+/// serde skips it; a clone copies it.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct History {
+    /// The tick of the last removal of a crashed bot that opened a way: after it, fewer
+    /// empty target cells or bots were shut in behind crashed bots ([`State::shut_in`]).
+    /// Work that was out of every bot's reach until then tells how long the bots had for it
+    /// (`report::LeftOver`).
+    pub reopened: Option<u64>,
+}
+
+outside_equality!(History);
+
+/// What crashed bots shut in (see [`State::shut_in`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ShutIn {
+    /// Empty target cells that count (no crashed bot on them) with no side neighbour that
+    /// a bot could walk to from a loading cell, crashed bots being walls.
+    pub cells: u32,
+    /// Bots neither crashed nor removed standing where no bot could walk from a loading
+    /// cell, crashed bots being walls.
+    pub bots: u32,
 }
 
 /// The engine's per-tick lists (the bots a sensing window shows, the bots that have acted),
@@ -367,7 +396,50 @@ impl<M> State<M> {
             cycle: None,
             outcome: None,
             buffers: Buffers::default(),
+            history: History::default(),
         }
+    }
+
+    /// Floods `reach` from the loading cells through the cells that are passable but for
+    /// the bots, crashed bots (and `extra`, one cell more taken for a crashed bot) being
+    /// walls; returns those walls with the blocks. What it leaves unreached, crashed bots
+    /// shut in. Finished bots are no walls: they chose to stop. O(cells).
+    pub fn flood_past_crashed(&self, extra: Option<CellId>, reach: &mut Scratch) -> FixedBitSet {
+        let mut walls = self.world.blocks().clone();
+        for b in &self.bots {
+            if b.status == Status::Crashed {
+                walls.insert(b.at as usize);
+            }
+        }
+        if let Some(c) = extra {
+            walls.insert(c as usize);
+        }
+        reach.flood_from_loading(&self.world.arena, &walls, CellId::MAX);
+        walls
+    }
+
+    /// What crashed bots shut in, `extra` taken for one more (to tell what removing one
+    /// opened: its own cell counts with it neither way). O(cells).
+    pub fn shut_in(&self, extra: Option<CellId>, reach: &mut Scratch) -> ShutIn {
+        let walls = self.flood_past_crashed(extra, reach);
+        let a = &self.world.arena;
+        let cells = a
+            .targets()
+            .iter()
+            .filter(|&&t| {
+                !walls.contains(t as usize)
+                    && Some(t) != extra
+                    && !a.n4(t).any(|m| reach.reached(m))
+            })
+            .count() as u32;
+        let bots = self
+            .bots
+            .iter()
+            .filter(|b| {
+                !matches!(b.status, Status::Crashed | Status::Removed) && !reach.reached(b.at)
+            })
+            .count() as u32;
+        ShutIn { cells, bots }
     }
 
     /// Ids of the bots that can act in the current tick, ascending.
@@ -457,9 +529,13 @@ pub fn begin_tick<M>(
         if bot.status == Status::Removed {
             continue;
         }
+        let mut freed = None;
         match f.kind {
             FaultKind::Crash => bot.status = Status::Crashed,
             FaultKind::Remove => {
+                if bot.status == Status::Crashed {
+                    freed = Some(bot.at);
+                }
                 bot.status = Status::Removed;
                 state.world.clear_occupant(bot.at);
                 if bot.carrying {
@@ -475,6 +551,16 @@ pub fn begin_tick<M>(
                 }
             }
             FaultKind::Blind(k) => bot.blind_until = bot.blind_until.max(t + u64::from(k)),
+        }
+        // A crashed bot removed: did its cell shut anything in? Two floods, at most once per
+        // bot in a run.
+        if let Some(c) = freed {
+            let mut reach = Scratch::default();
+            let before = state.shut_in(Some(c), &mut reach);
+            let after = state.shut_in(None, &mut reach);
+            if after.cells + after.bots < before.cells + before.bots {
+                state.history.reopened = Some(t);
+            }
         }
         let kind = EventKind::Fault(f.kind);
         events.push(Event {

@@ -66,6 +66,21 @@ macro_rules! not_state {
                 <$t>::default()
             }
         }
+        outside_equality!($t);
+        impl std::fmt::Debug for $t {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(stringify!($t))
+            }
+        }
+    };
+}
+
+/// Keeps `$t` out of the equality and hashing of what holds it: any two are equal and
+/// hashing skips it. For what a state carries that a clone must keep but no decision
+/// reads (a shared plan, a run's history for its report); the field also wants
+/// `#[serde(skip)]`.
+macro_rules! outside_equality {
+    ($t:ty) => {
         impl PartialEq for $t {
             fn eq(&self, _: &Self) -> bool {
                 true
@@ -74,11 +89,6 @@ macro_rules! not_state {
         impl Eq for $t {}
         impl std::hash::Hash for $t {
             fn hash<H: std::hash::Hasher>(&self, _: &mut H) {}
-        }
-        impl std::fmt::Debug for $t {
-            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-                f.write_str(stringify!($t))
-            }
         }
     };
 }

@@ -201,15 +201,19 @@ fn rule_counts(names: &[&str], tally: &[u64]) -> serde_json::Value {
     serde_json::Value::Object(m)
 }
 
-/// Why a run that ended `incomplete` left work undone, judged from its last state alone
-/// (no controller's rules): of the empty target cells that count (a crashed bot's own cell
-/// does not, SPEC §8), how many a bot could still reach, how many of those the oracle
-/// would let be filled, and which bots were left. A run whose controller gave up on work
-/// it could have done shows `fillable > 0` with bots left that are not crashed;
-/// `shut_in` cells are behind crashed bots, and no controller could fill them; `sealed`
-/// crashed bots would be walled in by the finished shape, so no controller could finish
-/// without a violation. Only a [`LeftOver::completable`] run is work a controller left
-/// undone: `fillable` alone says one more block fits, not that all of them do.
+/// Why a run that ended `incomplete` left work undone, judged from its last state (no
+/// controller's rules) and the one fact of its past that bears on it: of the empty target
+/// cells that count (a crashed bot's own cell does not, SPEC §8), how many a bot could
+/// still reach, how many of those the oracle would let be filled, and which bots were
+/// left. A run whose controller gave up on work it could have done shows `fillable > 0`
+/// with bots left that are not crashed; `shut_in` cells are behind crashed bots, and no
+/// controller could fill them, nor could the bots shut in behind them do anything;
+/// `sealed` crashed bots would be walled in by the finished shape, so no controller could
+/// finish without a violation. Only a [`LeftOver::completable`] run is work a controller
+/// left undone: `fillable` alone says one more block fits, not that all of them do. And
+/// `reopened` says whether that work was out of every bot's reach until a removal, and how
+/// long before the end: bots that cannot tell a crashed bot from a waiting one, nor see a
+/// removal, had only that long.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct LeftOver {
     /// Empty target cells that count towards completion.
@@ -234,10 +238,18 @@ pub struct LeftOver {
     pub sealed: u32,
     /// Bots that finished, crashed or were removed.
     pub finished: u32,
+    /// Of the finished bots, those shut in behind crashed bots (in a dead end whose mouth a
+    /// bot crashed on): they can reach no loading cell.
+    pub finished_shut_in: u32,
     /// See `finished`.
     pub crashed: u32,
     /// See `finished`.
     pub removed: u32,
+    /// The tick of the last removal of a crashed bot that opened a way to cells or bots
+    /// shut in behind crashed bots ([`crate::engine::History`]), if any.
+    pub reopened: Option<u64>,
+    /// The tick the run ended in.
+    pub ended: u64,
 }
 
 impl LeftOver {
@@ -251,16 +263,21 @@ impl LeftOver {
         use crate::controller::nav::Scratch;
         use crate::engine::Status;
         let (w, a) = (&st.world, &st.world.arena);
-        let mut lo = LeftOver::default();
-        // Blocks, and for the first flood the crashed bots too, as walls.
-        let mut walls = w.blocks().clone();
+        let mut lo = LeftOver {
+            reopened: st.history.reopened,
+            ended: st.tick.saturating_sub(1),
+            ..LeftOver::default()
+        };
+        let mut reach = Scratch::default();
+        // Blocks and crashed bots as walls.
+        let walls = st.flood_past_crashed(None, &mut reach);
         for b in &st.bots {
             match b.status {
-                Status::Crashed => {
-                    lo.crashed += 1;
-                    walls.insert(b.at as usize);
+                Status::Crashed => lo.crashed += 1,
+                Status::Finished => {
+                    lo.finished += 1;
+                    lo.finished_shut_in += u32::from(!reach.reached(b.at));
                 }
-                Status::Finished => lo.finished += 1,
                 Status::Removed => lo.removed += 1,
                 _ => {}
             }
@@ -271,8 +288,6 @@ impl LeftOver {
             .copied()
             .filter(|&t| !w.has_block(t))
             .collect();
-        let mut reach = Scratch::default();
-        reach.flood_from_loading(a, &walls, CellId::MAX);
         let mut judge = Scratch::default();
         for &t in &empty {
             // An empty target in `walls` holds a crashed bot: it does not count.
@@ -319,27 +334,43 @@ impl LeftOver {
     }
 
     /// Whether some order of drops could still finish the run without a violation, from
-    /// the last state on: work is left, a bot is left that merely finished, no cell is
-    /// shut in, and the finished shape walls no crashed bot in. (Fill the cells in
-    /// decreasing distance from the loading cells over today's free cells, crashed bots
-    /// as walls: each cell left empty keeps its shortest way, through nearer cells, and a
-    /// cell to drop from.) Where this is false, no controller could complete the run from
-    /// here on, though the controller's own earlier drops may have made it so.
+    /// the last state on: work is left, a bot is left that merely finished and can reach a
+    /// loading cell, no cell is shut in, and the finished shape walls no crashed bot in.
+    /// (Fill the cells in decreasing distance from the loading cells over today's free
+    /// cells, crashed bots as walls: each cell left empty keeps its shortest way, through
+    /// nearer cells, and a cell to drop from.) Where this is false, no controller could
+    /// complete the run from here on, though the controller's own earlier drops may have
+    /// made it so.
     pub fn completable(&self) -> bool {
-        self.cells > 0 && self.finished > 0 && self.shut_in == 0 && self.sealed == 0
+        self.cells > 0
+            && self.finished > self.finished_shut_in
+            && self.shut_in == 0
+            && self.sealed == 0
+    }
+
+    /// How many ticks before the end a removal opened the way (see `reopened`).
+    pub fn reopened_before_end(&self) -> Option<u64> {
+        self.reopened.map(|r| self.ended.saturating_sub(r))
     }
 
     /// One line for people: `3 target cells left: 1 reachable (1 fillable), 2 shut in behind
-    /// crashed bots, 1 crashed bot walled in if finished; bots: 14 finished, 2 crashed,
-    /// 0 removed`.
+    /// crashed bots, 1 crashed bot walled in if finished; bots: 14 finished (0 shut in),
+    /// 2 crashed, 0 removed`, and where a removal opened a way, `; a removal opened the way
+    /// at tick 624, 248 ticks before the end`.
     pub fn line(&self) -> String {
         let of = if self.judged < self.reachable {
             format!(" of {} judged", self.judged)
         } else {
             String::new()
         };
+        let reopened = match (self.reopened, self.reopened_before_end()) {
+            (Some(r), Some(ago)) => {
+                format!("; a removal opened the way at tick {r}, {ago} ticks before the end")
+            }
+            _ => String::new(),
+        };
         format!(
-            "{} target cells left: {} reachable ({} fillable{of}), {} shut in behind crashed bots, {} crashed {} walled in if finished; bots: {} finished, {} crashed, {} removed",
+            "{} target cells left: {} reachable ({} fillable{of}), {} shut in behind crashed bots, {} crashed {} walled in if finished; bots: {} finished ({} shut in), {} crashed, {} removed{reopened}",
             self.cells,
             self.reachable,
             self.fillable,
@@ -347,6 +378,7 @@ impl LeftOver {
             self.sealed,
             if self.sealed == 1 { "bot" } else { "bots" },
             self.finished,
+            self.finished_shut_in,
             self.crashed,
             self.removed
         )
@@ -363,8 +395,11 @@ impl LeftOver {
             "sealed": self.sealed,
             "completable": self.completable(),
             "finished": self.finished,
+            "finished_shut_in": self.finished_shut_in,
             "crashed": self.crashed,
             "removed": self.removed,
+            "reopened": self.reopened,
+            "reopened_before_end": self.reopened_before_end(),
         })
     }
 }

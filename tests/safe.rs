@@ -1182,6 +1182,90 @@ fn an_incomplete_run_says_why() {
     put(&mut st, &s, 1, 1, 1, Status::Crashed);
     let lo = LeftOver::of(&st);
     assert_eq!((lo.cells, lo.reachable, lo.shut_in), (1, 0, 1), "{lo:?}");
+    // A finished bot in a dead end whose mouth a bot crashed on can reach no loading cell:
+    // with no other bot left, the cells it could have filled are no controller's to fill.
+    let (s, mut st) = world("F....\n.###X\n.....\n", 3);
+    put(&mut st, &s, 0, 4, 0, Status::Finished);
+    put(&mut st, &s, 1, 3, 0, Status::Crashed);
+    put(&mut st, &s, 2, 0, 2, Status::Removed);
+    let lo = LeftOver::of(&st);
+    assert_eq!(
+        (lo.cells, lo.shut_in, lo.finished, lo.finished_shut_in),
+        (3, 0, 1, 1),
+        "{lo:?}"
+    );
+    assert!(!lo.completable());
+    assert!(
+        lo.line()
+            .contains("bots: 1 finished (1 shut in), 1 crashed, 1 removed")
+    );
+    assert!(!completable(&lo.line()));
+    // Another finished bot, outside: the work is that bot's to do.
+    put(&mut st, &s, 2, 0, 2, Status::Finished);
+    let lo = LeftOver::of(&st);
+    assert_eq!((lo.finished, lo.finished_shut_in), (2, 1), "{lo:?}");
+    assert!(lo.completable());
+    assert!(completable(&lo.line()));
+}
+
+/// The engine notes the removal of a crashed bot that opens a way (`History::reopened`),
+/// and an incomplete run's left-over line says how long before the end it came: the bots,
+/// which cannot tell a crashed bot from a waiting one nor see a removal, had only that long
+/// for the work it opened. Removing a crashed bot that shut nothing in, or a bot that had
+/// not crashed, opens nothing.
+#[test]
+fn a_removal_that_opens_the_way_is_told() {
+    use swarmcheck::engine::{State, Status, step};
+    use swarmcheck::oracle::Oracle;
+    use swarmcheck::report::LeftOver;
+    use swarmcheck::world::Pos;
+    // Loading cells beside the factory; the shape is the row's last three cells.
+    let text = "bots = 3\n[shape]\nmap = \"\"\"\nF.###\n.....\n\"\"\"\n";
+    let s = Scenario::from_toml("t.toml", text, Path::new("."), "t".into()).unwrap();
+    let mut st = State::new(&Safe, &s, 0);
+    let at = |x, y| s.arena.id(Pos { x, y });
+    // Crashed bots on (1, 0) and (2, 1) shut the shape in: the loading cell (0, 1) leads
+    // only to (1, 1). A third, crashed on (4, 1), shuts nothing more in.
+    for (b, x, y) in [(0, 4, 1), (1, 2, 1), (2, 1, 0)] {
+        st.bots[b].at = at(x, y);
+        st.bots[b].status = Status::Crashed;
+    }
+    let mut reach = swarmcheck::controller::nav::Scratch::default();
+    assert_eq!(st.shut_in(None, &mut reach).cells, 3);
+    let mut oracle = Oracle::default();
+    let mut events = Vec::new();
+    // Each removal leaves no bot active, which ends the run: the next one starts it again.
+    let mut remove = |st: &mut State<_>, tick, bot| {
+        st.tick = tick;
+        st.outcome = None;
+        let f = [FaultEvent {
+            tick,
+            bot,
+            kind: FaultKind::Remove,
+        }];
+        step(&Safe, st, &f, &[], &mut events, &mut oracle);
+    };
+    // Bot 0 shut nothing in: its removal opens nothing.
+    remove(&mut st, 5, 0);
+    assert_eq!(st.bots[0].status, Status::Removed);
+    assert_eq!(st.history.reopened, None);
+    // Bot 1 held row 1: removing it opens the way to the shape.
+    remove(&mut st, 9, 1);
+    assert_eq!(st.history.reopened, Some(9));
+    assert_eq!(st.shut_in(None, &mut reach).cells, 0);
+    for b in &mut st.bots[2..] {
+        b.status = Status::Finished;
+    }
+    st.tick = 40;
+    let lo = LeftOver::of(&st);
+    assert_eq!((lo.reopened, lo.reopened_before_end()), (Some(9), Some(30)));
+    assert!(
+        lo.line()
+            .ends_with("; a removal opened the way at tick 9, 30 ticks before the end"),
+        "{}",
+        lo.line()
+    );
+    assert_eq!(lo.json()["reopened_before_end"], 30);
 }
 
 /// One run of the spec file `name` (in specs/), as a one-seed campaign reports it.
@@ -1241,9 +1325,84 @@ fn work_that_could_be_done_is_done() {
     }
 }
 
+/// The runs with random faults that ended `incomplete` with work a bot could still have
+/// done (stop 29: ten of 24,000 on the specs other than the pentagram). In each, crashed
+/// bots shut that work in until a removal less than one livelock bound before the end
+/// (here 6 to 248 ticks): the bots, which cannot tell a crashed bot from a waiting one, nor
+/// see a removal or the drops out of view, had given up or were about to on their idle
+/// clocks, which must run out before the engine's livelock bound does. And fig2 126, which
+/// counted as completable until the left-over line told the bots shut in: the last bot
+/// finished in a notch whose mouth a bot had crashed on, and could reach no factory.
+#[test]
+fn work_left_behind_was_opened_late() {
+    let spec = |name: &str| {
+        specs()
+            .into_iter()
+            .find(|(n, _)| n == name)
+            .unwrap_or_else(|| panic!("no spec {name}"))
+            .1
+    };
+    for (name, bots, schedule, seed) in [
+        ("corridor.toml", 16, "lag:0.3", 281),
+        ("corridor.toml", 16, "lag:0.3", 531),
+        ("corridor.toml", 16, "lag:0.3", 590),
+        ("corridor.toml", 16, "lag:0.3", 621),
+        ("corridor.toml", 16, "lag:0.3", 836),
+        ("corridor.toml", 16, "shuffle", 136),
+        ("corridor.toml", 16, "shuffle", 367),
+        ("corridor.toml", 16, "shuffle", 429),
+        ("square.toml", 16, "shuffle", 942),
+        ("corridor.toml", 4, "shuffle", 4),
+        ("fig2.toml", 4, "shuffle", 126),
+    ] {
+        let what = format!("{name} {bots} bots {schedule} seed {seed}");
+        let r = one_run(name, bots, seed, schedule, 1_000);
+        let run = &r.runs[0];
+        assert!(!run.failed(), "{what}: {run:?}");
+        let Some(line) = run
+            .detail
+            .as_deref()
+            .filter(|_| run.outcome == "incomplete")
+        else {
+            continue;
+        };
+        // The report's `left_over` says in numbers what the line says in words.
+        let lo = run
+            .left_over
+            .as_ref()
+            .expect("an incomplete run's left_over");
+        assert_eq!(lo["completable"] == true, completable(line), "{what}: {lo}");
+        if !completable(line) {
+            assert_eq!(
+                r.left_over_line(),
+                "incomplete runs: 1; still completable: 0\n"
+            );
+            continue;
+        }
+        assert_eq!(
+            r.left_over_line(),
+            format!(
+                "incomplete runs: 1; still completable: 1, 1 of them after a removal opened the way (at most {} ticks before the end)\n",
+                lo["reopened_before_end"]
+            ),
+            "{what}"
+        );
+        let ago: u64 = line
+            .strip_suffix(" ticks before the end")
+            .and_then(|l| l.rsplit(' ').next())
+            .and_then(|w| w.parse().ok())
+            .unwrap_or_else(|| panic!("{what}: completable, opened by no removal: {line}"));
+        let bound = spec(name).bounds.livelock_ticks;
+        assert!(
+            ago < bound,
+            "{what}: opened {ago} ticks before the end: {line}"
+        );
+    }
+}
+
 /// Whether the left-over line of an `incomplete` run (`LeftOver::line`) says the run was
 /// completable: no cell shut in behind crashed bots, no crashed bot walled in if finished,
-/// a bot that merely finished (`LeftOver::completable`).
+/// a bot that merely finished outside them (`LeftOver::completable`).
 fn completable(line: &str) -> bool {
     // The count `words` words before `after`.
     let count = |after: &str, words: usize| -> u32 {
@@ -1251,12 +1410,12 @@ fn completable(line: &str) -> bool {
             .find(after)
             .unwrap_or_else(|| panic!("{after:?} in {line:?}"));
         let word = line[..i].split_whitespace().rev().nth(words);
-        word.and_then(|w| w.parse().ok())
+        word.and_then(|w| w.trim_start_matches('(').parse().ok())
             .unwrap_or_else(|| panic!("a count before {after:?} in {line:?}"))
     };
     count(" shut in behind", 0) == 0
         && count(" walled in if finished", 2) == 0
-        && count(" finished,", 0) > 0
+        && count(" finished (", 0) > count(" shut in),", 0)
 }
 
 /// Sixteen bots crowding the corridor's one-cell passage for nine cells. Counting their
@@ -1491,15 +1650,21 @@ fn the_key_encoding_tells_memories_apart_as_bincode_does() {
 #[test]
 fn the_left_over_line_tells_completable_runs() {
     assert!(!completable(
-        "1 target cells left: 0 reachable (0 fillable), 1 shut in behind crashed bots, 0 crashed bots walled in if finished; bots: 11 finished, 1 crashed, 4 removed"
+        "1 target cells left: 0 reachable (0 fillable), 1 shut in behind crashed bots, 0 crashed bots walled in if finished; bots: 11 finished (0 shut in), 1 crashed, 4 removed"
     ));
     assert!(completable(
-        "3 target cells left: 1 reachable (1 fillable), 0 shut in behind crashed bots, 0 crashed bots walled in if finished; bots: 14 finished, 2 crashed, 0 removed"
+        "3 target cells left: 1 reachable (1 fillable), 0 shut in behind crashed bots, 0 crashed bots walled in if finished; bots: 14 finished (0 shut in), 2 crashed, 0 removed"
     ));
     assert!(!completable(
-        "3 target cells left: 1 reachable (1 fillable), 0 shut in behind crashed bots, 1 crashed bot walled in if finished; bots: 14 finished, 2 crashed, 0 removed"
+        "3 target cells left: 1 reachable (1 fillable), 0 shut in behind crashed bots, 1 crashed bot walled in if finished; bots: 14 finished (0 shut in), 2 crashed, 0 removed"
     ));
     assert!(!completable(
-        "3 target cells left: 1 reachable (1 fillable), 0 shut in behind crashed bots, 0 crashed bots walled in if finished; bots: 0 finished, 2 crashed, 14 removed"
+        "3 target cells left: 1 reachable (1 fillable), 0 shut in behind crashed bots, 0 crashed bots walled in if finished; bots: 0 finished (0 shut in), 2 crashed, 14 removed"
+    ));
+    assert!(!completable(
+        "5 target cells left: 5 reachable (5 fillable), 0 shut in behind crashed bots, 0 crashed bots walled in if finished; bots: 1 finished (1 shut in), 1 crashed, 2 removed"
+    ));
+    assert!(completable(
+        "2 target cells left: 2 reachable (2 fillable), 0 shut in behind crashed bots, 0 crashed bots walled in if finished; bots: 14 finished (0 shut in), 1 crashed, 1 removed; a removal opened the way at tick 624, 248 ticks before the end"
     ));
 }

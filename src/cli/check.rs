@@ -157,6 +157,7 @@ pub(super) fn cmd_check(registry: &Registry, args: &CheckArgs) -> Result<i32, St
     let report = &run.report;
     print!("{}", report.summary_table());
     print!("{}", report.rules_table());
+    print!("{}", report.left_over_line());
     let fails = report.failures();
     println!(
         "{} runs, {} failed{}",

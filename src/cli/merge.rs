@@ -39,5 +39,6 @@ pub(super) fn cmd_merge(args: &MergeArgs) -> Result<i32, String> {
         super::write_or_print(Some(p), &merged.to_junit())?;
     }
     eprint!("{}", merged.summary_table());
+    eprint!("{}", merged.left_over_line());
     Ok(if merged.failures() > 0 { 1 } else { 0 })
 }

@@ -200,6 +200,10 @@ pub struct RunResult {
     /// ([`Controller::tally_names`]).
     #[serde(skip_serializing_if = "BTreeMap::is_empty", default)]
     pub rules: BTreeMap<String, u64>,
+    /// For an `incomplete` run, why it left work ([`crate::report::LeftOver::json`], as
+    /// `run --json` gives it): what `detail` says in words, for scripts to count.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub left_over: Option<serde_json::Value>,
 }
 
 impl RunResult {
@@ -293,6 +297,36 @@ impl Report {
             out.push('\n');
         }
         out
+    }
+
+    /// What the `incomplete` runs left, in one line (empty when none ended so): how many,
+    /// how many were still completable ([`crate::report::LeftOver::completable`]), and of
+    /// those how many had their work opened by a removal of a crashed bot, at most how
+    /// long before the end. A completable run that no removal explains is work the
+    /// controller gave up on though it could reach it all along.
+    pub fn left_over_line(&self) -> String {
+        let (mut incomplete, mut completable, mut opened, mut latest) = (0, 0, 0, 0);
+        for lo in self.runs.iter().filter_map(|r| r.left_over.as_ref()) {
+            incomplete += 1;
+            if lo["completable"] == true {
+                completable += 1;
+                if let Some(ago) = lo["reopened_before_end"].as_u64() {
+                    opened += 1;
+                    latest = latest.max(ago);
+                }
+            }
+        }
+        if incomplete == 0 {
+            return String::new();
+        }
+        let after = if opened > 0 {
+            format!(
+                ", {opened} of them after a removal opened the way (at most {latest} ticks before the end)"
+            )
+        } else {
+            String::new()
+        };
+        format!("incomplete runs: {incomplete}; still completable: {completable}{after}\n")
     }
 
     /// Each named rule's count summed over the runs, per scenario, as a text table (empty
@@ -496,13 +530,16 @@ pub fn run_one<C: Controller>(
         None => None,
     };
     let outcome = st.outcome.clone().unwrap_or(Outcome::Timeout);
-    let (invariant, detail) = match &outcome {
+    let (invariant, detail, left_over) = match &outcome {
         Outcome::Violation {
             invariant, detail, ..
-        } => (Some(invariant.clone()), Some(detail.clone())),
-        Outcome::Deadlock { detail, .. } => (None, Some(detail.clone())),
-        Outcome::Incomplete => (None, Some(crate::report::LeftOver::of(&st).line())),
-        _ => (None, None),
+        } => (Some(invariant.clone()), Some(detail.clone()), None),
+        Outcome::Deadlock { detail, .. } => (None, Some(detail.clone()), None),
+        Outcome::Incomplete => {
+            let lo = crate::report::LeftOver::of(&st);
+            (None, Some(lo.line()), Some(lo.json()))
+        }
+        _ => (None, None, None),
     };
     let r = RunResult {
         scenario: name.to_string(),
@@ -520,6 +557,7 @@ pub fn run_one<C: Controller>(
             .zip(st.totals().tally)
             .map(|(n, v)| (n.to_string(), v))
             .collect(),
+        left_over,
     };
     Ok((r, t))
 }

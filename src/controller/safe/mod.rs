@@ -122,15 +122,7 @@ pub mod tally {
 #[derive(Clone, Default)]
 pub struct PlanRef(Option<Arc<Plan>>);
 
-impl PartialEq for PlanRef {
-    fn eq(&self, _: &Self) -> bool {
-        true
-    }
-}
-impl Eq for PlanRef {}
-impl std::hash::Hash for PlanRef {
-    fn hash<H: std::hash::Hasher>(&self, _: &mut H) {}
-}
+outside_equality!(PlanRef);
 impl std::fmt::Debug for PlanRef {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str("Plan")
