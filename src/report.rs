@@ -250,6 +250,10 @@ pub struct LeftOver {
     pub reopened: Option<u64>,
     /// The tick the run ended in.
     pub ended: u64,
+    /// The run's livelock bound: a removal that opened the way less than this long before
+    /// the end came too late for bots whose give-up clocks must run out before it does
+    /// ([`LeftOver::opened_late`]).
+    pub livelock_ticks: u64,
 }
 
 impl LeftOver {
@@ -266,6 +270,7 @@ impl LeftOver {
         let mut lo = LeftOver {
             reopened: st.history.reopened,
             ended: st.tick.saturating_sub(1),
+            livelock_ticks: st.bounds.livelock_ticks,
             ..LeftOver::default()
         };
         let mut reach = Scratch::default();
@@ -353,10 +358,21 @@ impl LeftOver {
         self.reopened.map(|r| self.ended.saturating_sub(r))
     }
 
+    /// Whether a removal opened the way less than one livelock bound before the end. Bots
+    /// that cannot tell a crashed bot from a waiting one, nor see a removal or the drops out
+    /// of view, give up a bounded time after the last drop they know of, within that bound:
+    /// work opened so late may be left by any such controller. Completable work opened
+    /// earlier (or never shut in) was within reach for longer than every bot's clock, and
+    /// leaving it is the controller's doing.
+    pub fn opened_late(&self) -> bool {
+        self.reopened_before_end()
+            .is_some_and(|ago| ago < self.livelock_ticks)
+    }
+
     /// One line for people: `3 target cells left: 1 reachable (1 fillable), 2 shut in behind
     /// crashed bots, 1 crashed bot walled in if finished; bots: 14 finished (0 shut in),
     /// 2 crashed, 0 removed`, and where a removal opened a way, `; a removal opened the way
-    /// at tick 624, 248 ticks before the end`.
+    /// at tick 624, 248 ticks before the end (within the livelock bound of 984)`.
     pub fn line(&self) -> String {
         let of = if self.judged < self.reachable {
             format!(" of {} judged", self.judged)
@@ -364,9 +380,15 @@ impl LeftOver {
             String::new()
         };
         let reopened = match (self.reopened, self.reopened_before_end()) {
-            (Some(r), Some(ago)) => {
-                format!("; a removal opened the way at tick {r}, {ago} ticks before the end")
-            }
+            (Some(r), Some(ago)) => format!(
+                "; a removal opened the way at tick {r}, {ago} ticks before the end ({} the livelock bound of {})",
+                if self.opened_late() {
+                    "within"
+                } else {
+                    "more than"
+                },
+                self.livelock_ticks
+            ),
             _ => String::new(),
         };
         format!(
@@ -400,6 +422,7 @@ impl LeftOver {
             "removed": self.removed,
             "reopened": self.reopened,
             "reopened_before_end": self.reopened_before_end(),
+            "opened_late": self.opened_late(),
         })
     }
 }

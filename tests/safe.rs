@@ -1259,13 +1259,26 @@ fn a_removal_that_opens_the_way_is_told() {
     st.tick = 40;
     let lo = LeftOver::of(&st);
     assert_eq!((lo.reopened, lo.reopened_before_end()), (Some(9), Some(30)));
+    let bound = st.bounds.livelock_ticks;
     assert!(
-        lo.line()
-            .ends_with("; a removal opened the way at tick 9, 30 ticks before the end"),
+        lo.line().ends_with(&format!(
+            "; a removal opened the way at tick 9, 30 ticks before the end (within the livelock bound of {bound})"
+        )),
         "{}",
         lo.line()
     );
     assert_eq!(lo.json()["reopened_before_end"], 30);
+    assert!(lo.opened_late());
+    // Opened a whole livelock bound before the end: the bots had it within reach longer
+    // than any give-up clock runs.
+    st.tick = 10 + bound;
+    let lo = LeftOver::of(&st);
+    assert!(!lo.opened_late(), "{lo:?}");
+    assert!(
+        lo.line()
+            .ends_with(&format!("(more than the livelock bound of {bound})"))
+    );
+    assert_eq!(lo.json()["opened_late"], false);
 }
 
 /// One run of the spec file `name` (in specs/), as a one-seed campaign reports it.
@@ -1381,21 +1394,20 @@ fn work_left_behind_was_opened_late() {
         }
         assert_eq!(
             r.left_over_line(),
-            format!(
-                "incomplete runs: 1; still completable: 1, 1 of them after a removal opened the way (at most {} ticks before the end)\n",
-                lo["reopened_before_end"]
-            ),
+            "incomplete runs: 1; still completable: 1 (1 opened by a removal within the livelock bound before the end, 0 not)\n",
             "{what}"
         );
-        let ago: u64 = line
-            .strip_suffix(" ticks before the end")
-            .and_then(|l| l.rsplit(' ').next())
-            .and_then(|w| w.parse().ok())
-            .unwrap_or_else(|| panic!("{what}: completable, opened by no removal: {line}"));
         let bound = spec(name).bounds.livelock_ticks;
+        let ago = lo["reopened_before_end"].as_u64();
         assert!(
-            ago < bound,
-            "{what}: opened {ago} ticks before the end: {line}"
+            ago.is_some_and(|a| a < bound) && lo["opened_late"] == true,
+            "{what}: completable, not opened late: {line}"
+        );
+        assert!(
+            line.ends_with(&format!(
+                " ticks before the end (within the livelock bound of {bound})"
+            )),
+            "{line}"
         );
     }
 }
@@ -1665,6 +1677,6 @@ fn the_left_over_line_tells_completable_runs() {
         "5 target cells left: 5 reachable (5 fillable), 0 shut in behind crashed bots, 0 crashed bots walled in if finished; bots: 1 finished (1 shut in), 1 crashed, 2 removed"
     ));
     assert!(completable(
-        "2 target cells left: 2 reachable (2 fillable), 0 shut in behind crashed bots, 0 crashed bots walled in if finished; bots: 14 finished (0 shut in), 1 crashed, 1 removed; a removal opened the way at tick 624, 248 ticks before the end"
+        "2 target cells left: 2 reachable (2 fillable), 0 shut in behind crashed bots, 0 crashed bots walled in if finished; bots: 14 finished (0 shut in), 1 crashed, 1 removed; a removal opened the way at tick 624, 248 ticks before the end (within the livelock bound of 984)"
     ));
 }

@@ -301,27 +301,25 @@ impl Report {
 
     /// What the `incomplete` runs left, in one line (empty when none ended so): how many,
     /// how many were still completable ([`crate::report::LeftOver::completable`]), and of
-    /// those how many had their work opened by a removal of a crashed bot, at most how
-    /// long before the end. A completable run that no removal explains is work the
-    /// controller gave up on though it could reach it all along.
+    /// those how many had their work opened by a removal of a crashed bot less than one
+    /// livelock bound before the end ([`crate::report::LeftOver::opened_late`]). The
+    /// others are work the controller gave up on though it had it within reach for longer.
     pub fn left_over_line(&self) -> String {
-        let (mut incomplete, mut completable, mut opened, mut latest) = (0, 0, 0, 0);
+        let (mut incomplete, mut completable, mut late) = (0, 0, 0);
         for lo in self.runs.iter().filter_map(|r| r.left_over.as_ref()) {
             incomplete += 1;
             if lo["completable"] == true {
                 completable += 1;
-                if let Some(ago) = lo["reopened_before_end"].as_u64() {
-                    opened += 1;
-                    latest = latest.max(ago);
-                }
+                late += u32::from(lo["opened_late"] == true);
             }
         }
         if incomplete == 0 {
             return String::new();
         }
-        let after = if opened > 0 {
+        let after = if completable > 0 {
             format!(
-                ", {opened} of them after a removal opened the way (at most {latest} ticks before the end)"
+                " ({late} opened by a removal within the livelock bound before the end, {} not)",
+                completable - late
             )
         } else {
             String::new()
