@@ -868,6 +868,67 @@ fn the_corridor_passage_is_one_lane_with_a_timetable() {
     assert!(Plan::new(&sq.arena).lanes().is_empty());
 }
 
+/// The dead ends of `E` are read off the finished shape: a room closed but for a one-cell
+/// slot is one, slot and all, while the cell in front of the slot is not; a factory in the
+/// room, or a lane, anchors the far side instead. On the specs only fig2's three notches
+/// are dead ends (the corridor's shape side lies behind its lane).
+#[test]
+fn dead_ends_are_told_from_the_finished_shape() {
+    let dead = |s: &Scenario| -> Vec<(u32, u32)> {
+        let plan = Plan::new(&s.arena);
+        (0..s.arena.len())
+            .filter(|&c| plan.is_dead_end(c))
+            .map(|c| {
+                let p = s.arena.pos(c);
+                (p.x, p.y)
+            })
+            .collect()
+    };
+    let room = tiny(
+        "F.........\n.#######..\n.#.....#..\n.#.....#..\n.###.###..\n..........\n",
+        2,
+        1,
+    );
+    let mut want: Vec<(u32, u32)> = (2..=6).flat_map(|x| [(x, 2), (x, 3)]).collect();
+    want.push((4, 4));
+    want.sort_by_key(|&(x, y)| (y, x));
+    assert_eq!(dead(&room), want);
+    let anchored = tiny(
+        "F.........\n.#######..\n.#F....#..\n.#.....#..\n.###.###..\n..........\n",
+        2,
+        1,
+    );
+    assert_eq!(dead(&anchored), vec![]);
+    for (name, s) in specs() {
+        let got = dead(&s);
+        if name == "fig2.toml" {
+            let want: Vec<(u32, u32)> = (3..=6).flat_map(|y| [(6, y), (10, y), (14, y)]).collect();
+            assert_eq!(got, want, "{name}");
+        } else {
+            assert_eq!(got, vec![], "{name}");
+        }
+    }
+}
+
+/// A room of `E` reached through a long one-cell slot, on generated shapes 215, 483 and
+/// 590: loaded bots going in and empty ones coming out met in the slot, each side yielded
+/// and came back, and under `lag:0.3` all 16 bots gave up after thousands of ticks without
+/// a drop. With the slot and room told as a dead end the bot coming out has the way.
+#[test]
+fn a_slot_into_a_room_does_not_jam() {
+    for seed in [215, 483, 590] {
+        let s = generate::scenario(seed, 4).unwrap();
+        let plan = Plan::new(&s.arena);
+        assert!(
+            (0..s.arena.len()).any(|c| plan.is_dead_end(c)),
+            "gen-{seed} has no dead end"
+        );
+        let r = campaign_of(vec![(format!("gen-{seed}"), s)], 16, 0..1, "lag:0.3", 0, 0);
+        let run = &r.runs[0];
+        assert_eq!(run.outcome, "complete", "gen-{seed}: {run:?}");
+    }
+}
+
 /// The bots of a run share one plan (docs/SAFE.md, "Memory"): every memory of a state holds
 /// the same `Arc`, and a plan for a different arena is a different one.
 #[test]

@@ -1148,11 +1148,14 @@ fn step_to(
 }
 
 /// Whether the cells joined to `next` on the map without passing `at` hold no cell of `E`
-/// off the lanes: a pocket whose only way out is `at`. A breadth-first search over walkable cells not
+/// off the lanes and the dead ends ([`Plan::is_dead_end`]): a pocket whose only way out is
+/// `at`. A breadth-first search over walkable cells not
 /// known filled (bots are no walls), cut off after `64 + 2·(w + h)` cells (then: no pocket).
 fn pocket(view: &View<'_>, plan: &Plan, at: CellId, next: CellId) -> bool {
     let (arena, known) = (view.arena, view.known_blocks);
-    let open_exterior = |c: CellId| plan.zone(c) == Zone::Exterior && plan.lane(c).is_none();
+    let open_exterior = |c: CellId| {
+        plan.zone(c) == Zone::Exterior && plan.lane(c).is_none() && !plan.is_dead_end(c)
+    };
     if open_exterior(next) {
         return false;
     }

@@ -71,6 +71,8 @@ pub struct Plan {
     lanes: Vec<Lane>,
     /// The lanes' mouths ([`Plan::is_mouth`]).
     mouths: FixedBitSet,
+    /// The dead ends of `E` ([`Plan::is_dead_end`]).
+    dead_end: FixedBitSet,
     /// The arena the plan was made for, so that bots share a plan only for an equal arena
     /// ([`Plan::made_for`]).
     arena: Arena,
@@ -207,7 +209,9 @@ impl Plan {
                 mouths.insert(m as usize);
             }
         }
+        let dead_end = dead_ends(arena, &zone, &lane_of, &mouths);
         Plan {
+            dead_end,
             arena: arena.clone(),
             lane_of,
             lane_pos,
@@ -332,6 +336,20 @@ impl Plan {
     /// Whether `c` is a mouth of some lane: a cell just outside one of its ends.
     pub fn is_mouth(&self, c: CellId) -> bool {
         self.mouths.contains(c as usize)
+    }
+
+    /// Whether `c` is a cell of `E` in a dead end of the finished shape: once every target
+    /// holds a block, some other single cell of `E` that is no loading cell, lane cell or
+    /// mouth stands between `c` and all of those. A room of `E` that the shape closes round
+    /// but for a slot one cell wide is such a dead end, slot and all (the cut is the cell in
+    /// front of the slot), and so is a notch of `E` one cell wide. Lanes are found on the
+    /// empty shape, where the slot's sides are targets a bot can walk on, so no timetable
+    /// covers the slot: a bot met in it from the room's side is in a pocket and has the way
+    /// (see `pocket` in the controller). Told apart from the map round a bot, the room
+    /// looked like open exterior to the bots on both sides of the slot, and 16 bots under
+    /// `lag:0.3` yielded to each other there until all gave up (docs/SAFE.md, "Dead ends").
+    pub fn is_dead_end(&self, c: CellId) -> bool {
+        self.dead_end.contains(c as usize)
     }
 
     /// Which lane a step from `at` to the side neighbour `next` runs along, and in which
@@ -467,6 +485,88 @@ fn lanes(arena: &Arena, zone: &[Zone]) -> (Vec<u32>, Vec<u32>, Vec<Lane>) {
         lanes.push(Lane { len, mouth });
     }
     (lane_of, lane_pos, lanes)
+}
+
+/// The dead ends of `E` ([`Plan::is_dead_end`]): cells of `E` that some articulation point
+/// of the finished free space cuts off from every loading cell, lane cell and mouth. Those
+/// *anchors* are contracted into one node, the root of one depth-first search (Tarjan's
+/// low points, iterative so a large grid cannot overflow the stack); a cell is a dead end
+/// when some proper ancestor other than the root is an articulation point for the subtree
+/// holding it. Only the cells of `E` count: targets are blocks once the shape is finished,
+/// and no hole is beside `E`. O(cells).
+fn dead_ends(arena: &Arena, zone: &[Zone], lane_of: &[u32], mouths: &FixedBitSet) -> FixedBitSet {
+    let n = arena.len() as usize;
+    let ext = |c: CellId| zone[c as usize] == Zone::Exterior;
+    let anchor = |c: CellId| {
+        ext(c)
+            && (arena.is_loading(c) || lane_of[c as usize] != NONE || mouths.contains(c as usize))
+    };
+    // Node `n` stands for every anchor.
+    let root = n;
+    let nbrs = |c: CellId| -> ([usize; 4], usize) {
+        let mut out = [0; 4];
+        let mut len = 0;
+        for m in arena.n4(c) {
+            if ext(m) {
+                out[len] = if anchor(m) { root } else { m as usize };
+                len += 1;
+            }
+        }
+        (out, len)
+    };
+    const UNSEEN: u32 = u32::MAX;
+    let mut disc = vec![UNSEEN; n + 1];
+    let mut low = vec![0u32; n + 1];
+    let mut parent = vec![root; n + 1];
+    let mut order: Vec<usize> = Vec::new();
+    disc[root] = 0;
+    let mut clock = 1;
+    let mut stack: Vec<(usize, [usize; 4], usize, usize)> = Vec::new();
+    for c in 0..arena.len() {
+        if !ext(c) || anchor(c) || disc[c as usize] != UNSEEN || !arena.n4(c).any(anchor) {
+            continue;
+        }
+        // Each tree edge is followed by discovering its far end at the top of the loop.
+        let mut next = Some((c as usize, root));
+        loop {
+            if let Some((w, p)) = next.take() {
+                parent[w] = p;
+                disc[w] = clock;
+                low[w] = clock;
+                clock += 1;
+                order.push(w);
+                let (ns, len) = nbrs(w as CellId);
+                stack.push((w, ns, len, 0));
+            }
+            let Some(top) = stack.last_mut() else {
+                break;
+            };
+            let (v, ns, len, i) = *top;
+            if i < len {
+                top.3 += 1;
+                let w = ns[i];
+                if disc[w] == UNSEEN {
+                    next = Some((w, v));
+                } else {
+                    low[v] = low[v].min(disc[w]);
+                }
+            } else {
+                stack.pop();
+                let p = parent[v];
+                if p != root {
+                    low[p] = low[p].min(low[v]);
+                }
+            }
+        }
+    }
+    let mut dead = FixedBitSet::with_capacity(n);
+    for &w in &order {
+        let p = parent[w];
+        if p != root && (dead[p] || low[w] >= disc[p]) {
+            dead.insert(w);
+        }
+    }
+    dead
 }
 
 /// How far each cell of `E` lies inside a one-cell-wide part of `E`: 0 for a cell in some
