@@ -303,13 +303,19 @@ pub struct State<M> {
 /// What a report says of a run's past that its state does not hold. No decision and no
 /// outcome reads it, so it is no part of the run state: equality and hashing ignore it and
 /// serde skips it; a clone copies it.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct History {
     /// The tick of the last removal of a crashed bot that opened a way: after it, fewer
     /// empty target cells or bots were shut in behind crashed bots ([`State::shut_in`]).
     /// Work that was out of every bot's reach until then tells how long the bots had for it
     /// (`report::LeftOver`).
     pub reopened: Option<u64>,
+    /// Bots that finished while shut in behind crashed bots ([`State::is_held`]), in the
+    /// order they finished. Such a bot sees only bots that do not move, and cannot tell
+    /// them from a swarm that has stopped: it must finish before the engine's deadlock
+    /// bound, and a later removal cannot move it. So to the report it holds its cell as a
+    /// crashed bot does.
+    pub stranded: Vec<BotId>,
 }
 
 outside_equality!(History);
@@ -400,14 +406,25 @@ impl<M> State<M> {
         }
     }
 
+    /// Whether bot `i` holds its cell for good: crashed, or finished while shut in behind
+    /// crashed bots ([`History::stranded`]; removed since, it holds nothing).
+    pub fn is_held(&self, i: usize) -> bool {
+        match self.bots[i].status {
+            Status::Crashed => true,
+            Status::Finished => self.history.stranded.contains(&(i as BotId)),
+            _ => false,
+        }
+    }
+
     /// Floods `reach` from the loading cells through the cells that are passable but for
-    /// the bots, crashed bots (and `extra`, one cell more taken for a crashed bot) being
-    /// walls; returns those walls with the blocks. What it leaves unreached, crashed bots
-    /// shut in. Finished bots are no walls: they chose to stop. O(cells).
+    /// the bots, held bots ([`State::is_held`], and `extra`, one cell more taken for a
+    /// crashed bot) being walls; returns those walls with the blocks. What it leaves
+    /// unreached, crashed bots shut in. Other finished bots are no walls: they chose to
+    /// stop. O(cells).
     pub fn flood_past_crashed(&self, extra: Option<CellId>, reach: &mut Scratch) -> FixedBitSet {
         let mut walls = self.world.blocks().clone();
-        for b in &self.bots {
-            if b.status == Status::Crashed {
+        for (i, b) in self.bots.iter().enumerate() {
+            if self.is_held(i) {
                 walls.insert(b.at as usize);
             }
         }
@@ -432,11 +449,10 @@ impl<M> State<M> {
                     && !a.n4(t).any(|m| reach.reached(m))
             })
             .count() as u32;
-        let bots = self
-            .bots
-            .iter()
-            .filter(|b| {
-                !matches!(b.status, Status::Crashed | Status::Removed) && !reach.reached(b.at)
+        let bots = (0..self.bots.len())
+            .filter(|&i| {
+                let b = &self.bots[i];
+                b.status != Status::Removed && !self.is_held(i) && !reach.reached(b.at)
             })
             .count() as u32;
         ShutIn { cells, bots }
@@ -655,6 +671,9 @@ pub fn act<C: Controller>(
             EventKind::Move { .. } | EventKind::Load { .. } | EventKind::Drop { .. }
         );
         dropped |= matches!(kind, EventKind::Drop { .. });
+        if kind == EventKind::Finish {
+            note_stranded(state, id);
+        }
         events.push(Event {
             tick: t,
             bot: id,
@@ -690,6 +709,19 @@ pub fn act<C: Controller>(
     // Set only when there is one: most ticks there is none to drop or write.
     if let Some(o) = judge(state) {
         state.outcome = Some(o);
+    }
+}
+
+/// A bot that finished: was it shut in behind crashed bots ([`History::stranded`])? One
+/// flood, only while some bot is crashed, at most once per bot in a run.
+fn note_stranded<M>(state: &mut State<M>, id: BotId) {
+    if !state.bots.iter().any(|b| b.status == Status::Crashed) {
+        return;
+    }
+    let mut reach = Scratch::default();
+    state.flood_past_crashed(None, &mut reach);
+    if !reach.reached(state.bots[id as usize].at) {
+        state.history.stranded.push(id);
     }
 }
 

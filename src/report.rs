@@ -208,8 +208,9 @@ fn rule_counts(names: &[&str], tally: &[u64]) -> serde_json::Value {
 /// left. A run whose controller gave up on work it could have done shows `fillable > 0`
 /// with bots left that are not crashed; `shut_in` cells are behind crashed bots, and no
 /// controller could fill them, nor could the bots shut in behind them do anything;
-/// `sealed` crashed bots would be walled in by the finished shape, so no controller could
-/// finish without a violation. Only a [`LeftOver::completable`] run is work a controller
+/// `sealed` held bots (crashed, or stranded: finished while shut in behind crashed bots,
+/// [`crate::engine::History::stranded`]) would be walled in by the finished shape, so no
+/// controller could finish without a violation. Only a [`LeftOver::completable`] run is work a controller
 /// left undone: `fillable` alone says one more block fits, not that all of them do. And
 /// `reopened` says whether that work was out of every bot's reach until a removal, and how
 /// long before the end: bots that cannot tell a crashed bot from a waiting one, nor see a
@@ -219,7 +220,7 @@ pub struct LeftOver {
     /// Empty target cells that count towards completion.
     pub cells: u32,
     /// Of those, cells with a side neighbour a bot could walk to from a loading cell
-    /// (somewhere to drop from), crashed bots being walls (finished bots are not: they
+    /// (somewhere to drop from), held bots being walls (other finished bots are not: they
     /// chose to stop).
     pub reachable: u32,
     /// Of the reachable cells judged, those whose block alone the oracle would accept:
@@ -229,18 +230,23 @@ pub struct LeftOver {
     pub fillable: u32,
     /// How many reachable cells were judged for `fillable`.
     pub judged: u32,
-    /// Cells behind crashed bots: no bot can get beside them.
+    /// Cells behind crashed bots, or under a stranded bot: no bot can get beside them, or
+    /// the bot on them stays.
     pub shut_in: u32,
-    /// Crashed bots that the finished shape would wall in: with every cell that counts
-    /// filled, no way of unfilled cells (bots no walls) joins them to a loading cell. A bot
-    /// crashed on a target deep in the shape is one: the cells between it and the open
-    /// side must stay empty for good.
+    /// Held bots (crashed or stranded) that the finished shape would wall in: with every
+    /// cell that counts filled, no way of unfilled cells (bots no walls) joins them to a
+    /// loading cell. A bot crashed on a target deep in the shape is one: the cells between
+    /// it and the open side must stay empty for good.
     pub sealed: u32,
     /// Bots that finished, crashed or were removed.
     pub finished: u32,
     /// Of the finished bots, those shut in behind crashed bots (in a dead end whose mouth a
-    /// bot crashed on): they can reach no loading cell.
+    /// bot crashed on): they can reach no loading cell. The stranded ones count here too.
     pub finished_shut_in: u32,
+    /// Of the finished bots, those that finished while shut in behind crashed bots and
+    /// were not removed ([`crate::engine::History::stranded`]): they stay on their cells
+    /// however the way opens later, so to this report they are walls, as crashed bots are.
+    pub stranded: u32,
     /// See `finished`.
     pub crashed: u32,
     /// See `finished`.
@@ -274,8 +280,11 @@ impl LeftOver {
             ..LeftOver::default()
         };
         let mut reach = Scratch::default();
-        // Blocks and crashed bots as walls.
+        // Blocks and held bots as walls.
         let walls = st.flood_past_crashed(None, &mut reach);
+        lo.stranded = (0..st.bots.len())
+            .filter(|&i| st.bots[i].status == Status::Finished && st.is_held(i))
+            .count() as u32;
         for b in &st.bots {
             match b.status {
                 Status::Crashed => lo.crashed += 1,
@@ -294,9 +303,19 @@ impl LeftOver {
             .filter(|&t| !w.has_block(t))
             .collect();
         let mut judge = Scratch::default();
+        let crashed_on = |t: CellId| {
+            st.bots
+                .iter()
+                .any(|b| b.status == Status::Crashed && b.at == t)
+        };
         for &t in &empty {
-            // An empty target in `walls` holds a crashed bot: it does not count.
+            // An empty target in `walls` holds a held bot. A crashed bot's cell does not
+            // count; a stranded bot's does, and no bot will ever fill it.
             if walls.contains(t as usize) {
+                if !crashed_on(t) {
+                    lo.cells += 1;
+                    lo.shut_in += 1;
+                }
                 continue;
             }
             lo.cells += 1;
@@ -330,17 +349,15 @@ impl LeftOver {
             }
         }
         judge.flood_from_loading(a, &done, CellId::MAX);
-        lo.sealed = st
-            .bots
-            .iter()
-            .filter(|b| b.status == Status::Crashed && !judge.reached(b.at))
+        lo.sealed = (0..st.bots.len())
+            .filter(|&i| st.is_held(i) && !judge.reached(st.bots[i].at))
             .count() as u32;
         lo
     }
 
     /// Whether some order of drops could still finish the run without a violation, from
     /// the last state on: work is left, a bot is left that merely finished and can reach a
-    /// loading cell, no cell is shut in, and the finished shape walls no crashed bot in.
+    /// loading cell, no cell is shut in, and the finished shape walls no held bot in.
     /// (Fill the cells in decreasing distance from the loading cells over today's free
     /// cells, crashed bots as walls: each cell left empty keeps its shortest way, through
     /// nearer cells, and a cell to drop from.) Where this is false, no controller could
@@ -370,12 +387,18 @@ impl LeftOver {
     }
 
     /// One line for people: `3 target cells left: 1 reachable (1 fillable), 2 shut in behind
-    /// crashed bots, 1 crashed bot walled in if finished; bots: 14 finished (0 shut in),
-    /// 2 crashed, 0 removed`, and where a removal opened a way, `; a removal opened the way
+    /// crashed bots, 1 held bot walled in if finished; bots: 14 finished (0 shut in),
+    /// 2 crashed, 0 removed`, with `, 1 stranded` after it where a bot finished shut in,
+    /// and where a removal opened a way, `; a removal opened the way
     /// at tick 624, 248 ticks before the end (within the livelock bound of 984)`.
     pub fn line(&self) -> String {
         let of = if self.judged < self.reachable {
             format!(" of {} judged", self.judged)
+        } else {
+            String::new()
+        };
+        let stranded = if self.stranded > 0 {
+            format!(", {} stranded", self.stranded)
         } else {
             String::new()
         };
@@ -392,7 +415,7 @@ impl LeftOver {
             _ => String::new(),
         };
         format!(
-            "{} target cells left: {} reachable ({} fillable{of}), {} shut in behind crashed bots, {} crashed {} walled in if finished; bots: {} finished ({} shut in), {} crashed, {} removed{reopened}",
+            "{} target cells left: {} reachable ({} fillable{of}), {} shut in behind crashed bots, {} held {} walled in if finished; bots: {} finished ({} shut in), {} crashed, {} removed{stranded}{reopened}",
             self.cells,
             self.reachable,
             self.fillable,
@@ -402,7 +425,7 @@ impl LeftOver {
             self.finished,
             self.finished_shut_in,
             self.crashed,
-            self.removed
+            self.removed,
         )
     }
 
@@ -418,6 +441,7 @@ impl LeftOver {
             "completable": self.completable(),
             "finished": self.finished,
             "finished_shut_in": self.finished_shut_in,
+            "stranded": self.stranded,
             "crashed": self.crashed,
             "removed": self.removed,
             "reopened": self.reopened,

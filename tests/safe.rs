@@ -1225,7 +1225,7 @@ fn an_incomplete_run_says_why() {
     // Finishing would wall the crashed bot in: no controller could complete this run.
     assert_eq!(lo.sealed, 1, "{lo:?}");
     assert!(!lo.completable());
-    assert!(lo.line().contains("1 crashed bot walled in if finished"));
+    assert!(lo.line().contains("1 held bot walled in if finished"));
     // The oracle walls in no bot that is not removed: a finished bot in the dead end makes
     // (2, 1) as unfillable as a crashed one does.
     let (s, mut st) = world("F..X\n..#.\n...X\n", 2);
@@ -1236,6 +1236,35 @@ fn an_incomplete_run_says_why() {
     // But that is the controller's doing: the finished bot could have stood elsewhere.
     assert_eq!(lo.sealed, 0);
     assert!(lo.completable());
+    // Unless it finished shut in behind a crashed bot since removed (stranded): it could
+    // not tell the crashed bot from a swarm at a standstill, so it had to stop, and it
+    // stays. To the report it holds its cell as a crashed bot does.
+    let (s, mut st) = world("F..X\n..#.\n...X\n", 3);
+    put(&mut st, &s, 0, 3, 1, Status::Finished);
+    put(&mut st, &s, 1, 0, 2, Status::Finished);
+    put(&mut st, &s, 2, 2, 1, Status::Removed);
+    st.history.stranded.push(0);
+    let lo = LeftOver::of(&st);
+    assert_eq!(
+        (lo.cells, lo.reachable, lo.fillable, lo.sealed, lo.stranded),
+        (1, 1, 0, 1, 1),
+        "{lo:?}"
+    );
+    assert_eq!(lo.finished_shut_in, 1, "{lo:?}");
+    assert!(!lo.completable());
+    assert!(
+        lo.line().ends_with("1 removed, 1 stranded"),
+        "{}",
+        lo.line()
+    );
+    // A stranded bot on a target: its cell counts, and is shut in for good.
+    let (s, mut st) = world("F..X\n..##\n...X\n", 2);
+    put(&mut st, &s, 0, 3, 1, Status::Finished);
+    put(&mut st, &s, 1, 0, 2, Status::Finished);
+    st.history.stranded.push(0);
+    let lo = LeftOver::of(&st);
+    assert_eq!((lo.cells, lo.shut_in), (2, 1), "{lo:?}");
+    assert!(!lo.completable());
     // A target that is a loading cell (beside the factory) is reachable only if a bot can
     // stand beside it: here both its free neighbours hold crashed bots.
     let (s, mut st) = world("F#.\n...\n", 2);
@@ -1399,6 +1428,35 @@ fn work_that_could_be_done_is_done() {
     }
 }
 
+/// Runs with random faults (4 bots, `shuffle`) whose work was judged completable while a
+/// bot that finished shut in behind a crashed bot counted as free to move once a removal
+/// opened its way: in cross 2184 a bot dropped from the cell under the cross's right arm
+/// and a bot crashed in its only way out the next tick; it finished 65 activations later,
+/// and the removal came 100 ticks after that. A bot shut in sees only bots that do not
+/// move, and cannot tell them from a swarm at a standstill, so it must finish within the
+/// engine's deadlock bound; it is stranded (`engine::History::stranded`), and the report
+/// holds its cell as a crashed bot's: not completable.
+#[test]
+fn a_bot_that_finished_shut_in_holds_its_cell() {
+    for (name, seed) in [
+        ("cross.toml", 2184),
+        ("cross.toml", 4365),
+        ("fig2.toml", 4165),
+    ] {
+        let r = one_run(name, 4, seed, "shuffle", 1_000);
+        let run = &r.runs[0];
+        assert_eq!(run.outcome, "incomplete", "{name} {seed}: {run:?}");
+        let lo = run.left_over.as_ref().expect("left_over");
+        assert_eq!(lo["stranded"], 1, "{name} {seed}: {lo}");
+        assert_eq!(lo["completable"], false, "{name} {seed}: {lo}");
+        let line = run.detail.as_deref().unwrap_or_default();
+        assert!(
+            !completable(line) && line.contains(", 1 stranded"),
+            "{line}"
+        );
+    }
+}
+
 /// The runs with random faults that ended `incomplete` with work a bot could still have
 /// done (stop 29: ten of 24,000 on the specs other than the pentagram). In each, crashed
 /// bots shut that work in until a removal less than one livelock bound before the end
@@ -1474,7 +1532,7 @@ fn work_left_behind_was_opened_late() {
 }
 
 /// Whether the left-over line of an `incomplete` run (`LeftOver::line`) says the run was
-/// completable: no cell shut in behind crashed bots, no crashed bot walled in if finished,
+/// completable: no cell shut in behind crashed bots, no held bot walled in if finished,
 /// a bot that merely finished outside them (`LeftOver::completable`).
 fn completable(line: &str) -> bool {
     // The count `words` words before `after`.
@@ -1723,21 +1781,21 @@ fn the_key_encoding_tells_memories_apart_as_bincode_does() {
 #[test]
 fn the_left_over_line_tells_completable_runs() {
     assert!(!completable(
-        "1 target cells left: 0 reachable (0 fillable), 1 shut in behind crashed bots, 0 crashed bots walled in if finished; bots: 11 finished (0 shut in), 1 crashed, 4 removed"
+        "1 target cells left: 0 reachable (0 fillable), 1 shut in behind crashed bots, 0 held bots walled in if finished; bots: 11 finished (0 shut in), 1 crashed, 4 removed"
     ));
     assert!(completable(
-        "3 target cells left: 1 reachable (1 fillable), 0 shut in behind crashed bots, 0 crashed bots walled in if finished; bots: 14 finished (0 shut in), 2 crashed, 0 removed"
+        "3 target cells left: 1 reachable (1 fillable), 0 shut in behind crashed bots, 0 held bots walled in if finished; bots: 14 finished (0 shut in), 2 crashed, 0 removed"
     ));
     assert!(!completable(
-        "3 target cells left: 1 reachable (1 fillable), 0 shut in behind crashed bots, 1 crashed bot walled in if finished; bots: 14 finished (0 shut in), 2 crashed, 0 removed"
+        "3 target cells left: 1 reachable (1 fillable), 0 shut in behind crashed bots, 1 held bot walled in if finished; bots: 14 finished (0 shut in), 2 crashed, 0 removed"
     ));
     assert!(!completable(
-        "3 target cells left: 1 reachable (1 fillable), 0 shut in behind crashed bots, 0 crashed bots walled in if finished; bots: 0 finished (0 shut in), 2 crashed, 14 removed"
+        "3 target cells left: 1 reachable (1 fillable), 0 shut in behind crashed bots, 0 held bots walled in if finished; bots: 0 finished (0 shut in), 2 crashed, 14 removed"
     ));
     assert!(!completable(
-        "5 target cells left: 5 reachable (5 fillable), 0 shut in behind crashed bots, 0 crashed bots walled in if finished; bots: 1 finished (1 shut in), 1 crashed, 2 removed"
+        "5 target cells left: 5 reachable (5 fillable), 0 shut in behind crashed bots, 0 held bots walled in if finished; bots: 1 finished (1 shut in), 1 crashed, 2 removed"
     ));
     assert!(completable(
-        "2 target cells left: 2 reachable (2 fillable), 0 shut in behind crashed bots, 0 crashed bots walled in if finished; bots: 14 finished (0 shut in), 1 crashed, 1 removed; a removal opened the way at tick 624, 248 ticks before the end (within the livelock bound of 984)"
+        "2 target cells left: 2 reachable (2 fillable), 0 shut in behind crashed bots, 0 held bots walled in if finished; bots: 14 finished (0 shut in), 1 crashed, 1 removed; a removal opened the way at tick 624, 248 ticks before the end (within the livelock bound of 984)"
     ));
 }

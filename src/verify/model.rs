@@ -718,7 +718,7 @@ fn copy_state<M: Clone>(dst: &mut State<M>, src: &State<M>) {
     dst.last_drop = *last_drop;
     dst.cycle.clone_from(cycle);
     dst.outcome.clone_from(outcome);
-    dst.history = *history;
+    dst.history.clone_from(history);
 }
 
 fn copy_bot<M: Clone>(dst: &mut Bot<M>, src: &Bot<M>) {
