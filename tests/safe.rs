@@ -650,8 +650,8 @@ const SQ4: &str = "F...\n.##.\n.##.\n....\n";
 #[test]
 fn verify_holds_with_a_bot_starting_in_a_hole() {
     for (map, f0, f1) in [
-        ("F....\n.###.\n.#B#.\n.###.\n.....\n", 160, 22602),
-        ("F.....\n.####.\n.#B.#.\n.####.\n......\n", 3325, 330064),
+        ("F....\n.###.\n.#B#.\n.###.\n.....\n", 160, 22577),
+        ("F.....\n.####.\n.#B.#.\n.####.\n......\n", 3371, 331433),
     ] {
         let s = tiny(map, 2, 1);
         let mut got = Vec::new();
@@ -689,16 +689,16 @@ const PINNED: &[(&str, u32, u32, u32, u64)] = &[
     // (world, bots, radius, faults, states)
     ("ring3", 2, 1, 0, 67),
     ("ring3", 2, 2, 0, 267),
-    ("ring3", 2, 1, 1, 7004),
-    ("ring3", 2, 2, 1, 19310),
+    ("ring3", 2, 1, 1, 6940),
+    ("ring3", 2, 2, 1, 19230),
     ("line2", 2, 1, 1, 102),
     ("line2", 2, 2, 1, 123),
     ("ell3", 2, 1, 1, 291),
     ("ell3", 2, 2, 1, 399),
     ("sq4", 2, 1, 1, 867),
     ("sq4", 2, 2, 1, 1603),
-    ("line2", 3, 1, 0, 300),
-    ("sq4", 3, 1, 0, 68688),
+    ("line2", 3, 1, 0, 302),
+    ("sq4", 3, 1, 0, 28722),
 ];
 
 #[test]
@@ -1428,6 +1428,25 @@ fn work_that_could_be_done_is_done() {
     }
 }
 
+/// A loaded bot between two crashed bots, each out of view from the other: in cross 3631
+/// (4 bots, `shuffle`, random faults) it went the long way round the one at (13, 8), met
+/// the one at (13, 2), and came back the short way to the first, for 1,650 ticks without a
+/// drop, and gave up with 51 cells left that it could have filled. Remembering where the
+/// bots it went round stood (`SafeMemory::blockers`), it fills every cell it can reach:
+/// what is left is shut in behind crashed bots.
+#[test]
+fn a_bot_between_two_crashed_bots_goes_round_both() {
+    let r = one_run("cross.toml", 4, 3631, "shuffle", 1_000);
+    let run = &r.runs[0];
+    assert!(!run.failed(), "{run:?}");
+    if run.outcome == "incomplete" {
+        let lo = run.left_over.as_ref().expect("left_over");
+        assert_eq!(lo["completable"], false, "{lo}");
+        assert_eq!(lo["reachable"], 0, "{lo}");
+    }
+    assert!(run.placed > 73, "{run:?}");
+}
+
 /// Runs with random faults (4 bots, `shuffle`) whose work was judged completable while a
 /// bot that finished shut in behind a crashed bot counted as free to move once a removal
 /// opened its way: in cross 2184 a bot dropped from the cell under the cross's right arm
@@ -1694,7 +1713,7 @@ fn the_boxed_in_bot_gets_out() {
 fn no_schedule_leaves_the_line_of_five_incomplete() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let s = Scenario::load(&root.join("specs/verify/line5.toml")).unwrap();
-    assert_eq!(every_order_completes(&s, "line5"), 90_385);
+    assert_eq!(every_order_completes(&s, "line5"), 97_180);
 }
 
 /// `verify`'s key of a `safe` memory is written by hand (`Controller::encode_memory_at`);

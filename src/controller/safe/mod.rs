@@ -60,6 +60,9 @@ pub const DETOUR_PATIENCE: u32 = 2;
 /// ticks), and a crowd is not the orbit of a few bots that the wait is for.
 pub const DETOUR_FEW: usize = 2;
 
+/// The most cells of bots gone round that a bot remembers ([`SafeMemory::blockers`]).
+pub const BLOCKERS_MAX: usize = 4;
+
 /// The longest a bot holds still after stepping aside or finding nothing to drop, before
 /// back-off (see [`SafeMemory::backoff`]).
 pub const HOLD_MAX: u64 = 6;
@@ -271,6 +274,11 @@ pub struct SafeMemory {
     /// (a successful move resets it); after [`plan::Lane::half`] of them the bot enters
     /// anyway (see `step_to`).
     pub gate_waits: u32,
+    /// Cells of bots this bot waited for and then went the long way round (Rule 1), with
+    /// the activations left to remember each: out of view, a planned path keeps off them
+    /// as if the bot still stood there (see [`remember_blockers`]). At most
+    /// [`BLOCKERS_MAX`], the oldest first.
+    pub blockers: Vec<(CellId, u32)>,
     /// A stream seeded by the run's seed and the start cell (not the bot's id), for the
     /// coin flips that break symmetric stand-offs.
     pub rng: SplitMix64,
@@ -316,6 +324,7 @@ impl Clone for SafeMemory {
             backoff,
             leaving,
             gate_waits,
+            blockers,
             rng,
             scratch: _,
         } = src;
@@ -339,6 +348,7 @@ impl Clone for SafeMemory {
         self.backoff = *backoff;
         self.leaving = *leaving;
         self.gate_waits = *gate_waits;
+        self.blockers.clone_from(blockers);
         self.rng = *rng;
         self.scratch.forget();
     }
@@ -384,13 +394,17 @@ fn encode_key(mem: &SafeMemory, ticks: [u64; 3], out: &mut Vec<u8>) {
         backoff,
         leaving,
         gate_waits,
+        blockers,
         rng,
         scratch: _,
     } = mem;
     // Written into a slice sized for the most it can take, then cut to what it took: one
     // capacity check instead of one per field (they were half of this function's cost).
     let start = out.len();
-    out.resize(start + 128 + 4 * (path.len() + rejected.len()), 0);
+    out.resize(
+        start + 128 + 4 * (path.len() + rejected.len()) + 8 * blockers.len(),
+        0,
+    );
     let mut w = Put {
         buf: &mut out[start..],
         at: 0,
@@ -445,6 +459,13 @@ fn encode_key(mem: &SafeMemory, ticks: [u64; 3], out: &mut Vec<u8>) {
     w.u64(rng.0);
     w.opt_cell(*duty);
     w.u8(u8::from(*saw_bots));
+    // Bincode's length prefix of a short list is one byte; the key only needs the length
+    // written before the entries.
+    w.u32(blockers.len() as u32);
+    for &(c, left) in blockers {
+        w.u32(c);
+        w.u32(left);
+    }
     for t in ticks {
         w.u64(t);
     }
@@ -635,6 +656,7 @@ impl Controller for Safe {
         let mut dec = Decision::new(Action::Wait);
         learn(view, mem, &plan);
         let (stall, idle) = limits(view.arena);
+        age_blockers(view, mem, stall);
         let action = if view.known_complete() {
             // The map is never wrong: the work is done (the run ends this tick).
             dec.tally.bump(tally::FINISHED_IN_PLACE);
@@ -995,19 +1017,33 @@ fn plan_path(
 ) -> bool {
     let mut tmp = std::mem::take(&mut mem.scratch.tmp);
     let off_lanes = keeps_off_lanes(plan, goal, view.at);
-    let found = nav::bfs_path_into(
-        view.arena,
-        view.known_blocks,
-        view.at,
-        |c| reached(view, plan, goal, c),
-        |c| {
-            !(plan.walkable(c) || holes)
-                || (round_bots && taken(view, c))
-                || (off_lanes && plan.lane(c).is_some())
-        },
-        &mut mem.scratch,
-        &mut tmp,
-    ) && !tmp.is_empty();
+    let blockers = std::mem::take(&mut mem.blockers);
+    // Round the remembered bots out of view where a way round them is known, else as if
+    // they had gone.
+    let mut found = false;
+    for remember in [true, false] {
+        if !remember && blockers.is_empty() {
+            break;
+        }
+        found = nav::bfs_path_into(
+            view.arena,
+            view.known_blocks,
+            view.at,
+            |c| reached(view, plan, goal, c),
+            |c| {
+                !(plan.walkable(c) || holes)
+                    || (round_bots && taken(view, c))
+                    || (off_lanes && plan.lane(c).is_some())
+                    || (remember && blockers.iter().any(|&(b, _)| b == c))
+            },
+            &mut mem.scratch,
+            &mut tmp,
+        ) && !tmp.is_empty();
+        if found {
+            break;
+        }
+    }
+    mem.blockers = blockers;
     if found {
         std::mem::swap(&mut mem.path, &mut tmp);
         mem.goal = goal;
@@ -1071,6 +1107,7 @@ fn step_to(
     // Rule 1: a bot on the next step; plan round the bots in view.
     dec.replans += 1;
     let before = mem.path.len();
+    let blocker = next;
     if plan_path(view, mem, plan, goal, holes, true) {
         let next = *mem.path.last().expect("a planned path has a step");
         // Taken at once unless it turns back (against the replaced path's first step,
@@ -1086,11 +1123,15 @@ fn step_to(
                     .zip(arena.dir_to(at, next))
                     .is_some_and(|(was, now)| now == was.opposite())
         };
-        if mem.waits < DETOUR_PATIENCE && view.bots_seen.len() <= DETOUR_FEW && long() {
+        let long = long();
+        if mem.waits < DETOUR_PATIENCE && view.bots_seen.len() <= DETOUR_FEW && long {
             // Keep the replaced path (`plan_path` left it in the scratch) and wait for the
             // bot in the way.
             std::mem::swap(&mut mem.path, &mut mem.scratch.tmp);
         } else if !gated(view, plan, at, next) {
+            if long && mem.waits >= DETOUR_PATIENCE {
+                remember_blocker(mem, blocker, limits(arena).0);
+            }
             dec.tally.bump(tally::REROUTES);
             mem.waits = 0;
             return arena.dir_to(at, next).map_or(Action::Wait, Action::Move);
@@ -1225,6 +1266,43 @@ fn gated(view: &View<'_>, plan: &Plan, at: CellId, next: CellId) -> bool {
     !view.bots_seen.is_empty()
         && matches!(plan.heading(at, next), Some((l, dir, true))
             if !plan.lanes()[l as usize].open(dir, view.tick))
+}
+
+/// Remembers the cell of a bot this bot waited for and then went the long way round
+/// ([`SafeMemory::blockers`]), for `stall` activations.
+fn remember_blocker(mem: &mut SafeMemory, c: CellId, stall: u32) {
+    mem.blockers.retain(|&(b, _)| b != c);
+    if mem.blockers.len() == BLOCKERS_MAX {
+        mem.blockers.remove(0);
+    }
+    mem.blockers.push((c, stall));
+}
+
+/// Object permanence for the bots this bot went the long way round. A crashed bot looks
+/// like one that waits, and out of view like nothing at all: a loaded bot between two
+/// crashed bots, each out of view from the other, went the long way round the one it saw,
+/// met the other, and came back the short way to the first, until it gave up (cross 3631
+/// with 4 bots, pentagram 4394 with 16, under random faults; 1,700 ticks and more without a
+/// drop). So it plans round the cell of such a bot while that cell is out of view, for one
+/// stall bound of activations. In view, sight decides: a cell seen empty is forgotten, one
+/// seen taken is remembered afresh.
+fn age_blockers(view: &View<'_>, mem: &mut SafeMemory, stall: u32) {
+    if mem.blockers.is_empty() {
+        return;
+    }
+    let (p, r) = (view.arena.pos(view.at), view.radius);
+    mem.blockers.retain_mut(|(c, left)| {
+        let q = view.arena.pos(*c);
+        if p.x.abs_diff(q.x) <= r && p.y.abs_diff(q.y) <= r {
+            if !view.sees_bot_at(*c) {
+                return false;
+            }
+            *left = stall;
+            return true;
+        }
+        *left -= 1;
+        *left > 0
+    });
 }
 
 /// Backs out of a stand-off: towards a roomy cell round the bots in view when one can be
