@@ -308,6 +308,13 @@ impl Arena {
         pa.x.abs_diff(pb.x) + pa.y.abs_diff(pb.y)
     }
 
+    /// Chebyshev distance: `b` lies in the sensing window of radius `r` round `a` exactly
+    /// when this is at most `r`.
+    pub fn chebyshev(&self, a: CellId, b: CellId) -> u32 {
+        let (pa, pb) = (self.pos(a), self.pos(b));
+        pa.x.abs_diff(pb.x).max(pa.y.abs_diff(pb.y))
+    }
+
     /// The sensing window's rectangle round `c`, clipped to the grid: `(x0, y0, x1, y1)`,
     /// inclusive.
     pub fn window_box(&self, c: CellId, r: u32) -> (u32, u32, u32, u32) {

@@ -1163,10 +1163,7 @@ pub fn window_groups(
     d: CellId,
     out: &mut Groups,
 ) {
-    let inside = |c: CellId| {
-        let (p, q) = (arena.pos(c), arena.pos(centre));
-        p.x.abs_diff(q.x) <= r && p.y.abs_diff(q.y) <= r
-    };
+    let inside = |c: CellId| arena.chebyshev(c, centre) <= r;
     // The groups are disjoint (a cell of an earlier group next to this one would have
     // brought this group's cells into that one), so one set of every group's cells tells
     // both whether a start is taken and whether a neighbour is already in its group.
@@ -1276,10 +1273,7 @@ mod tests {
         r: u32,
         d: CellId,
     ) -> Vec<Vec<CellId>> {
-        let inside = |c: CellId| {
-            let (p, q) = (arena.pos(c), arena.pos(centre));
-            p.x.abs_diff(q.x) <= r && p.y.abs_diff(q.y) <= r
-        };
+        let inside = |c: CellId| arena.chebyshev(c, centre) <= r;
         let mut groups: Vec<Vec<CellId>> = Vec::new();
         for start in arena.n4(d) {
             if !open(arena, known, start)

@@ -276,7 +276,7 @@ pub struct SafeMemory {
     pub gate_waits: u32,
     /// Cells of bots this bot waited for and then went the long way round (Rule 1), with
     /// the activations left to remember each: out of view, a planned path keeps off them
-    /// as if the bot still stood there (see [`remember_blockers`]). At most
+    /// as if the bot still stood there (see `age_blockers`). At most
     /// [`BLOCKERS_MAX`], the oldest first.
     pub blockers: Vec<(CellId, u32)>,
     /// A stream seeded by the run's seed and the start cell (not the bot's id), for the
@@ -1290,10 +1290,8 @@ fn age_blockers(view: &View<'_>, mem: &mut SafeMemory, stall: u32) {
     if mem.blockers.is_empty() {
         return;
     }
-    let (p, r) = (view.arena.pos(view.at), view.radius);
     mem.blockers.retain_mut(|(c, left)| {
-        let q = view.arena.pos(*c);
-        if p.x.abs_diff(q.x) <= r && p.y.abs_diff(q.y) <= r {
+        if view.arena.chebyshev(view.at, *c) <= view.radius {
             if !view.sees_bot_at(*c) {
                 return false;
             }
