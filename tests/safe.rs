@@ -650,8 +650,8 @@ const SQ4: &str = "F...\n.##.\n.##.\n....\n";
 #[test]
 fn verify_holds_with_a_bot_starting_in_a_hole() {
     for (map, f0, f1) in [
-        ("F....\n.###.\n.#B#.\n.###.\n.....\n", 160, 22577),
-        ("F.....\n.####.\n.#B.#.\n.####.\n......\n", 3371, 331433),
+        ("F....\n.###.\n.#B#.\n.###.\n.....\n", 160, 23040),
+        ("F.....\n.####.\n.#B.#.\n.####.\n......\n", 3371, 338374),
     ] {
         let s = tiny(map, 2, 1);
         let mut got = Vec::new();
@@ -689,8 +689,8 @@ const PINNED: &[(&str, u32, u32, u32, u64)] = &[
     // (world, bots, radius, faults, states)
     ("ring3", 2, 1, 0, 67),
     ("ring3", 2, 2, 0, 267),
-    ("ring3", 2, 1, 1, 6940),
-    ("ring3", 2, 2, 1, 19230),
+    ("ring3", 2, 1, 1, 7018),
+    ("ring3", 2, 2, 1, 19386),
     ("line2", 2, 1, 1, 102),
     ("line2", 2, 2, 1, 123),
     ("ell3", 2, 1, 1, 291),
@@ -1445,6 +1445,26 @@ fn a_bot_between_two_crashed_bots_goes_round_both() {
         assert_eq!(lo["reachable"], 0, "{lo}");
     }
     assert!(run.placed > 73, "{run:?}");
+}
+
+/// Bots that gave up parked round two crashed bots in the corridor's lobby, and together
+/// they walled the passage off from the factories: the loaded bots still working gave up
+/// behind them with the work in reach (16 bots, random faults; corridor 5390 and 9522
+/// under `shuffle`, 3446 under `lag:0.3`, and two-islands 7267 under `lag:0.3`, all
+/// `incomplete` with completable work and no removal to blame). A bot now stops only
+/// where its window shows it cuts no way (`clear_to_stop`); all four complete.
+#[test]
+fn bots_that_give_up_do_not_park_across_the_way() {
+    for (name, seed, schedule) in [
+        ("corridor.toml", 5390, "shuffle"),
+        ("corridor.toml", 9522, "shuffle"),
+        ("corridor.toml", 3446, "lag:0.3"),
+        ("two-islands.toml", 7267, "lag:0.3"),
+    ] {
+        let r = one_run(name, 16, seed, schedule, 1_000);
+        let run = &r.runs[0];
+        assert_eq!(run.outcome, "complete", "{name} {seed} {schedule}: {run:?}");
+    }
 }
 
 /// Runs with random faults (4 bots, `shuffle`) whose work was judged completable while a

@@ -1119,9 +1119,20 @@ fn flood_bits(
 /// linked through open cells of the ring around `c`. Then every path through `c` can go
 /// round it instead. (Off-grid cells count as closed.)
 pub fn locally_simple(arena: &Arena, known: &FixedBitSet, c: CellId) -> bool {
-    let p = arena.pos(c);
-    let (x, y) = (i64::from(p.x), i64::from(p.y));
-    // Ring clockwise from north: N, NE, E, SE, S, SW, W, NW.
+    let ring = ring(arena, c);
+    let mut open_bits = 0u8;
+    for (i, r) in ring.iter().enumerate() {
+        if r.is_some_and(|n| open(arena, known, n)) {
+            open_bits |= 1 << i;
+        }
+    }
+    ring_simple(open_bits)
+}
+
+/// The ring of 8 cells round `c`, clockwise from north (N, NE, E, SE, S, SW, W, NW); `None`
+/// off the grid. Consecutive cells of the ring (the last and the first too) are N4
+/// neighbours of each other.
+pub fn ring(arena: &Arena, c: CellId) -> [Option<CellId>; 8] {
     const RING: [(i64, i64); 8] = [
         (0, -1),
         (1, -1),
@@ -1132,16 +1143,25 @@ pub fn locally_simple(arena: &Arena, known: &FixedBitSet, c: CellId) -> bool {
         (-1, 0),
         (-1, -1),
     ];
-    let mut bits = [false; 8];
-    for (i, (dx, dy)) in RING.iter().enumerate() {
+    let p = arena.pos(c);
+    let (x, y) = (i64::from(p.x), i64::from(p.y));
+    RING.map(|(dx, dy)| {
         let (nx, ny) = (x + dx, y + dy);
-        bits[i] =
-            arena.contains(nx, ny) && open(arena, known, (ny as u32) * arena.width() + nx as u32);
-    }
-    let sides = [0usize, 2, 4, 6].iter().filter(|&&k| bits[k]).count();
+        arena
+            .contains(nx, ny)
+            .then(|| (ny as u32) * arena.width() + nx as u32)
+    })
+}
+
+/// [`locally_simple`] on the ring's open cells as a mask (bit `i` for the ring's cell `i`,
+/// [`ring`]'s order): whether its open sides (bits 0, 2, 4, 6) form at most one group
+/// linked through open cells of the ring.
+pub fn ring_simple(open_bits: u8) -> bool {
+    let bit = |k: usize| open_bits & (1 << (k % 8)) != 0;
+    let sides = [0usize, 2, 4, 6].iter().filter(|&&k| bit(k)).count();
     let links = [0usize, 2, 4, 6]
         .iter()
-        .filter(|&&k| bits[k] && bits[(k + 1) % 8] && bits[(k + 2) % 8])
+        .filter(|&&k| bit(k) && bit(k + 1) && bit(k + 2))
         .count();
     let groups = if sides > 0 && links == 4 {
         1

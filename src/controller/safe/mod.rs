@@ -971,8 +971,10 @@ fn reached(view: &View<'_>, plan: &Plan, goal: Goal, c: CellId) -> bool {
         Goal::Loading => arena.is_loading(c),
         Goal::Beside(d) => arena.adjacent(c, d),
         Goal::Roomy => roomy(view, plan, c) && !view.sees_bot_at(c),
-        Goal::Park => plan.is_park(c) && !view.sees_bot_at(c),
-        Goal::Off => off_the_way(plan, c) && !view.sees_bot_at(c),
+        // Never the bot's own cell: `leave` stops there when it may, and when it may not
+        // (see `clear_to_stop`), the bot looks for another.
+        Goal::Park => plan.is_park(c) && !view.sees_bot_at(c) && c != view.at,
+        Goal::Off => off_the_way(plan, c) && !view.sees_bot_at(c) && c != view.at,
         Goal::OutOfHole => plan.zone(c) != Zone::Hole,
         Goal::None => false,
     }
@@ -982,6 +984,42 @@ fn reached(view: &View<'_>, plan: &Plan, goal: Goal, c: CellId) -> bool {
 /// and at no lane's mouth (a bot finished there would shut the lane for good).
 fn off_the_way(plan: &Plan, c: CellId) -> bool {
     plan.zone(c) == Zone::Exterior && plan.lane(c).is_none() && !plan.is_mouth(c)
+}
+
+/// Whether a bot may stop for good on `c` without cutting anyone's way, as far as its
+/// window tells: the open N4 neighbours of `c` stay linked round it through the ring's
+/// open cells, whichever of the bots it sees on the ring are there for good (crashed or
+/// finished: a wall, and nothing to link) and whichever are passing (to link, and a way).
+/// A bot cannot tell which, so every split is tried (at most 2^8, only when about to stop).
+/// The parking cells keep `E` joined with a bot on every one of them (see [`Plan`]), but not
+/// beside crashed bots: two crashed bots in a corridor's lobby and three bots parked round
+/// them walled the passage off from the factories, and two loaded bots that could still
+/// have finished the work gave up behind them (corridor, 16 bots, random faults).
+/// The map is exact on the ring (it lies inside the window) unless the bot is blind.
+fn clear_to_stop(view: &View<'_>, c: CellId) -> bool {
+    let ring = nav::ring(view.arena, c);
+    let (mut open_bits, mut bots) = (0u8, 0u8);
+    for (i, r) in ring.iter().enumerate() {
+        if let Some(n) = *r {
+            if nav::open(view.arena, view.known_blocks, n) {
+                open_bits |= 1 << i;
+                if view.sees_bot_at(n) {
+                    bots |= 1 << i;
+                }
+            }
+        }
+    }
+    // Every subset of `bots`, as walls (the empty one last).
+    let mut walls = bots;
+    loop {
+        if !nav::ring_simple(open_bits & !walls) {
+            return false;
+        }
+        if walls == 0 {
+            return true;
+        }
+        walls = (walls - 1) & bots;
+    }
 }
 
 /// Whether a search towards `goal` from `at` keeps out of the lanes: a bot that gave up
@@ -1386,7 +1424,12 @@ fn leave(
     dec: &mut Decision,
     stall: u32,
 ) -> Action {
-    if plan.is_park(view.at) {
+    // It stops only where its window shows that it cuts no way ([`clear_to_stop`]), for
+    // half a stall bound of leaving; after that wherever the plan says it may. A window
+    // cannot see a way round beyond it: refusing every cell, a bot beside a crashed bot on
+    // a ring's row of parking cells finished in place 218 ticks later instead.
+    let clear = mem.leaving >= stall / 2 || clear_to_stop(view, view.at);
+    if plan.is_park(view.at) && clear {
         dec.tally.bump(tally::PARKED);
         return Action::Finish;
     }
@@ -1413,14 +1456,14 @@ fn leave(
             view.arena,
             view.known_blocks,
             view.at,
-            |c| plan.is_park(c),
+            |c| plan.is_park(c) && c != view.at,
             |c| !plan.walkable(c) || (off_lanes && plan.lane(c).is_some()),
             &mut mem.scratch,
             &mut Vec::new(),
         );
         if to_park { Goal::Park } else { Goal::Off }
     };
-    if goal == Goal::Off && off_the_way(plan, view.at) {
+    if goal == Goal::Off && off_the_way(plan, view.at) && clear {
         dec.tally.bump(tally::FINISHED_IN_PLACE);
         return Action::Finish;
     }
@@ -1579,5 +1622,38 @@ mod tests {
         };
         assert!(witnessed_drop(&v, &step(Dir::Down)));
         assert!(witnessed_drop(&v, &step(Dir::Left)));
+    }
+    /// The corridor's lobby (5390): the passage's outer mouth at (5, 3), a crashed bot at
+    /// (4, 4). A bot parked at (5, 2) leaves (4, 3) the mouth's way round; a second one
+    /// may not stop there, since the bot on the mouth may be passing and (4, 4) may be
+    /// crashed. On open ground with no bot beside, a cell is clear.
+    #[test]
+    fn a_bot_stops_only_where_its_ring_stays_joined_whoever_stays() {
+        let text = "[shape]\nmap = \"\"\"\nF.....X...\n......X...\n......X...\n..........\n......X.##\n......X...\n\"\"\"\n";
+        let s = Scenario::from_toml("w.toml", text, std::path::Path::new("."), "w".into()).unwrap();
+        let a = &s.arena;
+        let id = |x, y| a.id(Pos { x, y });
+        let map = FixedBitSet::with_capacity(a.len() as usize);
+        let clear = |at, bots: &[CellId]| {
+            let v = View {
+                bots_seen: bots,
+                radius: 2,
+                ..View::new(a, &map, 0, at)
+            };
+            clear_to_stop(&v, at)
+        };
+        // (4, 3) with bots on (5, 2), on the mouth (5, 3) and on (4, 4): the mouth is
+        // joined to the rest only through (5, 2) or (4, 4), bots both.
+        let mut bots = vec![id(5, 2), id(5, 3), id(4, 4)];
+        bots.sort_unstable();
+        assert!(!clear(id(4, 3), &bots));
+        // Without the bot on (5, 2) the mouth has its way round through it.
+        let mut bots = vec![id(5, 3), id(4, 4)];
+        bots.sort_unstable();
+        assert!(clear(id(4, 3), &bots));
+        // No bot in view on open ground: clear; beside the wall with the mouth's cells on
+        // both sides, (5, 3) itself would cut the passage off: never clear.
+        assert!(clear(id(2, 2), &[]));
+        assert!(!clear(id(6, 3), &[]));
     }
 }
