@@ -306,9 +306,11 @@ pub struct State<M> {
 #[derive(Clone, Debug, Default)]
 pub struct History {
     /// The tick of the last removal of a crashed bot that opened a way: after it, fewer
-    /// empty target cells or bots were shut in behind crashed bots ([`State::shut_in`]).
-    /// Work that was out of every bot's reach until then tells how long the bots had for it
-    /// (`report::LeftOver`).
+    /// empty target cells or bots were shut in behind crashed bots ([`State::shut_in`]), or
+    /// fewer held bots were sealed ([`State::sealed`]: the finished shape no longer walls
+    /// the removed bot in, so the last cells may be filled). Work that was out of every
+    /// bot's reach, or not to be finished without walling a crashed bot in, until then
+    /// tells how long the bots had for it (`report::LeftOver`).
     pub reopened: Option<u64>,
     /// Bots that finished while shut in behind crashed bots ([`State::is_held`]), in the
     /// order they finished. Such a bot sees only bots that do not move, and cannot tell
@@ -458,6 +460,28 @@ impl<M> State<M> {
         ShutIn { cells, bots }
     }
 
+    /// How many held bots ([`State::is_held`], and one more at `extra`, as in
+    /// [`State::shut_in`]) the finished shape would wall in: with every empty target that
+    /// counts filled (a held bot's own cell stays empty), none of its ways through the
+    /// cells left (bots no walls) reaches a loading cell. No run with one can complete
+    /// without walling a crashed bot in. O(cells).
+    pub fn sealed(&self, extra: Option<CellId>, reach: &mut Scratch) -> u32 {
+        let walls = self.flood_past_crashed(extra, reach);
+        let a = &self.world.arena;
+        let mut done = self.world.blocks().clone();
+        for &t in a.targets() {
+            if !walls.contains(t as usize) {
+                done.insert(t as usize);
+            }
+        }
+        reach.flood_from_loading(a, &done, CellId::MAX);
+        let held = (0..self.bots.len())
+            .filter(|&i| self.is_held(i))
+            .map(|i| self.bots[i].at)
+            .chain(extra);
+        held.filter(|&c| !reach.reached(c)).count() as u32
+    }
+
     /// Ids of the bots that can act in the current tick, ascending.
     pub fn active_ids(&self) -> Vec<BotId> {
         let mut v = Vec::new();
@@ -568,13 +592,16 @@ pub fn begin_tick<M>(
             }
             FaultKind::Blind(k) => bot.blind_until = bot.blind_until.max(t + u64::from(k)),
         }
-        // A crashed bot removed: did its cell shut anything in? Two floods, at most once per
-        // bot in a run.
+        // A crashed bot removed: did its cell shut anything in, or would the finished
+        // shape have walled it in? Four floods, at most once per bot in a run.
         if let Some(c) = freed {
             let mut reach = Scratch::default();
             let before = state.shut_in(Some(c), &mut reach);
+            let sealed_before = state.sealed(Some(c), &mut reach);
             let after = state.shut_in(None, &mut reach);
-            if after.cells + after.bots < before.cells + before.bots {
+            let sealed_after = state.sealed(None, &mut reach);
+            if after.cells + after.bots < before.cells + before.bots || sealed_after < sealed_before
+            {
                 state.history.reopened = Some(t);
             }
         }

@@ -252,7 +252,8 @@ pub struct LeftOver {
     /// See `finished`.
     pub removed: u32,
     /// The tick of the last removal of a crashed bot that opened a way to cells or bots
-    /// shut in behind crashed bots ([`crate::engine::History`]), if any.
+    /// shut in behind crashed bots, or unsealed one (the finished shape would have walled
+    /// it in: [`crate::engine::State::sealed`]), if any ([`crate::engine::History`]).
     pub reopened: Option<u64>,
     /// The tick the run ended in.
     pub ended: u64,
@@ -340,18 +341,7 @@ impl LeftOver {
                 lo.fillable += 1;
             }
         }
-        // The finished shape: every cell that counts filled (those under crashed bots stay
-        // empty), bots no walls.
-        let mut done = w.blocks().clone();
-        for &t in &empty {
-            if !walls.contains(t as usize) {
-                done.insert(t as usize);
-            }
-        }
-        judge.flood_from_loading(a, &done, CellId::MAX);
-        lo.sealed = (0..st.bots.len())
-            .filter(|&i| st.is_held(i) && !judge.reached(st.bots[i].at))
-            .count() as u32;
+        lo.sealed = st.sealed(None, &mut judge);
         lo
     }
 

@@ -1467,6 +1467,23 @@ fn bots_that_give_up_do_not_park_across_the_way() {
     }
 }
 
+/// A crashed bot that the finished shape would wall in keeps the last cells from being
+/// filled (`sealed`), and its removal long after every bot gave up opens that work as a
+/// removal that opens a way does: the report counts it as opened late (`History::reopened`
+/// notes removals that unseal too). Ring 75 (16 bots, `pct:3`, random faults): the last
+/// drop at tick 209, the removal at 1564, the end five ticks later.
+#[test]
+fn a_removal_that_unseals_the_work_opens_it_late() {
+    let r = one_run("ring.toml", 16, 75, "pct:3", 1_000);
+    let run = &r.runs[0];
+    assert_eq!(run.outcome, "incomplete", "{run:?}");
+    let lo = run.left_over.as_ref().expect("left_over");
+    assert_eq!(lo["completable"], true, "{lo}");
+    assert_eq!(lo["sealed"], 0, "{lo}");
+    assert_eq!(lo["opened_late"], true, "{lo}");
+    assert_eq!(lo["reopened"], 1564, "{lo}");
+}
+
 /// Runs with random faults (4 bots, `shuffle`) whose work was judged completable while a
 /// bot that finished shut in behind a crashed bot counted as free to move once a removal
 /// opened its way: in cross 2184 a bot dropped from the cell under the cross's right arm
