@@ -650,8 +650,8 @@ const SQ4: &str = "F...\n.##.\n.##.\n....\n";
 #[test]
 fn verify_holds_with_a_bot_starting_in_a_hole() {
     for (map, f0, f1) in [
-        ("F....\n.###.\n.#B#.\n.###.\n.....\n", 160, 23040),
-        ("F.....\n.####.\n.#B.#.\n.####.\n......\n", 3371, 338374),
+        ("F....\n.###.\n.#B#.\n.###.\n.....\n", 160, 23044),
+        ("F.....\n.####.\n.#B.#.\n.####.\n......\n", 3371, 338406),
     ] {
         let s = tiny(map, 2, 1);
         let mut got = Vec::new();
@@ -1464,6 +1464,21 @@ fn bots_that_give_up_do_not_park_across_the_way() {
         let r = one_run(name, 16, seed, schedule, 1_000);
         let run = &r.runs[0];
         assert_eq!(run.outcome, "complete", "{name} {seed} {schedule}: {run:?}");
+    }
+}
+
+/// A blind loaded bot at a notch's mouth bumps into the empty bot inside, which waits for
+/// the way out (the pocket rule). The bump is taken for a bot for one activation, so the
+/// blind bot waited, tried the step again, and bumped again; while every try restarted its
+/// count of waits it never reached `LOADED_PATIENCE`, never gave way, and both bots gave up
+/// with the work in reach (fig2 2914 and 5876, 4 bots, `pct:3`, random faults; nothing
+/// removed opened it late). Tries after a bump now keep counting (`SafeMemory::bumps`).
+#[test]
+fn a_blind_bot_that_keeps_bumping_gives_way() {
+    for seed in [2914, 5876] {
+        let r = one_run("fig2.toml", 4, seed, "pct:3", 1_000);
+        let run = &r.runs[0];
+        assert_eq!(run.outcome, "complete", "fig2 {seed}: {run:?}");
     }
 }
 

@@ -235,6 +235,15 @@ pub struct SafeMemory {
     pub last: Option<Action>,
     /// Waits in a row with a bot on the next step.
     pub waits: u32,
+    /// Moves in a row that bumped into a bot since the last one that went through, while
+    /// seeing no bot. A bot that bumps is blind: it takes the bumped cell for a bot for one
+    /// activation (`taken`), waits, and must try the step again to learn whether the bot
+    /// has gone, and each try restarts `waits`. So a loaded bot yields after
+    /// `LOADED_PATIENCE` bumps as after as many waits: counted by `waits` alone, a blind
+    /// loaded bot at a notch's mouth alternated bump and wait, never gave way to the empty
+    /// bot inside (which waits for the way out, the pocket rule), and both gave up with
+    /// the work in reach (fig2 under `pct:3` with random faults).
+    pub bumps: u32,
     /// Activations to hold still.
     pub hold: u32,
     /// Activations in a row without a successful move, load or drop.
@@ -312,6 +321,7 @@ impl Clone for SafeMemory {
             rejected,
             last,
             waits,
+            bumps,
             hold,
             stalls,
             clock,
@@ -336,6 +346,7 @@ impl Clone for SafeMemory {
         self.rejected.clone_from(rejected);
         self.last = *last;
         self.waits = *waits;
+        self.bumps = *bumps;
         self.hold = *hold;
         self.stalls = *stalls;
         self.clock = *clock;
@@ -382,6 +393,7 @@ fn encode_key(mem: &SafeMemory, ticks: [u64; 3], out: &mut Vec<u8>) {
         rejected,
         last,
         waits,
+        bumps,
         hold,
         stalls,
         clock: _,
@@ -445,6 +457,7 @@ fn encode_key(mem: &SafeMemory, ticks: [u64; 3], out: &mut Vec<u8>) {
     }
     for v in [
         *waits,
+        *bumps,
         *hold,
         *stalls,
         *known,
@@ -718,12 +731,18 @@ fn learn(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan) {
             // see is as stuck as one that waits.
             mem.path.clear();
             mem.stalls += 1;
+            mem.bumps = mem.bumps.saturating_add(1);
         }
         Some(Action::Move(_)) => {
             mem.stalls = 0;
             mem.gate_waits = 0;
+            mem.bumps = 0;
         }
         _ => {}
+    }
+    // A bot in view: the bot sees again, and sight, not bumps, tells it what is in the way.
+    if !view.bots_seen.is_empty() {
+        mem.bumps = 0;
     }
     // New blocks in view: the work goes on round this bot, so it is not stuck.
     if view.known_count != mem.known {
@@ -1205,7 +1224,10 @@ fn step_to(
                 // A loaded bot yields at once (three waits tell a stand-off from a leader that is
                 // merely slow to move on); an empty one, heading out, much later and on a coin
                 // flip, which settles the rarer stand-offs of two empty bots.
-                None if view.carrying || mem.mode == Mode::Leave => mem.waits >= LOADED_PATIENCE,
+                // Bumps in a row count as waits: see `SafeMemory::bumps`.
+                None if view.carrying || mem.mode == Mode::Leave => {
+                    mem.waits.max(mem.bumps) >= LOADED_PATIENCE
+                }
                 None => mem.waits >= EMPTY_PATIENCE && mem.rng.below(2) == 1,
             });
     if yields {
