@@ -1472,7 +1472,8 @@ fn bots_that_give_up_do_not_park_across_the_way() {
 /// blind bot waited, tried the step again, and bumped again; while every try restarted its
 /// count of waits it never reached `LOADED_PATIENCE`, never gave way, and both bots gave up
 /// with the work in reach (fig2 2914 and 5876, 4 bots, `pct:3`, random faults; nothing
-/// removed opened it late). Tries after a bump now keep counting (`SafeMemory::bumps`).
+/// removed opened it late). Bumps in a row now count towards its patience as waits do
+/// (`SafeMemory::bumps`).
 #[test]
 fn a_blind_bot_that_keeps_bumping_gives_way() {
     for seed in [2914, 5876] {
