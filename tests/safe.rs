@@ -650,8 +650,8 @@ const SQ4: &str = "F...\n.##.\n.##.\n....\n";
 #[test]
 fn verify_holds_with_a_bot_starting_in_a_hole() {
     for (map, f0, f1) in [
-        ("F....\n.###.\n.#B#.\n.###.\n.....\n", 160, 23044),
-        ("F.....\n.####.\n.#B.#.\n.####.\n......\n", 3371, 338406),
+        ("F....\n.###.\n.#B#.\n.###.\n.....\n", 160, 23052),
+        ("F.....\n.####.\n.#B.#.\n.####.\n......\n", 3371, 338511),
     ] {
         let s = tiny(map, 2, 1);
         let mut got = Vec::new();
@@ -796,6 +796,7 @@ fn verify_keys_safe_states_by_the_timetables_phase_and_the_clocks_ages() {
         for b in &mut state.bots {
             b.mem.clock.idle_since += shift;
             b.mem.clock.looked += shift;
+            b.mem.clock.unstuck += shift;
         }
         Node {
             state,
@@ -1650,6 +1651,30 @@ fn the_corridor_crowd_gets_through() {
         let run = &r.runs[0];
         assert_eq!(run.outcome, "complete", "seed {seed} {schedule}: {run:?}");
         assert!(run.ticks < livelock / 3, "seed {seed} {schedule}: {run:?}");
+    }
+}
+
+/// Bots that gave up finished where they stood, in the way, after waiting out less than a
+/// pause nearby (16 bots, `pct:3`, pauses and blindness; all three ended `incomplete`).
+/// Corridor 2025 and 7986: a loaded convoy in the passage, its head paused for 46 ticks
+/// (in 7986 its tail too, until tick 121) while the lane's turn passed to the empty bots;
+/// the bots between gave up, and four finished in the passage, which walled it for good.
+/// Cross 5548: an empty bot deep in the notch at (10, 7), waiting for the bots at the
+/// notch's mouth to back out, gave up and finished inside it, on a target. On a target, in a
+/// lane or at its mouth a bot now finishes only once nothing has gone on round it for twice
+/// the stall bound, still inside the engine's no-progress bound; all three complete.
+#[test]
+fn bots_that_give_up_wait_out_a_pause_before_finishing_in_the_way() {
+    let (ppm, kinds) = swarmcheck::fault::parse_random("random:0.001:pause,blind").unwrap();
+    for (name, seed) in [
+        ("corridor.toml", 2025),
+        ("corridor.toml", 7986),
+        ("cross.toml", 5548),
+    ] {
+        let spec: Vec<_> = specs().into_iter().filter(|(n, _)| n == name).collect();
+        let r = campaign_of(spec, 16, seed..seed + 1, "pct:3", ppm, kinds);
+        let run = &r.runs[0];
+        assert_eq!(run.outcome, "complete", "{name} {seed}: {run:?}");
     }
 }
 

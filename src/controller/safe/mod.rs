@@ -367,7 +367,7 @@ impl Clone for SafeMemory {
 
 /// A memory's encoding: bincode's of the serde fields, then the clock's three ticks
 /// (absolute or as ages, as the caller chose), which serde skips.
-fn encode_with_ticks(mem: &SafeMemory, ticks: [u64; 3], out: &mut Vec<u8>) {
+fn encode_with_ticks(mem: &SafeMemory, ticks: [u64; 4], out: &mut Vec<u8>) {
     bincode::serde::encode_into_std_write(mem, out, bincode::config::standard())
         .expect("writing to a Vec cannot fail");
     for t in ticks {
@@ -383,7 +383,7 @@ fn encode_with_ticks(mem: &SafeMemory, ticks: [u64; 3], out: &mut Vec<u8>) {
 /// and every state count stays what it was. Trace fingerprints keep bincode's
 /// ([`Controller::encode_memory`]), so saved traces still replay. Every field is named,
 /// so a new one fails to compile until it is written here.
-fn encode_key(mem: &SafeMemory, ticks: [u64; 3], out: &mut Vec<u8>) {
+fn encode_key(mem: &SafeMemory, ticks: [u64; 4], out: &mut Vec<u8>) {
     let SafeMemory {
         plan: _,
         mode,
@@ -550,6 +550,12 @@ pub struct Clock {
     pub looked: u64,
     /// The tick the bot gave up in (entered [`Mode::Leave`]).
     pub gave_up: u64,
+    /// The last activation after which the bot was not stalled (`stalls` was 0 once it had
+    /// taken in its last action): it moved, loaded or dropped, or saw the work or the
+    /// traffic round it go on. Each of those is progress by some bot at a tick no later
+    /// than this one, so a bot that stops by this clock stops within a bound of the
+    /// engine's last progress (see [`leave`]).
+    pub unstuck: u64,
 }
 
 /// The bounds of giving up, from the grid size alone (the bot cannot read the run's
@@ -585,8 +591,9 @@ impl Controller for Safe {
             idle_since,
             looked,
             gave_up,
+            unstuck,
         } = mem.clock;
-        encode_with_ticks(mem, [idle_since, looked, gave_up], out);
+        encode_with_ticks(mem, [idle_since, looked, gave_up, unstuck], out);
     }
 
     /// The clock's ticks as ages at `now`. A bot that gave up never reads its idle clock
@@ -600,15 +607,16 @@ impl Controller for Safe {
             idle_since,
             looked,
             gave_up,
+            unstuck,
         } = mem.clock;
         let ages = match now {
-            None => [0; 3],
+            None => [0; 4],
             Some(now) => {
                 let age = |t: u64| now.saturating_sub(t);
                 if mem.mode == Mode::Leave {
-                    [0, age(looked), age(gave_up)]
+                    [0, age(looked), age(gave_up), age(unstuck)]
                 } else {
-                    [age(idle_since), age(looked), 0]
+                    [age(idle_since), age(looked), 0, age(unstuck)]
                 }
             }
         };
@@ -668,6 +676,9 @@ impl Controller for Safe {
         let plan = mem.plan.get(view.arena);
         let mut dec = Decision::new(Action::Wait);
         learn(view, mem, &plan);
+        if mem.stalls == 0 {
+            mem.clock.unstuck = view.tick;
+        }
         let (stall, idle) = limits(view.arena);
         age_blockers(view, mem, stall);
         let action = if view.known_complete() {
@@ -1435,7 +1446,8 @@ fn sidestep(
 /// within reach, finish on the first cell of `E` reached (off the shape: no target is kept
 /// from being filled); and a bot that cannot move on for an eighth as long again as it
 /// took to give up, or for half as long once it has moved since, finishes where it
-/// stands, before the engine's no-progress bound (there, in a lane or at its mouth too).
+/// stands, before the engine's no-progress bound (in a lane, at its mouth or on a target
+/// only after `2·stall` ticks in which nothing went on round it).
 /// On a target cell that keeps the cell and the cells above it in `T` empty: the run may end
 /// `incomplete` (never unsafe); keeping such a bot active instead turned those runs into
 /// livelocks (docs/SAFE.md, "What is not proved").
@@ -1462,7 +1474,21 @@ fn leave(
     // `lag:0.3` with random faults).
     let stuck_again = mem.leaving > mem.stalls && mem.stalls >= stall / 2;
     let left_for = view.tick.saturating_sub(mem.clock.gave_up);
-    if left_for > 4 * u64::from(stall) || mem.stalls >= stall + stall / 8 || stuck_again {
+    // On a target, in a lane or at a lane's mouth, a bot that finishes keeps the work from
+    // being done or walls the lane for good. There it stops only once nothing has gone on
+    // round it for `2·stall` ticks, so that a pause nearby is waited out: a loaded convoy
+    // in the corridor's passage, its head paused for 46 ticks and its tail for as long,
+    // gave up and walled the passage (corridor 2025, 7986), and an empty bot deep in a
+    // notch of the cross, waiting for the bots at its mouth to back out, finished inside
+    // it (cross 5548). `unstuck` is progress the bot saw, so no later than the engine's
+    // last progress: it still stops inside the engine's no-progress bound
+    // `2·(w + h) + 64 = 2·stall + 32` ticks.
+    let on_way =
+        plan.lane(view.at).is_some() || plan.is_mouth(view.at) || view.arena.is_target(view.at);
+    let frozen = !on_way || view.tick.saturating_sub(mem.clock.unstuck) >= 2 * u64::from(stall);
+    if left_for > 4 * u64::from(stall)
+        || (frozen && (mem.stalls >= stall + stall / 8 || stuck_again))
+    {
         dec.tally.bump(tally::FINISHED_IN_PLACE);
         return Action::Finish;
     }
