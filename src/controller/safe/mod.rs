@@ -365,7 +365,7 @@ impl Clone for SafeMemory {
     }
 }
 
-/// A memory's encoding: bincode's of the serde fields, then the clock's three ticks
+/// A memory's encoding: bincode's of the serde fields, then the clock's four ticks
 /// (absolute or as ages, as the caller chose), which serde skips.
 fn encode_with_ticks(mem: &SafeMemory, ticks: [u64; 4], out: &mut Vec<u8>) {
     bincode::serde::encode_into_std_write(mem, out, bincode::config::standard())
@@ -551,10 +551,10 @@ pub struct Clock {
     /// The tick the bot gave up in (entered [`Mode::Leave`]).
     pub gave_up: u64,
     /// The last activation after which the bot was not stalled (`stalls` was 0 once it had
-    /// taken in its last action): it moved, loaded or dropped, or saw the work or the
-    /// traffic round it go on. Each of those is progress by some bot at a tick no later
-    /// than this one, so a bot that stops by this clock stops within a bound of the
-    /// engine's last progress (see [`leave`]).
+    /// taken in its last action): it moved, loaded or dropped, saw the work or the traffic
+    /// round it go on, or had only waited for a lane's turn (which the timetable bounds).
+    /// Apart from those waits each is progress by some bot, no later than the engine's last
+    /// progress, so a bot that stops by this clock stops within a bound of it (see [`leave`]).
     pub unstuck: u64,
 }
 
