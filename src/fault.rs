@@ -143,6 +143,10 @@ mod tests {
 /// them is a bit mask in this order ([`ALL_KINDS`]: every one).
 pub const RANDOM_KINDS: [&str; 4] = ["crash", "remove", "pause", "blind"];
 
+/// The longest pause or blindness a random plan draws (each lasts 1 to this many ticks,
+/// uniformly): part of the fault model, which a controller's waits may be sized by.
+pub const LONGEST_RANDOM_FAULT: u32 = 50;
+
 /// Every kind of [`RANDOM_KINDS`].
 pub const ALL_KINDS: u8 = (1 << RANDOM_KINDS.len()) - 1;
 
@@ -168,7 +172,7 @@ pub fn random_plan_of(seed: u64, rate_ppm: u64, kinds: u8, bots: u32, horizon: u
     for tick in 0..horizon {
         for bot in 0..bots {
             if rng.below(1_000_000) < rate_ppm {
-                let k = rng.below(50) as u32 + 1;
+                let k = rng.below(u64::from(LONGEST_RANDOM_FAULT)) as u32 + 1;
                 let kind = match named[rng.below(named.len() as u64) as usize] {
                     0 => FaultKind::Crash,
                     1 => FaultKind::Remove,

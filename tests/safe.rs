@@ -650,8 +650,8 @@ const SQ4: &str = "F...\n.##.\n.##.\n....\n";
 #[test]
 fn verify_holds_with_a_bot_starting_in_a_hole() {
     for (map, f0, f1) in [
-        ("F....\n.###.\n.#B#.\n.###.\n.....\n", 160, 23052),
-        ("F.....\n.####.\n.#B.#.\n.####.\n......\n", 3371, 338511),
+        ("F....\n.###.\n.#B#.\n.###.\n.....\n", 160, 23295),
+        ("F.....\n.####.\n.#B.#.\n.####.\n......\n", 3371, 343126),
     ] {
         let s = tiny(map, 2, 1);
         let mut got = Vec::new();
@@ -689,16 +689,16 @@ const PINNED: &[(&str, u32, u32, u32, u64)] = &[
     // (world, bots, radius, faults, states)
     ("ring3", 2, 1, 0, 67),
     ("ring3", 2, 2, 0, 267),
-    ("ring3", 2, 1, 1, 7018),
-    ("ring3", 2, 2, 1, 19386),
-    ("line2", 2, 1, 1, 102),
-    ("line2", 2, 2, 1, 123),
-    ("ell3", 2, 1, 1, 291),
-    ("ell3", 2, 2, 1, 399),
-    ("sq4", 2, 1, 1, 867),
-    ("sq4", 2, 2, 1, 1603),
-    ("line2", 3, 1, 0, 302),
-    ("sq4", 3, 1, 0, 28722),
+    ("ring3", 2, 1, 1, 7128),
+    ("ring3", 2, 2, 1, 19770),
+    ("line2", 2, 1, 1, 107),
+    ("line2", 2, 2, 1, 129),
+    ("ell3", 2, 1, 1, 301),
+    ("ell3", 2, 2, 1, 411),
+    ("sq4", 2, 1, 1, 897),
+    ("sq4", 2, 2, 1, 1679),
+    ("line2", 3, 1, 0, 319),
+    ("sq4", 3, 1, 0, 30421),
 ];
 
 #[test]
@@ -1661,8 +1661,8 @@ fn the_corridor_crowd_gets_through() {
 /// the bots between gave up, and four finished in the passage, which walled it for good.
 /// Cross 5548: an empty bot deep in the notch at (10, 7), waiting for the bots at the
 /// notch's mouth to back out, gave up and finished inside it, on a target. On a target, in a
-/// lane or at its mouth a bot now finishes only once nothing has gone on round it for twice
-/// the stall bound, still inside the engine's no-progress bound; all three complete.
+/// lane or at its mouth a bot now finishes only once nothing has gone on round it for the
+/// engine's no-progress bound less the longest random pause and 8 ticks; all three complete.
 #[test]
 fn bots_that_give_up_wait_out_a_pause_before_finishing_in_the_way() {
     let (ppm, kinds) = swarmcheck::fault::parse_random("random:0.001:pause,blind").unwrap();
@@ -1791,7 +1791,7 @@ fn the_boxed_in_bot_gets_out() {
 fn no_schedule_leaves_the_line_of_five_incomplete() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let s = Scenario::load(&root.join("specs/verify/line5.toml")).unwrap();
-    assert_eq!(every_order_completes(&s, "line5"), 97_180);
+    assert_eq!(every_order_completes(&s, "line5"), 101_141);
 }
 
 /// `verify`'s key of a `safe` memory is written by hand (`Controller::encode_memory_at`);
@@ -1803,16 +1803,22 @@ fn no_schedule_leaves_the_line_of_five_incomplete() {
 /// partition: equal under one exactly when equal under the other.
 #[test]
 fn the_key_encoding_tells_memories_apart_as_bincode_does() {
-    let reference = |m: &SafeMemory, now: Option<u64>| {
+    // `unstuck`'s age is read only as `age >= wait`, `wait` the no-progress bound less the
+    // longest random pause and 8 ticks; older ages are one.
+    let reference = |m: &SafeMemory, now: Option<u64>, arena: &swarmcheck::world::Arena| {
         let mut out = bincode::serde::encode_to_vec(m, bincode::config::standard()).unwrap();
         let age = |t: u64| now.map_or(0, |n| n.saturating_sub(t));
         let c = m.clock;
+        let wait = 2 * u64::from(arena.width() + arena.height()) + 64
+            - u64::from(swarmcheck::fault::LONGEST_RANDOM_FAULT)
+            - 8;
+        let stuck = age(c.unstuck).min(wait);
         let ages = match now {
-            None => [0; 3],
+            None => [0; 4],
             Some(_) if m.mode == swarmcheck::controller::safe::Mode::Leave => {
-                [0, age(c.looked), age(c.gave_up)]
+                [0, age(c.looked), age(c.gave_up), stuck]
             }
-            Some(_) => [age(c.idle_since), age(c.looked), 0],
+            Some(_) => [age(c.idle_since), age(c.looked), 0, stuck],
         };
         for t in ages {
             out.extend_from_slice(&t.to_le_bytes());
@@ -1842,7 +1848,7 @@ fn the_key_encoding_tells_memories_apart_as_bincode_does() {
                     for now in [Some(t), None] {
                         let mut fast = Vec::new();
                         Safe.encode_memory_at(&b.mem, now, &mut fast);
-                        let slow = reference(&b.mem, now);
+                        let slow = reference(&b.mem, now, &s.arena);
                         assert_eq!(
                             fast_to_slow
                                 .entry(fast.clone())

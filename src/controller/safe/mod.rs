@@ -20,6 +20,7 @@ pub mod plan;
 
 use super::nav;
 use super::{Action, Controller, Decision, Feedback, View};
+use crate::fault::LONGEST_RANDOM_FAULT;
 use crate::schedule::rng::{Rng, SplitMix64};
 use crate::world::{Arena, BotId, CellId, Dir};
 use fixedbitset::FixedBitSet;
@@ -550,11 +551,11 @@ pub struct Clock {
     pub looked: u64,
     /// The tick the bot gave up in (entered [`Mode::Leave`]).
     pub gave_up: u64,
-    /// The last activation after which the bot was not stalled (`stalls` was 0 once it had
-    /// taken in its last action): it moved, loaded or dropped, saw the work or the traffic
-    /// round it go on, or had only waited for a lane's turn (which the timetable bounds).
-    /// Apart from those waits each is progress by some bot, no later than the engine's last
-    /// progress, so a bot that stops by this clock stops within a bound of it (see [`leave`]).
+    /// A tick before the last progress the bot knows of: its last success (move, load or
+    /// drop; the tick it acted), or the look before it saw a new block or the bots in view
+    /// move (the look that saw the old state, if that look saw some bot). So it is never
+    /// later than the engine's last progress, and a bot that stops by this clock stops
+    /// within the engine's no-progress bound (see [`leave`]).
     pub unstuck: u64,
 }
 
@@ -564,6 +565,13 @@ pub struct Clock {
 /// `idle`: ticks without a drop (its own or a witnessed one), so that every bot gives up
 /// (and the run ends `incomplete`) before the livelock bound `4·w·h + 256` ticks, with a
 /// whole leave (`4·stall` ticks), a pause of up to 64 ticks and `stall` to spare after it.
+/// How long a bot that gave up waits, on a target, in a lane or at a lane's mouth, with
+/// nothing going on round it before it finishes there (see [`leave`]): the engine's
+/// no-progress bound `2·(w + h) + 64` less the longest random pause and 8 ticks.
+fn in_the_way(width: u32, height: u32) -> u64 {
+    2 * u64::from(width + height) + 64 - u64::from(LONGEST_RANDOM_FAULT) - 8
+}
+
 fn limits(arena: &Arena) -> (u32, u64) {
     let (w, h) = (arena.width(), arena.height());
     let stall = w + h + 16;
@@ -613,10 +621,14 @@ impl Controller for Safe {
             None => [0; 4],
             Some(now) => {
                 let age = |t: u64| now.saturating_sub(t);
+                // Read only as `age >= in_the_way`: older ages are one.
+                let stuck = mem.plan.0.as_ref().map_or(age(unstuck), |p| {
+                    age(unstuck).min(in_the_way(p.width, p.height))
+                });
                 if mem.mode == Mode::Leave {
-                    [0, age(looked), age(gave_up), age(unstuck)]
+                    [0, age(looked), age(gave_up), stuck]
                 } else {
-                    [age(idle_since), age(looked), 0, age(unstuck)]
+                    [age(idle_since), age(looked), 0, stuck]
                 }
             }
         };
@@ -676,9 +688,6 @@ impl Controller for Safe {
         let plan = mem.plan.get(view.arena);
         let mut dec = Decision::new(Action::Wait);
         learn(view, mem, &plan);
-        if mem.stalls == 0 {
-            mem.clock.unstuck = view.tick;
-        }
         let (stall, idle) = limits(view.arena);
         age_blockers(view, mem, stall);
         let action = if view.known_complete() {
@@ -727,6 +736,7 @@ fn learn(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan) {
             mem.goal = Goal::None;
             mem.clock.idle_since = mem.clock.looked;
             mem.stalls = 0;
+            mem.clock.unstuck = mem.clock.looked;
         }
         Some(Action::Drop(d)) => {
             mem.rejected.push(d);
@@ -736,7 +746,10 @@ fn learn(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan) {
         // livelock bound runs from the last drop: so does the give-up clock. Restarted by
         // loads, a bot that took a whole `idle` bound to reach a factory had a second one
         // after it (a corridor under `lag:0.3` with random faults became a livelock).
-        Some(Action::Load) if !bumped => mem.stalls = 0,
+        Some(Action::Load) if !bumped => {
+            mem.stalls = 0;
+            mem.clock.unstuck = mem.clock.looked;
+        }
         Some(Action::Move(_)) if bumped => {
             // A move that failed is no success: a blind bot bumping into a bot it cannot
             // see is as stuck as one that waits.
@@ -748,6 +761,7 @@ fn learn(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan) {
             mem.stalls = 0;
             mem.gate_waits = 0;
             mem.bumps = 0;
+            mem.clock.unstuck = mem.clock.looked;
         }
         _ => {}
     }
@@ -762,6 +776,7 @@ fn learn(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan) {
         }
         mem.known = view.known_count;
         mem.stalls = 0;
+        news(mem);
     }
     // Bots in view moved: the traffic round this bot goes on, so it is not wedged. Seeing
     // nobody (alone, or blind) tells nothing and keeps the last digest, so that blindness
@@ -774,6 +789,7 @@ fn learn(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan) {
         let n = view.bots_seen.len() as u32;
         if n >= mem.seen_n {
             mem.stalls = 0;
+            news(mem);
         }
         mem.seen = seen;
         mem.seen_n = n;
@@ -790,6 +806,17 @@ fn learn(view: &View<'_>, mem: &mut SafeMemory, plan: &Plan) {
         .any(|&c| view.known_blocks.contains(c as usize) || !plan.walkable(c))
     {
         mem.path.clear();
+    }
+}
+
+/// News round the bot (a new block, the bots in view moved) as progress for
+/// [`Clock::unstuck`], stamped with the last look: what it saw then was the old state, so
+/// the change came later. Only a last look that saw some bot counts (a blind look sees
+/// nothing, and a bot cannot tell a blind look from an empty one): after one that saw no
+/// bot the change may be older, and the clock stays where it was.
+fn news(mem: &mut SafeMemory) {
+    if mem.saw_bots {
+        mem.clock.unstuck = mem.clock.looked;
     }
 }
 
@@ -1447,7 +1474,8 @@ fn sidestep(
 /// from being filled); and a bot that cannot move on for an eighth as long again as it
 /// took to give up, or for half as long once it has moved since, finishes where it
 /// stands, before the engine's no-progress bound (in a lane, at its mouth or on a target
-/// only after `2·stall` ticks in which nothing went on round it).
+/// only once nothing has gone on round it for the bound less the longest random pause
+/// and 8 ticks).
 /// On a target cell that keeps the cell and the cells above it in `T` empty: the run may end
 /// `incomplete` (never unsafe); keeping such a bot active instead turned those runs into
 /// livelocks (docs/SAFE.md, "What is not proved").
@@ -1476,16 +1504,18 @@ fn leave(
     let left_for = view.tick.saturating_sub(mem.clock.gave_up);
     // On a target, in a lane or at a lane's mouth, a bot that finishes keeps the work from
     // being done or walls the lane for good. There it stops only once nothing has gone on
-    // round it for `2·stall` ticks, so that a pause nearby is waited out: a loaded convoy
-    // in the corridor's passage, its head paused for 46 ticks and its tail for as long,
-    // gave up and walled the passage (corridor 2025, 7986), and an empty bot deep in a
-    // notch of the cross, waiting for the bots at its mouth to back out, finished inside
-    // it (cross 5548). `unstuck` is progress the bot saw, so no later than the engine's
-    // last progress: it still stops inside the engine's no-progress bound
-    // `2·(w + h) + 64 = 2·stall + 32` ticks.
+    // round it for [`in_the_way`] ticks, so that a pause nearby is waited out: a loaded
+    // convoy in the corridor's passage, its head paused for 46 ticks and its tail for as
+    // long, gave up and walled the passage (corridor 2025, 7986), and an empty bot deep in
+    // a notch of the cross, waiting for the bots at its mouth to back out, finished inside
+    // it (cross 5548). `unstuck` is stamped before the progress it stands for, so before
+    // the engine's last progress; the wait leaves the longest random pause and 8 ticks
+    // more of the engine's no-progress bound `2·(w + h) + 64`, so that a bot paused just as
+    // its wait runs out, the last one active, still finishes within it.
     let on_way =
         plan.lane(view.at).is_some() || plan.is_mouth(view.at) || view.arena.is_target(view.at);
-    let frozen = !on_way || view.tick.saturating_sub(mem.clock.unstuck) >= 2 * u64::from(stall);
+    let wait = in_the_way(view.arena.width(), view.arena.height());
+    let frozen = !on_way || view.tick.saturating_sub(mem.clock.unstuck) >= wait;
     if left_for > 4 * u64::from(stall)
         || (frozen && (mem.stalls >= stall + stall / 8 || stuck_again))
     {
