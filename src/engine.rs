@@ -345,6 +345,13 @@ pub struct Buffers {
 
 not_state!(Buffers);
 
+impl Buffers {
+    /// Whether no tick has used these yet (a clone's, or a state's that `verify` shed).
+    pub fn is_bare(&self) -> bool {
+        self.seen.capacity() == 0 && self.acted.is_empty()
+    }
+}
+
 impl<M> State<M> {
     /// The state at tick 0: bots on their starts, nothing seen yet, no blocks.
     pub fn new<C: Controller<Memory = M>>(ctrl: &C, scenario: &Scenario, seed: u64) -> Self {

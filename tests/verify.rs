@@ -881,6 +881,9 @@ fn explore_writes_the_whole_graph() {
 /// from a clone: the same events every tick, the same outcome. The spent memories are
 /// warm (another run's, 60 ticks in, their caches full of other maps), so a cache that
 /// outlived its forgetting, or a buffer that decides something, shows as a different run.
+/// The same for a clone given the buffers that such warm memories shed
+/// (`Controller::shed_memory`, `Controller::refit_memory`), as `verify` refits a state
+/// taken from its frontier.
 #[test]
 fn a_memory_copied_into_a_spent_one_decides_as_a_clone() {
     fn check<C: Controller>(ctrl: &C, name: &str) -> u64
@@ -899,16 +902,19 @@ fn a_memory_copied_into_a_spent_one_decides_as_a_clone() {
                 swarmcheck::engine::Sim::new(ctrl, &s, Box::new(Shuffle::new(seed)), faults(), seed)
             };
             let (mut ahead, mut copied, mut cloned) = (sim(seed), sim(seed), sim(seed));
-            // Another run's memories, 60 ticks in: their caches are of other maps.
-            let mut behind = sim(seed + 100);
+            let mut refitted = sim(seed);
+            // Other runs' memories, 60 ticks in: their caches are of other maps.
+            let (mut behind, mut shed) = (sim(seed + 100), sim(seed + 100));
             let mut ev = Vec::new();
             for t in 0..120 {
                 if t < 60 {
                     behind.tick(&mut ev);
+                    shed.tick(&mut ev);
                 }
                 ahead.tick(&mut ev);
                 copied.tick(&mut ev);
                 cloned.tick(&mut ev);
+                refitted.tick(&mut ev);
             }
             if ahead.state.outcome.is_some() {
                 continue;
@@ -921,23 +927,43 @@ fn a_memory_copied_into_a_spent_one_decides_as_a_clone() {
                 b.mem = m;
             }
             copied.state = st;
-            let (mut e1, mut e2, mut e3) = (Vec::new(), Vec::new(), Vec::new());
+            // A clone given the search buffers that the same warm memories shed, as
+            // `verify` refits a state taken from its frontier.
+            let mut st = ahead.state.clone();
+            for (b, warm) in st.bots.iter_mut().zip(shed.state.bots.iter_mut().rev()) {
+                let spare = ctrl.shed_memory(&mut warm.mem);
+                if let Some(spare) = spare {
+                    assert!(
+                        ctrl.refit_memory(&mut b.mem, spare).is_none(),
+                        "{name}: a clone's memory refused shed buffers"
+                    );
+                }
+            }
+            refitted.state = st;
+            let (mut e1, mut e2, mut e3, mut e4) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
             while ahead.state.outcome.is_none() {
                 e1.clear();
                 e2.clear();
                 e3.clear();
+                e4.clear();
                 ahead.tick(&mut e1);
                 copied.tick(&mut e2);
                 cloned.tick(&mut e3);
+                refitted.tick(&mut e4);
                 assert_eq!(
                     e1, e2,
                     "{name} seed {seed}: the copy into a spent memory differs"
                 );
                 assert_eq!(e1, e3, "{name} seed {seed}: the clone differs");
+                assert_eq!(
+                    e1, e4,
+                    "{name} seed {seed}: the clone given shed buffers differs"
+                );
                 compared += 1;
             }
             assert_eq!(ahead.state.outcome, copied.state.outcome);
             assert_eq!(ahead.state.outcome, cloned.state.outcome);
+            assert_eq!(ahead.state.outcome, refitted.state.outcome);
         }
         compared
     }

@@ -296,12 +296,25 @@ pub trait Controller: Sync {
         self.encode_memory(mem, out);
     }
 
-    /// Frees what a memory holds only to save work (search buffers, caches), for a state
-    /// that `verify` keeps waiting in a breadth-first level, where such buffers would take
-    /// most of the memory. The contract: a shed memory decides as a clone of it does, at
-    /// every later activation. The default sheds nothing.
-    fn shed_memory(&self, mem: &mut Self::Memory) {
+    /// Takes out what a memory holds only to save work (search buffers, caches), for a
+    /// state that `verify` keeps waiting in a breadth-first level, where such buffers would
+    /// take most of the memory; returns the search buffers, their caches forgotten, for
+    /// [`Controller::refit_memory`] to give to a memory that has none. The contract: a shed
+    /// memory decides as a clone of it does, at every later activation. The default sheds
+    /// nothing.
+    fn shed_memory(&self, mem: &mut Self::Memory) -> Option<nav::Scratch> {
         let _ = mem;
+        None
+    }
+
+    /// Gives a memory that holds no search buffers (shed, or a fresh clone) the buffers
+    /// another memory shed, so that its next searches do not allocate them again; hands
+    /// `spare` back untouched if the memory has buffers of its own. The contract: the
+    /// memory decides as before (the buffers' caches are forgotten, so nothing of the
+    /// memory they came from is read). The default takes nothing.
+    fn refit_memory(&self, mem: &mut Self::Memory, spare: nav::Scratch) -> Option<nav::Scratch> {
+        let _ = mem;
+        Some(spare)
     }
 
     /// How the decisions read the absolute tick ([`View::tick`]), for `verify`'s state

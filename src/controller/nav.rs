@@ -317,6 +317,12 @@ impl Frontier {
 not_state!(Scratch);
 
 impl Scratch {
+    /// Whether this is a fresh scratch that no search has used: a clone's, or what a
+    /// memory is left with when `verify` takes its buffers for another.
+    pub fn is_bare(&self) -> bool {
+        self.node.is_empty()
+    }
+
     /// Forgets every cache (what a clone starts without), keeping the buffers.
     pub fn forget(&mut self) {
         let Scratch {

@@ -512,9 +512,24 @@ impl Controller for Paper {
     }
 
     /// The search buffers: a fresh set is what a clone starts with.
-    fn shed_memory(&self, mem: &mut PaperMemory) {
-        mem.scratch = nav::Scratch::default();
+    fn shed_memory(&self, mem: &mut PaperMemory) -> Option<nav::Scratch> {
+        Some(std::mem::take(&mut mem.scratch))
     }
+
+    fn refit_memory(&self, mem: &mut PaperMemory, spare: nav::Scratch) -> Option<nav::Scratch> {
+        refit_scratch(&mut mem.scratch, spare)
+    }
+}
+
+/// [`Controller::refit_memory`] for a memory whose search buffers are `own`: gives it
+/// `spare`, its caches forgotten, if `own` is bare (as a clone's are); else hands it back.
+pub fn refit_scratch(own: &mut nav::Scratch, mut spare: nav::Scratch) -> Option<nav::Scratch> {
+    if !own.is_bare() {
+        return Some(spare);
+    }
+    spare.forget();
+    *own = spare;
+    None
 }
 
 impl Controller for Baseline {
@@ -555,8 +570,12 @@ impl Controller for Baseline {
         decide_with(view, mem, p, Options::PRACTICAL)
     }
 
-    fn shed_memory(&self, mem: &mut PaperMemory) {
-        Paper::DEFAULT.shed_memory(mem);
+    fn shed_memory(&self, mem: &mut PaperMemory) -> Option<nav::Scratch> {
+        Paper::DEFAULT.shed_memory(mem)
+    }
+
+    fn refit_memory(&self, mem: &mut PaperMemory, spare: nav::Scratch) -> Option<nav::Scratch> {
+        Paper::DEFAULT.refit_memory(mem, spare)
     }
 }
 

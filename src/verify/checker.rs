@@ -601,7 +601,7 @@ fn expand_and_merge<C: Controller>(
         let held = out.len();
         m.push(book, it, p, dfs, out, spares);
         if !dfs && out.len() > held {
-            shed(ctrl, &mut out[held].2);
+            shed(ctrl, &mut out[held].2, spares);
         }
         true
     });
@@ -670,7 +670,7 @@ fn bfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Bo
                             let held = next.len();
                             m.push(book, it, p, false, &mut next, &mut work.spares);
                             if next.len() > held {
-                                shed(ctrl, &mut next[held].2);
+                                shed(ctrl, &mut next[held].2, &mut work.spares);
                             }
                         }
                         if m.finish(book) {

@@ -120,14 +120,22 @@ pub struct Node<M> {
     pub faults_left: u32,
 }
 
-/// Frees what `node` holds only to save work: the engine's per-tick lists and each
-/// memory's search buffers ([`Controller::shed_memory`]). For a state that waits in a
+/// Takes out what `node` holds only to save work: the engine's per-tick lists and each
+/// memory's search buffers ([`Controller::shed_memory`]), into `spares`, whose next
+/// expanded state gets them back ([`Spares::refit`]). For a state that waits in a
 /// breadth-first level: it is expanded as the same state (clones start without them too),
 /// and held in a fraction of the memory.
-pub fn shed<C: Controller>(ctrl: &C, node: &mut Node<C::Memory>) {
-    node.state.buffers = Default::default();
+pub fn shed<C: Controller>(ctrl: &C, node: &mut Node<C::Memory>, spares: &mut Spares<C::Memory>) {
+    let buffers = std::mem::take(&mut node.state.buffers);
+    if spares.buffers.len() < SPARE_BUFFERS && !buffers.is_bare() {
+        spares.buffers.push(buffers);
+    }
     for b in &mut node.state.bots {
-        ctrl.shed_memory(&mut b.mem);
+        if let Some(s) = ctrl.shed_memory(&mut b.mem) {
+            if spares.scratches.len() < SPARE_BUFFERS && !s.is_bare() {
+                spares.scratches.push(s);
+            }
+        }
     }
 }
 
@@ -634,7 +642,7 @@ pub struct Work<M> {
 impl<M> Default for Work<M> {
     fn default() -> Self {
         Work {
-            spares: Spares(Vec::new()),
+            spares: Spares::default(),
             orders: Default::default(),
             por_orders: Default::default(),
             regions: Default::default(),
@@ -652,14 +660,53 @@ impl<M> Default for Work<M> {
     }
 }
 
-/// States no longer needed, kept for their allocations (at most `SPARES`).
-pub struct Spares<M>(Vec<State<M>>);
+/// The most shed search buffers and tick buffers kept for reuse, of each kind.
+const SPARE_BUFFERS: usize = 4 * SPARES;
+
+/// States no longer needed, kept for their allocations (at most `SPARES`), and the
+/// buffers that [`shed`] took out of states waiting in a level (at most `SPARE_BUFFERS`
+/// of each kind), for the states expanded next.
+pub struct Spares<M> {
+    states: Vec<State<M>>,
+    scratches: Vec<crate::controller::nav::Scratch>,
+    buffers: Vec<engine::Buffers>,
+}
+
+impl<M> Default for Spares<M> {
+    fn default() -> Self {
+        Spares {
+            states: Vec::new(),
+            scratches: Vec::new(),
+            buffers: Vec::new(),
+        }
+    }
+}
 
 impl<M: Clone> Spares<M> {
     /// Keeps a state that is no longer needed, for the allocations of its next use.
     pub fn spend(&mut self, st: State<M>) {
-        if self.0.len() < SPARES {
-            self.0.push(st);
+        if self.states.len() < SPARES {
+            self.states.push(st);
+        }
+    }
+
+    /// Gives a state about to be expanded buffers that [`shed`] took from others, where it
+    /// has none: its bots' next searches and its tick then allocate nothing. No decision
+    /// reads them ([`Controller::refit_memory`]'s contract; the tick's buffers hold
+    /// nothing between ticks).
+    pub fn refit<C: Controller<Memory = M>>(&mut self, ctrl: &C, st: &mut State<M>) {
+        if st.buffers.is_bare() {
+            if let Some(b) = self.buffers.pop() {
+                st.buffers = b;
+            }
+        }
+        for b in &mut st.bots {
+            let Some(s) = self.scratches.pop() else {
+                return;
+            };
+            if let Some(back) = ctrl.refit_memory(&mut b.mem, s) {
+                self.scratches.push(back);
+            }
         }
     }
 
@@ -668,7 +715,7 @@ impl<M: Clone> Spares<M> {
     where
         M: PartialEq + std::fmt::Debug,
     {
-        match self.0.pop() {
+        match self.states.pop() {
             None => src.clone(),
             Some(mut st) => {
                 copy_state(&mut st, src);
@@ -809,7 +856,9 @@ pub fn each_successor<C: Controller>(
     };
     let last_choice = choices.len() - 1;
     let faults_left = node.faults_left;
-    let mut parent = Some(node.state);
+    let mut state = node.state;
+    work.spares.refit(ctrl, &mut state);
+    let mut parent = Some(state);
     let mut events = std::mem::take(&mut work.events);
     let mut ev = std::mem::take(&mut work.ev);
     let mut active = std::mem::take(&mut work.active);

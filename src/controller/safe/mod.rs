@@ -636,8 +636,12 @@ impl Controller for Safe {
     }
 
     /// The search buffers: a fresh set is what a clone starts with.
-    fn shed_memory(&self, mem: &mut SafeMemory) {
-        mem.scratch = nav::Scratch::default();
+    fn shed_memory(&self, mem: &mut SafeMemory) -> Option<nav::Scratch> {
+        Some(std::mem::take(&mut mem.scratch))
+    }
+
+    fn refit_memory(&self, mem: &mut SafeMemory, spare: nav::Scratch) -> Option<nav::Scratch> {
+        crate::controller::paper::refit_scratch(&mut mem.scratch, spare)
     }
 
     /// The lanes' timetables: each repeats every two halves, all of them together every
