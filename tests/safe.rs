@@ -799,7 +799,7 @@ fn verify_keys_safe_states_by_the_timetables_phase_and_the_clocks_ages() {
             b.mem.clock.unstuck += shift;
         }
         Node {
-            state,
+            state: Box::new(state),
             faults_left: 0,
         }
     };

@@ -543,7 +543,7 @@ fn symmetric_key_is_a_canonical_representative() {
     // (Occupancy follows from the bots' cells and is not part of the key.)
     swapped.bots.swap(0, 1);
     let node = |st: &State<PaperMemory>| Node {
-        state: st.clone(),
+        state: Box::new(st.clone()),
         faults_left: 0,
     };
     let mut k = Keyer::default();
@@ -684,7 +684,7 @@ fn grid_key_is_a_canonical_representative() {
     let grid = arena_symmetries(&s.arena);
     let st = State::new(&Ant, &s, 0);
     let node = Node {
-        state: st.clone(),
+        state: Box::new(st.clone()),
         faults_left: 0,
     };
     let canon = Canon {
@@ -702,7 +702,7 @@ fn grid_key_is_a_canonical_representative() {
             .map(|&p| s.arena.pos(perm[s.arena.id(p) as usize]))
             .collect();
         let inode = Node {
-            state: State::new(&Ant, &img, 0),
+            state: Box::new(State::new(&Ant, &img, 0)),
             faults_left: 0,
         };
         assert_eq!(

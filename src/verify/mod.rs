@@ -145,7 +145,7 @@ pub fn verify<C: Controller>(ctrl: &C, scenario: &Scenario, cfg: &Config) -> Rep
         Vec::new()
     };
     let init = model::Node {
-        state: State::new(ctrl, scenario, cfg.seed),
+        state: Box::new(State::new(ctrl, scenario, cfg.seed)),
         faults_left: cfg.faults,
     };
     let params = checker::Params {

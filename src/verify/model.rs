@@ -114,8 +114,10 @@ impl std::str::FromStr for FaultKinds {
 /// A state with the fault budget left.
 #[derive(Clone, Debug)]
 pub struct Node<M> {
-    /// The run state.
-    pub state: State<M>,
+    /// The run state, boxed: a search moves nodes from the successor function to the key,
+    /// the merge, the frontier and the spares, and a `State` is a few hundred bytes
+    /// (copying them was a sixth of sq4's instructions).
+    pub state: Box<State<M>>,
     /// Fault events still to place.
     pub faults_left: u32,
 }
@@ -667,7 +669,9 @@ const SPARE_BUFFERS: usize = 4 * SPARES;
 /// buffers that [`shed`] took out of states waiting in a level (at most `SPARE_BUFFERS`
 /// of each kind), for the states expanded next.
 pub struct Spares<M> {
-    states: Vec<State<M>>,
+    /// Boxed as nodes hold them, so that a state goes back into a node without a move.
+    #[allow(clippy::vec_box)]
+    states: Vec<Box<State<M>>>,
     scratches: Vec<crate::controller::nav::Scratch>,
     buffers: Vec<engine::Buffers>,
 }
@@ -684,7 +688,7 @@ impl<M> Default for Spares<M> {
 
 impl<M: Clone> Spares<M> {
     /// Keeps a state that is no longer needed, for the allocations of its next use.
-    pub fn spend(&mut self, st: State<M>) {
+    pub fn spend(&mut self, st: Box<State<M>>) {
         if self.states.len() < SPARES {
             self.states.push(st);
         }
@@ -711,15 +715,15 @@ impl<M: Clone> Spares<M> {
     }
 
     /// A copy of `src`, in a spare state's allocations when there is one.
-    fn copy(&mut self, src: &State<M>) -> State<M>
+    fn copy(&mut self, src: &State<M>) -> Box<State<M>>
     where
         M: PartialEq + std::fmt::Debug,
     {
         match self.states.pop() {
-            None => src.clone(),
+            None => Box::new(src.clone()),
             Some(mut st) => {
                 copy_state(&mut st, src);
-                debug_assert_eq!(st, *src, "a copied state differs from its source");
+                debug_assert_eq!(*st, *src, "a copied state differs from its source");
                 st
             }
         }

@@ -278,7 +278,7 @@ fn rebuild<C: Controller>(
     decisions: &[u32],
 ) -> Trace {
     let mut node = Node {
-        state: State::new(ctrl, scenario, cfg.seed),
+        state: Box::new(State::new(ctrl, scenario, cfg.seed)),
         faults_left: cfg.faults,
     };
     let mut buf = Vec::new();
@@ -452,7 +452,7 @@ fn livelock_decisions<C: Controller>(
     let start = s.core_rep[cores[0] as usize];
     let prefix = path(&s.recs, start);
     let mut node = Node {
-        state: State::new(ctrl, scenario, cfg.seed),
+        state: Box::new(State::new(ctrl, scenario, cfg.seed)),
         faults_left: cfg.faults,
     };
     for &d in &prefix {
