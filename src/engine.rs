@@ -8,6 +8,8 @@
 //! Within a tick, actions take effect at once (SPEC §3): a bot later in the order sees the
 //! effect of an earlier one, so two bots can never share a cell or swap.
 
+use crate::body::{Body, Judged};
+pub use crate::body::{Event, EventKind, Status};
 use crate::controller::nav::Scratch;
 use crate::controller::{Action, Controller, Feedback, View};
 use crate::fault::{FaultEvent, FaultKind, FaultPlan};
@@ -17,44 +19,6 @@ use crate::schedule::Schedule;
 use crate::world::{BITS, BotId, CellId, Pos, World, for_words};
 use fixedbitset::FixedBitSet;
 use serde::{Deserialize, Serialize};
-
-/// Where a bot stands in its life. Only an `Active` bot is offered to the schedule and
-/// acts; a `Paused` one comes back by itself; the other three never act again. The run is
-/// `incomplete` once no bot is `Active` or `Paused` and work remains.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub enum Status {
-    /// Takes part in the schedule: it senses, decides and acts when activated.
-    Active,
-    /// Believes the work is done; stays where it is.
-    Finished,
-    /// Does nothing until this tick, then is active again.
-    Paused {
-        /// The first tick in which it is active again: a `pause k` applied in tick `t` gives
-        /// `t + k`, so the bot misses exactly `k` ticks.
-        until: u64,
-    },
-    /// Stopped for good by a fault: keeps its cell (still a body other bots cannot enter)
-    /// and any block it carries. A crashed bot on an empty target cell exempts that cell from
-    /// completion.
-    Crashed,
-    /// Taken out of the arena by a fault: it occupies no cell, its carried block is
-    /// counted as lost, and the oracle ignores it. Its `at` keeps the last cell it stood on.
-    Removed,
-}
-
-impl Status {
-    /// The lower-case name used in JSON reports and pictures (`"active"`, `"paused"`, …);
-    /// the pause's end is not part of it.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Status::Active => "active",
-            Status::Finished => "finished",
-            Status::Paused { .. } => "paused",
-            Status::Crashed => "crashed",
-            Status::Removed => "removed",
-        }
-    }
-}
 
 /// Per-bot counters.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -154,6 +118,26 @@ impl<M> Bot<M> {
     }
 }
 
+/// What the oracle sees of a bot: its body, not its map or memory.
+impl<M> Body for Bot<M> {
+    #[inline(always)]
+    fn at(&self) -> CellId {
+        self.at
+    }
+    #[inline(always)]
+    fn status(&self) -> Status {
+        self.status
+    }
+    #[inline(always)]
+    fn carrying(&self) -> bool {
+        self.carrying
+    }
+    #[inline(always)]
+    fn waiting_for(&self) -> Option<CellId> {
+        self.waiting_for
+    }
+}
+
 /// The end of a run (SPEC §7).
 #[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Outcome {
@@ -216,51 +200,6 @@ impl Outcome {
             Outcome::Violation { .. } | Outcome::Deadlock { .. } | Outcome::Livelock
         )
     }
-}
-
-/// What happened, in the order it took effect. The SPEC §8 trace is a projection of these.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub enum EventKind {
-    /// A move that took effect: the bot left its cell for an N4 neighbour.
-    Move {
-        /// The cell entered (an N4 neighbour of the one left).
-        to: CellId,
-    },
-    /// The bot, at a loading cell and empty-handed, took a block.
-    Load {
-        /// The factory the block came from: the first one in neighbour order.
-        factory: CellId,
-    },
-    /// A block placed on an empty, bot-free target cell N4-adjacent to the bot; the oracle
-    /// judges the drop invariants after it.
-    Drop {
-        /// The target cell that now holds the block.
-        at: CellId,
-    },
-    /// A move or drop (or an impossible load) that did not succeed; no state changed.
-    Bump {
-        /// The cell the failed move or drop aimed at; the bot's own cell for a load, a move off
-        /// the grid, or a drop onto a cell off the grid.
-        at: CellId,
-    },
-    /// The bot chose to stop for good ([`Status::Finished`]), where it stands.
-    Finish,
-    /// A fault from the plan, applied at the start of the tick. Recorded even when it changed
-    /// nothing (a pause of a bot that is not active); a fault on a removed or unknown bot is
-    /// skipped and not recorded.
-    Fault(FaultKind),
-}
-
-/// One event of a run: who, when and what, in the order the events took effect within
-/// the tick (faults first, then the activations).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub struct Event {
-    /// The tick it happened in.
-    pub tick: u64,
-    /// The bot that acted, or that the fault struck.
-    pub bot: BotId,
-    /// What happened.
-    pub kind: EventKind,
 }
 
 /// The whole run state.
@@ -349,6 +288,27 @@ impl Buffers {
     /// Whether no tick has used these yet (a clone's, or a state's that `verify` shed).
     pub fn is_bare(&self) -> bool {
         self.seen.capacity() == 0 && self.acted.is_empty()
+    }
+}
+
+/// What the oracle judges of a run.
+impl<M> Judged for State<M> {
+    type Body = Bot<M>;
+    #[inline(always)]
+    fn world(&self) -> &World {
+        &self.world
+    }
+    #[inline(always)]
+    fn bots(&self) -> &[Bot<M>] {
+        &self.bots
+    }
+    #[inline(always)]
+    fn loaded(&self) -> u64 {
+        self.loaded
+    }
+    #[inline(always)]
+    fn lost(&self) -> u64 {
+        self.lost
     }
 }
 

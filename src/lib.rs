@@ -95,6 +95,7 @@ macro_rules! outside_equality {
 
 #[cfg(feature = "analysis")]
 pub mod analysis;
+pub mod body;
 #[cfg(feature = "cli")]
 pub mod cli;
 pub mod controller;

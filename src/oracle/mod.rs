@@ -1,8 +1,9 @@
 //! The oracle: global truth about a run (SPEC §7), independent of every controller.
 //!
-//! It reads only the world (terrain, blocks, bot positions and statuses, counters) — never
-//! a bot's map, plan or memory — and the controller module never imports it. The engine
-//! calls it after every action and every successful drop; its first finding ends the run.
+//! It reads a run only through [`Judged`] (the world, each bot's [`Body`], the block
+//! counters) — never a bot's map, plan or memory — and imports neither the engine nor a
+//! controller; the controller module never imports it. The engine calls it after every
+//! action and every successful drop; its first finding ends the run.
 //!
 //! The per-drop check has a fast path that costs O(1): filling a cell whose 3×3
 //! neighbourhood keeps its free cells in one piece (Yokoi's 4-connectivity number ≤ 1)
@@ -12,7 +13,7 @@
 
 pub mod grid;
 
-use crate::engine::{EventKind, State, Status};
+use crate::body::{Body, EventKind, Judged, Status};
 use crate::world::{BotId, CellId, World};
 use grid::Grid;
 use petgraph::visit::{Bfs, Visitable};
@@ -160,8 +161,8 @@ pub fn reachable(world: &World) -> fixedbitset::FixedBitSet {
 
 /// The full SPEC §7 drop invariants on a world: every bot not removed, and every empty
 /// target cell, connects to a loading cell. `blame` names the drop being judged, if any.
-pub fn full_check<M>(st: &State<M>, blame: Option<(BotId, CellId)>) -> Option<Finding> {
-    let world = &st.world;
+pub fn full_check<J: Judged>(st: &J, blame: Option<(BotId, CellId)>) -> Option<Finding> {
+    let world = st.world();
     let reach = reachable(world);
     let (who, lead) = match blame {
         Some((b, d)) => (vec![b], vec![d]),
@@ -173,17 +174,17 @@ pub fn full_check<M>(st: &State<M>, blame: Option<(BotId, CellId)>) -> Option<Fi
             .unwrap_or_default()
     };
     let walled: Vec<BotId> = st
-        .bots
+        .bots()
         .iter()
         .enumerate()
-        .filter(|(_, b)| b.status != Status::Removed && !reach.contains(b.at as usize))
+        .filter(|(_, b)| b.status() != Status::Removed && !reach.contains(b.at() as usize))
         .map(|(i, _)| i as BotId)
         .collect();
     if !walled.is_empty() {
         let mut bots = who.clone();
         bots.extend(walled.iter().filter(|b| !who.contains(b)));
         let mut cells = lead.clone();
-        cells.extend(walled.iter().map(|&b| st.bots[b as usize].at));
+        cells.extend(walled.iter().map(|&b| st.bots()[b as usize].at()));
         let detail = format!(
             "the drop{} walls in bot(s) {:?}: no path to any loading cell",
             at(&lead),
@@ -242,9 +243,9 @@ impl Oracle {
     }
 
     /// Judges a successful drop into `d` by `bot`.
-    pub fn after_drop<M>(&mut self, st: &State<M>, bot: BotId, d: CellId) -> Option<Finding> {
+    pub fn after_drop<J: Judged>(&mut self, st: &J, bot: BotId, d: CellId) -> Option<Finding> {
         self.stats.drops += 1;
-        if self.mode == CheckMode::Fast && self.verified && locally_safe(&st.world, d) {
+        if self.mode == CheckMode::Fast && self.verified && locally_safe(st.world(), d) {
             self.stats.fast_accepts += 1;
             return None;
         }
@@ -257,56 +258,56 @@ impl Oracle {
     /// The physical invariants after an action by `bot` (or a fault on it): no shared
     /// cells, bots only on passable cells, blocks only on target cells, conservation of
     /// blocks. O(bots), independent of the grid size.
-    pub fn after_action<M>(
+    pub fn after_action<J: Judged>(
         &mut self,
-        st: &State<M>,
+        st: &J,
         bot: BotId,
         kind: &EventKind,
     ) -> Option<Finding> {
         self.stats.actions += 1;
-        let w = &st.world;
-        let b = &st.bots[bot as usize];
-        let present = !matches!(b.status, Status::Removed);
+        let w = st.world();
+        let b = &st.bots()[bot as usize];
+        let (at, present) = (b.at(), !matches!(b.status(), Status::Removed));
         // One pass over the bots for both scans (the cells shared with this bot, the
         // blocks carried), without branches: at 16 bots the scans are most of the
         // oracle's cost. (`matches!` tests the variant alone; the derived `==` on a
         // status also compares a pause's end.)
         let (mut others_here, mut carried) = (0u32, 0u64);
-        for o in &st.bots {
-            let here = !matches!(o.status, Status::Removed);
-            carried += u64::from(here & o.carrying);
-            others_here += u32::from(here & (o.at == b.at));
+        for o in st.bots() {
+            let here = !matches!(o.status(), Status::Removed);
+            carried += u64::from(here & o.carrying());
+            others_here += u32::from(here & (o.at() == at));
         }
         // The bot itself is counted when present.
         let shared = present && others_here > 1;
         if present {
-            if !w.passable(b.at) {
+            if !w.passable(at) {
                 let detail = format!(
                     "bot {bot} stands on {}, which is not passable",
-                    w.arena.pos(b.at)
+                    w.arena.pos(at)
                 );
                 return Some(Finding {
                     invariant: "bots-on-passable",
                     bots: vec![bot],
-                    cells: vec![b.at],
+                    cells: vec![at],
                     detail,
                 });
             }
             if shared {
                 let others = st
-                    .bots
+                    .bots()
                     .iter()
                     .enumerate()
                     .filter(|(i, o)| {
-                        *i as BotId != bot && o.status != Status::Removed && o.at == b.at
+                        *i as BotId != bot && o.status() != Status::Removed && o.at() == at
                     })
                     .map(|(i, _)| i as BotId);
                 let bots: Vec<BotId> = std::iter::once(bot).chain(others).collect();
-                let detail = format!("bots {bots:?} share {}", w.arena.pos(b.at));
+                let detail = format!("bots {bots:?} share {}", w.arena.pos(at));
                 return Some(Finding {
                     invariant: "no-shared-cells",
                     bots,
-                    cells: vec![b.at],
+                    cells: vec![at],
                     detail,
                 });
             }
@@ -326,11 +327,10 @@ impl Oracle {
             }
         }
         let placed = u64::from(w.placed());
-        if st.loaded != placed + carried + st.lost {
-            let detail = format!(
-                "loaded {} != dropped {placed} + carried {carried} + lost {}",
-                st.loaded, st.lost
-            );
+        let (loaded, lost) = (st.loaded(), st.lost());
+        if loaded != placed + carried + lost {
+            let detail =
+                format!("loaded {loaded} != dropped {placed} + carried {carried} + lost {lost}");
             return Some(Finding {
                 invariant: "conservation",
                 bots: vec![bot],
@@ -365,13 +365,13 @@ impl Oracle {
     /// has an edge from each active bot that waited for a cell to the bot standing on that
     /// cell, and petgraph's strongly connected components find the cycle. The smallest such
     /// cycle (sorted, compared as a list of ids) is returned, sorted.
-    pub fn wait_for_cycle<M>(&mut self, st: &State<M>) -> Option<&[BotId]> {
+    pub fn wait_for_cycle<J: Judged>(&mut self, st: &J) -> Option<&[BotId]> {
         // A cycle needs two edges, and most ticks fewer than two bots wait on anybody: a
         // count first, before any buffer is touched.
         let waiting = st
-            .bots
+            .bots()
             .iter()
-            .filter(|b| b.waiting_for.is_some() && matches!(b.status, Status::Active))
+            .filter(|b| b.waiting_for().is_some() && matches!(b.status(), Status::Active))
             .take(2)
             .count();
         if waiting < 2 {
@@ -380,7 +380,7 @@ impl Oracle {
         let w = &mut self.wait_for;
         // Sized for the worst case at once (each bot waits on at most one other), so that
         // no later tick allocates when more bots wait than ever before.
-        let n = st.bots.len();
+        let n = st.bots().len();
         w.edges.clear();
         w.tmp.clear();
         w.best.clear();
@@ -389,12 +389,12 @@ impl Oracle {
         w.best.reserve(n);
         // Most ticks nobody waits on anybody: find the edges first, build a graph only if any.
         w.edges.extend(
-            st.bots
+            st.bots()
                 .iter()
                 .enumerate()
-                .filter(|(_, b)| matches!(b.status, Status::Active))
+                .filter(|(_, b)| matches!(b.status(), Status::Active))
                 .filter_map(|(i, b)| {
-                    let o = b.waiting_for.and_then(|c| st.world.occupant(c))?;
+                    let o = b.waiting_for().and_then(|c| st.world().occupant(c))?;
                     (o as usize != i).then_some((i as u32, o))
                 }),
         );
@@ -404,7 +404,7 @@ impl Oracle {
         w.graph.clear();
         w.graph.reserve_nodes(n);
         w.graph.reserve_edges(n);
-        for _ in 0..st.bots.len() {
+        for _ in 0..n {
             w.graph.add_node(());
         }
         w.graph.extend_with_edges(&w.edges);

@@ -6,7 +6,7 @@
 
 use super::*;
 use crate::controller::Feedback;
-use crate::engine::{Bot, BotStats};
+use crate::engine::{Bot, BotStats, State};
 use crate::scenario::Bounds;
 use crate::world::{Arena, Terrain};
 use proptest::prelude::*;
