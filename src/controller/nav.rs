@@ -136,7 +136,8 @@ impl<K: PartialEq + Copy, V: Default> Slots<K, V> {
     }
 }
 
-/// The table behind [`Est::Table`] and the arena it was made for.
+/// [`Bound::Factories`] tabulated by cell (see [`Scratch::loading_bound`]), and the arena it was
+/// made for.
 #[derive(Default)]
 struct LoadingBound {
     /// Cells, width and factories of the arena.
@@ -428,8 +429,6 @@ enum Est<'a> {
     Point(u32, u32),
     Beside(u32, u32),
     Box(u32, u32, u32, u32),
-    /// [`Est::Factories`] looked up by cell (see [`Scratch::loading_bound`]).
-    Table(&'a [u32]),
 }
 
 impl<'a> Est<'a> {
@@ -451,10 +450,9 @@ impl<'a> Est<'a> {
     }
 
     #[inline(always)]
-    fn at(&self, c: CellId, x: u32, y: u32) -> u32 {
+    fn at(&self, x: u32, y: u32) -> u32 {
         match self {
             Est::Zero => 0,
-            Est::Table(t) => t[c as usize],
             Est::Factories(fs, n) => fs[..*n]
                 .iter()
                 .map(|&(fx, fy)| fx.abs_diff(x) + fy.abs_diff(y))
@@ -510,27 +508,42 @@ fn search(
     match bound {
         Bound::Factories(fs) if fs.len() <= MAX_FACTORY_BOUND && s.loading_pays(arena, fs) => {
             let table = s.loading_bound(arena, fs);
-            let found = search_est(
-                arena,
-                known,
-                from,
-                goal,
-                Est::Table(&table),
-                blocked,
-                limit,
-                s,
-            );
+            let est = |c: CellId, _, _| table[c as usize];
+            let found = search_est(arena, known, from, goal, est, blocked, limit, s);
             s.loading.table = table;
             found
         }
-        _ => {
-            let est = Est::new(&bound, arena.width());
-            search_est(arena, known, from, goal, est, blocked, limit, s)
-        }
+        // One copy of the search per kind of bound, so that the bound of each neighbour is
+        // its arithmetic alone, not a dispatch on its kind.
+        _ => match Est::new(&bound, arena.width()) {
+            Est::Zero => search_est(arena, known, from, goal, |_, _, _| 0, blocked, limit, s),
+            Est::Point(dx, dy) => {
+                let est = move |_, x: u32, y: u32| dx.abs_diff(x) + dy.abs_diff(y);
+                search_est(arena, known, from, goal, est, blocked, limit, s)
+            }
+            Est::Beside(dx, dy) => {
+                let est =
+                    move |_, x: u32, y: u32| (dx.abs_diff(x) + dy.abs_diff(y)).saturating_sub(1);
+                search_est(arena, known, from, goal, est, blocked, limit, s)
+            }
+            Est::Box(x0, y0, x1, y1) => {
+                let est = move |_, x: u32, y: u32| {
+                    x0.saturating_sub(x)
+                        + x.saturating_sub(x1)
+                        + y0.saturating_sub(y)
+                        + y.saturating_sub(y1)
+                };
+                search_est(arena, known, from, goal, est, blocked, limit, s)
+            }
+            e => {
+                let est = move |_, x, y| e.at(x, y);
+                search_est(arena, known, from, goal, est, blocked, limit, s)
+            }
+        },
     }
 }
 
-/// [`search`] with its bound prepared.
+/// [`search`] with its bound prepared: `est(cell, x, y)`, the cell's bound.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn search_est(
@@ -538,7 +551,7 @@ fn search_est(
     known: &FixedBitSet,
     from: CellId,
     goal: impl Fn(&Scratch, CellId) -> bool,
-    est: Est<'_>,
+    est: impl Fn(CellId, u32, u32) -> u32,
     blocked: impl Fn(CellId) -> bool,
     limit: u32,
     s: &mut Scratch,
@@ -548,7 +561,7 @@ fn search_est(
     let stamp = s.stamp;
     s.node[from as usize].seen = stamp;
     s.node[from as usize].g = 0;
-    let f0 = est.at(from, from % w, from / w);
+    let f0 = est(from, from % w, from / w);
     if f0 > limit {
         return None;
     }
@@ -592,7 +605,7 @@ fn search_est(
                     || !open(arena, known, n)
                     || blocked(n))
                 {
-                    let fe = ng + est.at(n, $nx, $ny);
+                    let fe = ng + est(n, $nx, $ny);
                     if fe <= limit {
                         node.seen = stamp;
                         node.g = ng;
@@ -1031,7 +1044,7 @@ impl Scratch {
         if table.len() != n as usize {
             let est = Est::new(&Bound::Factories(factories), w);
             table.clear();
-            table.extend((0..n).map(|c| est.at(c, c % w, c / w)));
+            table.extend((0..n).map(|c| est.at(c % w, c / w)));
         }
         table
     }
