@@ -6,7 +6,7 @@ use std::path::Path;
 use std::process::Command;
 use swarmcheck::controller::paper::PaperMemory;
 use swarmcheck::controller::{Action, Controller, Decision, View};
-use swarmcheck::engine::{Outcome, State};
+use swarmcheck::engine::{EventKind, Outcome, State};
 use swarmcheck::fault::FaultPlan;
 use swarmcheck::oracle::{CheckMode, Oracle};
 use swarmcheck::schedule::Shuffle;
@@ -312,6 +312,31 @@ fn a_world_without_failure_is_proved() {
     let r = verify(&Paper::default(), &short, &cfg(P, 0));
     assert_eq!(r.verdict, Verdict::Holds);
     assert!(r.bounded && r.vacuous(), "{}", r.text());
+}
+
+/// The oracle's fast path reasons from a sound world, and `verify` lets it do so from the
+/// first drop of every successor when the initial world passed the full check. A world
+/// that starts unsound (a bot shut in by obstacles, where each drop is locally harmless)
+/// must still be judged by the full check at its first drop, as a run judges it (with
+/// the fast path from the start, every drop here is locally harmless and it would hold).
+#[test]
+fn a_world_that_starts_unsound_fails_at_its_first_drop() {
+    let s = scenario(
+        "walled",
+        "F....XXX\n.##..XBX\n.##..XXX\n........\n",
+        "bots = 2\nradius = 1",
+    );
+    let r = verify(&Paper::default(), &s, &cfg(P, 0));
+    assert_eq!(r.verdict, Verdict::Counterexample, "{}", r.text());
+    assert_eq!(r.failure.as_deref(), Some("violation:no-enclosure"));
+    let t = r.trace.as_ref().expect("a counterexample has a trace");
+    let drops = t
+        .ticks
+        .iter()
+        .flat_map(|k| k.events)
+        .filter(|e| matches!(e.kind, EventKind::Drop { .. }))
+        .count();
+    assert_eq!(drops, 1, "found at the first drop");
 }
 
 /// Each bot tries once to step east: if the cell is taken it waits for it for ever,

@@ -242,6 +242,17 @@ impl Oracle {
         self.verified = false;
     }
 
+    /// Lets the fast path judge drops at once, as after a passed full check. Only for a run
+    /// whose world is sound: one a full check passed on, or reached from such a world by
+    /// drops that were all judged (moves and faults change nothing a drop invariant reads,
+    /// so soundness lasts from one judged drop to the next). `verify` judges each successor
+    /// with a reset judge; a sound start makes every state it reaches sound, and without
+    /// this every successor's first drop would pay for a full search that can only pass
+    /// when the local test does.
+    pub fn assume_sound(&mut self) {
+        self.verified = true;
+    }
+
     /// Judges a successful drop into `d` by `bot`.
     pub fn after_drop<J: Judged>(&mut self, st: &J, bot: BotId, d: CellId) -> Option<Finding> {
         self.stats.drops += 1;

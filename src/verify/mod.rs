@@ -148,12 +148,14 @@ pub fn verify<C: Controller>(ctrl: &C, scenario: &Scenario, cfg: &Config) -> Rep
         state: Box::new(State::new(ctrl, scenario, cfg.seed)),
         faults_left: cfg.faults,
     };
+    let root_sound = crate::oracle::full_check(&*init.state, None).is_none();
     let params = checker::Params {
         space: model::Space {
             schedule: cfg.schedule,
             por: cfg.por,
             check: cfg.check,
             kinds: cfg.fault_kinds,
+            root_sound,
         },
         canon,
         collect,

@@ -577,6 +577,20 @@ pub struct Space {
     pub check: CheckMode,
     /// The fault kinds placed.
     pub kinds: FaultKinds,
+    /// The initial state's world passed the oracle's full check: every state reached
+    /// without a violation is then sound as well, and each successor is judged by an
+    /// oracle that may take the fast path from its first drop ([`Oracle::assume_sound`]).
+    /// The verdicts are the same either way; only the cost differs.
+    pub root_sound: bool,
+}
+
+/// Readies the judge of one successor: a new run's, and sound from the start if the
+/// search's root was ([`Space::root_sound`]).
+fn judge_afresh(oracle: &mut Oracle, space: &Space) {
+    oracle.reset(space.check);
+    if space.root_sound {
+        oracle.assume_sound();
+    }
 }
 
 /// Every successor of `node`, in the canonical decision order (fault sets, then orders),
@@ -890,7 +904,7 @@ pub fn each_successor<C: Controller>(
             work.spares.copy(parent.as_ref().expect("not yet taken"))
         };
         events.clear();
-        work.oracle.reset(space.check);
+        judge_afresh(&mut work.oracle, space);
         engine::begin_tick(&mut after, &plan, &mut events, &mut work.oracle);
         let left = faults_left - faults.len() as u32;
         decision.faults.clone_from(faults);
@@ -948,7 +962,7 @@ pub fn each_successor<C: Controller>(
             };
             ev.clear();
             ev.extend_from_slice(&events);
-            work.oracle.reset(space.check);
+            judge_afresh(&mut work.oracle, space);
             engine::act(ctrl, &mut st, order, &mut ev, &mut work.oracle);
             n += 1;
             decision.order.clone_from(order);
