@@ -513,8 +513,10 @@ fn search(
             s.loading.table = table;
             found
         }
-        // One copy of the search per kind of bound, so that the bound of each neighbour is
-        // its arithmetic alone, not a dispatch on its kind.
+        // One copy of the search per kind of bound that paths use, so that a neighbour's
+        // bound is its arithmetic alone, not a dispatch on its kind (2 % of a 16-bot
+        // pentagram run). The closures repeat `Est::at`'s arithmetic: written as calls to
+        // it, they cost 0.2 % more. A test holds them to it.
         _ => match Est::new(&bound, arena.width()) {
             Est::Zero => search_est(arena, known, from, goal, |_, _, _| 0, blocked, limit, s),
             Est::Point(dx, dy) => {
@@ -535,6 +537,8 @@ fn search(
                 };
                 search_est(arena, known, from, goal, est, blocked, limit, s)
             }
+            // Factories without a table: rare (a bot's first few searches for a loading
+            // cell on a small arena), so they keep the dispatch.
             e => {
                 let est = move |_, x, y| e.at(x, y);
                 search_est(arena, known, from, goal, est, blocked, limit, s)
@@ -1286,6 +1290,63 @@ mod tests {
         assert_eq!(*p.first().unwrap(), 7);
         assert!(a.adjacent(4, *p.last().unwrap()));
         assert!(path_to(&a, &known, 4, |c| c == 5, |_| false).is_none());
+    }
+
+    /// `search` evaluates the bounds of paths by closures of their own (for speed); they
+    /// must be `Est::at`'s arithmetic, which the rest of the searches use: every goal from
+    /// every cell, directed by each kind of bound at every cell, settles the same cells with
+    /// the same parents and finds the same goal as a search that asks `Est::at`.
+    #[test]
+    fn each_kind_of_bound_searches_as_est_at_does() {
+        let a = arena(&["F......", ".XX.#..", "...#X..", ".X....X", "...X..."]);
+        let mut known = FixedBitSet::with_capacity(a.len() as usize);
+        known.insert(a.id(crate::world::Pos::new(3, 2)) as usize);
+        let n = a.len();
+        let settled = |s: &Scratch| -> Vec<(CellId, u32, CellId)> {
+            (0..n)
+                .filter(|&c| s.node[c as usize].closed == s.stamp)
+                .map(|c| (c, s.node[c as usize].g, s.node[c as usize].parent))
+                .collect()
+        };
+        let (mut fast, mut slow) = (Scratch::default(), Scratch::default());
+        let mut compared = 0;
+        for goal in 0..n {
+            let bounds = [
+                Bound::Point(goal),
+                Bound::Beside(goal),
+                Bound::around(&a, &[goal, (goal * 7) % n]),
+                Bound::Zero,
+            ];
+            for b in bounds {
+                for from in (0..n).filter(|&c| open(&a, &known, c)) {
+                    let is_goal = |_: &Scratch, c: CellId| match b {
+                        Bound::Beside(d) => a.adjacent(c, d),
+                        _ => c == goal,
+                    };
+                    let found =
+                        search(&a, &known, from, is_goal, b, |_| false, u32::MAX, &mut fast);
+                    let est = Est::new(&b, a.width());
+                    let want = search_est(
+                        &a,
+                        &known,
+                        from,
+                        is_goal,
+                        |_, x, y| est.at(x, y),
+                        |_| false,
+                        u32::MAX,
+                        &mut slow,
+                    );
+                    assert_eq!(found, want, "{b:?} from {from} to {goal}");
+                    assert_eq!(
+                        settled(&fast),
+                        settled(&slow),
+                        "{b:?} from {from} to {goal}"
+                    );
+                    compared += 1;
+                }
+            }
+        }
+        assert!(compared > 500, "{compared} searches compared");
     }
 
     #[test]

@@ -8,7 +8,8 @@
 //! The per-drop check has a fast path that costs O(1): filling a cell whose 3×3
 //! neighbourhood keeps its free cells in one piece (Yokoi's 4-connectivity number ≤ 1)
 //! cannot disconnect anything, so if the world was sound before the drop it is sound after.
-//! Otherwise, or before the oracle has seen a sound world, it runs the full check: a
+//! Otherwise, or before the oracle has seen a sound world (or been told of one,
+//! [`Oracle::assume_sound`]), it runs the full check: a
 //! petgraph breadth-first search over the implicit grid graph of [`grid::Grid`].
 
 pub mod grid;
@@ -75,7 +76,8 @@ pub struct Oracle {
     pub mode: CheckMode,
     /// What it did (instrumentation, not run state).
     pub stats: OracleStats,
-    /// A full check has passed, so the fast path may reason from a sound world.
+    /// A full check has passed (or the caller vouched for the world, [`Oracle::assume_sound`]),
+    /// so the fast path may reason from a sound world.
     verified: bool,
     wait_for: WaitFor,
 }
@@ -244,11 +246,12 @@ impl Oracle {
 
     /// Lets the fast path judge drops at once, as after a passed full check. Only for a run
     /// whose world is sound: one a full check passed on, or reached from such a world by
-    /// drops that were all judged (moves and faults change nothing a drop invariant reads,
-    /// so soundness lasts from one judged drop to the next). `verify` judges each successor
-    /// with a reset judge; a sound start makes every state it reaches sound, and without
-    /// this every successor's first drop would pay for a full search that can only pass
-    /// when the local test does.
+    /// drops that were all judged. Between drops soundness lasts: only a drop changes which
+    /// cells are passable, a move keeps its bot in its piece of free space, and no fault
+    /// makes a cell impassable or moves a bot. `verify` judges each successor with a reset
+    /// judge; a sound start makes every state it reaches sound, and without this every
+    /// successor's first drop would pay for a full search even where the local test
+    /// already proves that the search would pass.
     pub fn assume_sound(&mut self) {
         self.verified = true;
     }
