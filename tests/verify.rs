@@ -1169,3 +1169,124 @@ fn fault_kinds_limit_the_faults_placed() {
         serde_json::json!(["crash", "remove", "pause", "blind"])
     );
 }
+
+/// One successor as [`successors_afresh`] makes it: faults, order, state, events.
+type Fresh = (
+    Vec<(BotId, swarmcheck::fault::FaultKind)>,
+    Vec<BotId>,
+    State<PaperMemory>,
+    Vec<swarmcheck::engine::Event>,
+);
+
+/// Every successor of `node` made as the successor function made them before activations
+/// were shared between orders: for each fault set and each activation order, a fresh copy
+/// of the state, a fresh judge and a whole tick of `engine::act`. The reference for
+/// [`shared_prefixes_give_the_successors_of_fresh_orders`].
+fn successors_afresh(
+    ctrl: &Paper,
+    node: &swarmcheck::verify::model::Node<PaperMemory>,
+    space: &swarmcheck::verify::model::Space,
+) -> Vec<Fresh> {
+    use swarmcheck::engine;
+    use swarmcheck::fault::FaultEvent;
+    use swarmcheck::verify::model;
+    let judge = || {
+        let mut o = Oracle::default();
+        o.reset(space.check);
+        if space.root_sound {
+            o.assume_sound();
+        }
+        o
+    };
+    let mut out = Vec::new();
+    if node.state.outcome.is_some() {
+        return out;
+    }
+    let t = node.state.tick;
+    for faults in model::fault_choices(&node.state, node.faults_left, space.kinds) {
+        let plan: Vec<FaultEvent> = faults
+            .iter()
+            .map(|&(bot, kind)| FaultEvent { tick: t, bot, kind })
+            .collect();
+        let mut after = (*node.state).clone();
+        let mut events = Vec::new();
+        engine::begin_tick(&mut after, &plan, &mut events, &mut judge());
+        if after.outcome.is_some() {
+            out.push((faults, Vec::new(), after, events));
+            continue;
+        }
+        let mut active = Vec::new();
+        after.active_ids_into(&mut active);
+        for order in model::orders(&active, space.schedule, None) {
+            let (mut st, mut ev) = (after.clone(), events.clone());
+            engine::act(ctrl, &mut st, &order, &mut ev, &mut judge());
+            out.push((faults.clone(), order, st, ev));
+        }
+    }
+    out
+}
+
+/// The successor function continues a prefix of activations shared by several orders
+/// instead of activating each order from the start of the tick. Over the first states of
+/// a breadth-first walk (three bots under `subsets`, where most orders share a prefix, and
+/// two bots under both schedules, all with one fault), every state expanded has exactly
+/// the successors, in the same order, with the same events, as activating each order
+/// afresh. Each judge starts either sound (as `verify` has them on these worlds) or not
+/// (so that the soundness a first drop's full check gives is carried along a prefix).
+#[test]
+fn shared_prefixes_give_the_successors_of_fresh_orders() {
+    use swarmcheck::verify::model::{self, FaultKinds, Node, Space};
+    let ctrl = Paper::default();
+    for (w, schedule, root_sound) in [
+        ("cross3", S, true),
+        ("cross3", S, false),
+        ("sq4", S, true),
+        ("ring3", P, true),
+    ] {
+        let s = world(w);
+        let root = Node {
+            state: Box::new(State::new(&ctrl, &s, 0)),
+            faults_left: 1,
+        };
+        assert!(
+            swarmcheck::oracle::full_check(&*root.state, None).is_none(),
+            "{w}"
+        );
+        let space = Space {
+            schedule,
+            por: false,
+            check: CheckMode::default(),
+            kinds: FaultKinds::ALL,
+            root_sound,
+        };
+        let mut queue = std::collections::VecDeque::from([root]);
+        let (mut expanded, mut compared) = (0, 0);
+        while let Some(node) = queue.pop_front() {
+            if expanded == 150 {
+                break;
+            }
+            expanded += 1;
+            let got = model::successors(&ctrl, &node, &space);
+            let want = successors_afresh(&ctrl, &node, &space);
+            assert_eq!(got.len(), want.len(), "{w}, tick {}", node.state.tick);
+            for (g, (faults, order, st, ev)) in got.iter().zip(&want) {
+                let at = format!(
+                    "{w}, tick {}, faults {faults:?}, order {order:?}",
+                    node.state.tick
+                );
+                assert_eq!(&g.decision.faults, faults, "{at}");
+                assert_eq!(&g.decision.order, order, "{at}");
+                assert_eq!(&*g.node.state, st, "{at}");
+                assert_eq!(&g.events, ev, "{at}");
+                compared += 1;
+            }
+            queue.extend(got.into_iter().map(|s| s.node));
+        }
+        assert_eq!(expanded, 150, "{w}: the walk ran out of states");
+        // At least two orders for every state expanded.
+        assert!(
+            compared >= 2 * expanded,
+            "{w}: only {compared} successors compared"
+        );
+    }
+}

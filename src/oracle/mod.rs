@@ -256,6 +256,18 @@ impl Oracle {
         self.verified = true;
     }
 
+    /// Whether the fast path may judge the next drop: all a judge carries from one
+    /// activation of a run to the next. `verify` continues one prefix of a tick's
+    /// activations in several ways; each goes on with the judge as the prefix left it.
+    pub fn sound(&self) -> bool {
+        self.verified
+    }
+
+    /// Puts back what [`Oracle::sound`] said of the same run at an earlier activation.
+    pub fn set_sound(&mut self, sound: bool) {
+        self.verified = sound;
+    }
+
     /// Judges a successful drop into `d` by `bot`.
     pub fn after_drop<J: Judged>(&mut self, st: &J, bot: BotId, d: CellId) -> Option<Finding> {
         self.stats.drops += 1;

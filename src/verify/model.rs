@@ -24,7 +24,7 @@
 //! bounds).
 
 use crate::controller::{Controller, Feedback};
-use crate::engine::{self, Bot, Event, Outcome, State, Status};
+use crate::engine::{self, Bot, Event, Outcome, State, Status, TickSoFar};
 use crate::fault::{FaultEvent, FaultKind};
 use crate::oracle::{CheckMode, Oracle};
 use crate::world::{Arena, BotId, CellId, Pos};
@@ -653,6 +653,25 @@ pub struct Work<M> {
     /// The fault choices depend only on the budget and on which bots are removed, crashed
     /// or active: by (budget, two bits per bot), for up to 32 bots.
     choices: std::collections::HashMap<(u32, u64), Vec<FaultSet>>,
+    /// The states after the prefixes of a tick's order still to be continued (see
+    /// [`each_successor`]), reused from tick to tick.
+    path: Vec<Mid<M>>,
+}
+
+/// A state in the middle of a tick, after the first `depth` activations of an order.
+struct Mid<M> {
+    depth: usize,
+    state: Box<State<M>>,
+    so_far: TickSoFar,
+    /// The judge's [`Oracle::sound`] after those activations.
+    sound: bool,
+    /// How many of the tick's events (faults included) there were then.
+    events: usize,
+}
+
+/// How many leading activations two orders share.
+fn shared_prefix(a: &[BotId], b: &[BotId]) -> usize {
+    a.iter().zip(b).take_while(|(x, y)| x == y).count()
 }
 
 impl<M> Default for Work<M> {
@@ -672,6 +691,7 @@ impl<M> Default for Work<M> {
             active: Vec::new(),
             oracle: Oracle::default(),
             choices: Default::default(),
+            path: Vec::new(),
         }
     }
 }
@@ -952,18 +972,74 @@ pub fn each_successor<C: Controller>(
                 }
             }
         };
-        let last_order = all.len() - 1;
-        let mut after = Some(after);
+        // The orders come in lexicographic order, each prefix before its extensions
+        // (`orders`): the preorder of a tree of activations. So a state after a prefix is
+        // continued by every order that shares it, instead of each order activating its
+        // bots from the start of the tick: under `subsets` with 3 bots, 15 activations
+        // instead of 33. `path` holds the states after the prefixes of `order` that a
+        // later order shares (each with its depth, what the tick had done, the judge's
+        // soundness and how many of `ev` were its events); every other state is moved on
+        // rather than copied. The successors, their states and their order are the same
+        // as activating each order afresh: an activation reads only the state, the tick so
+        // far and the judge's soundness, and copies decide as the originals do.
+        let mut path = std::mem::take(&mut work.path);
+        path.clear();
+        ev.clear();
+        ev.extend_from_slice(&events);
+        judge_afresh(&mut work.oracle, space);
+        path.push(Mid {
+            depth: 0,
+            state: after,
+            so_far: TickSoFar::default(),
+            sound: work.oracle.sound(),
+            events: ev.len(),
+        });
         for (oi, order) in all.iter().enumerate() {
-            let mut st = if oi == last_order {
-                after.take().expect("taken by the last order only")
+            // How much of this order the next one shares; `None` if it shares nothing,
+            // not even the start of the tick (there is no next).
+            let keep = all.get(oi + 1).map(|next| shared_prefix(order, next));
+            let needed = |depth: usize| keep.is_some_and(|k| depth <= k);
+            loop {
+                let top = path.last().expect("the path holds a prefix of every order");
+                if top.depth == order.len() {
+                    break;
+                }
+                let (depth, mut so_far, sound) = (top.depth, top.so_far, top.sound);
+                ev.truncate(top.events);
+                let mut st = if needed(depth) {
+                    work.spares.copy(&top.state)
+                } else {
+                    path.pop().expect("not empty").state
+                };
+                work.oracle.set_sound(sound);
+                engine::activate(
+                    ctrl,
+                    &mut st,
+                    order[depth],
+                    &mut ev,
+                    &mut work.oracle,
+                    &mut so_far,
+                );
+                path.push(Mid {
+                    depth: depth + 1,
+                    state: st,
+                    so_far,
+                    sound: work.oracle.sound(),
+                    events: ev.len(),
+                });
+            }
+            let top = path.last().expect("the order's own state");
+            let (so_far, sound) = (top.so_far, top.sound);
+            ev.truncate(top.events);
+            let mut st = if needed(order.len()) {
+                work.spares.copy(&top.state)
             } else {
-                work.spares.copy(after.as_ref().expect("not yet taken"))
+                path.pop().expect("not empty").state
             };
-            ev.clear();
-            ev.extend_from_slice(&events);
-            judge_afresh(&mut work.oracle, space);
-            engine::act(ctrl, &mut st, order, &mut ev, &mut work.oracle);
+            work.oracle.set_sound(sound);
+            if st.outcome.is_none() {
+                engine::end_tick(&mut st, so_far, &mut work.oracle);
+            }
             n += 1;
             decision.order.clone_from(order);
             let go = f(
@@ -975,10 +1051,18 @@ pub fn each_successor<C: Controller>(
                 &ev,
                 &mut work.spares,
             );
+            while path.last().is_some_and(|m| !needed(m.depth)) {
+                work.spares.spend(path.pop().expect("not empty").state);
+            }
             if !go {
+                for m in path.drain(..) {
+                    work.spares.spend(m.state);
+                }
+                work.path = path;
                 break 'choices;
             }
         }
+        work.path = path;
     }
     work.events = events;
     work.ev = ev;
