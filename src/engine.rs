@@ -601,8 +601,8 @@ fn stop<M>(state: &mut State<M>, t: u64, f: Finding) {
 /// Runs one tick's activations in `order` (ids not active, or repeated, are skipped), then
 /// judges progress. Call after [`begin_tick`]. Each activation is four named steps:
 /// `sense`, the controller's decision, `apply`, and the oracle's judgement; the first
-/// finding ends the run in the middle of the tick. The same as [`activate`] for each bot
-/// of `order` and then [`end_tick`].
+/// finding ends the run in the middle of the tick. The same as [`activations`] and then
+/// [`end_tick`].
 pub fn act<C: Controller>(
     ctrl: &C,
     state: &mut State<C::Memory>,
@@ -610,27 +610,10 @@ pub fn act<C: Controller>(
     events: &mut Vec<Event>,
     oracle: &mut Oracle,
 ) {
-    if state.outcome.is_some() {
-        return;
-    }
     let mut so_far = TickSoFar::default();
-    // Taken out for the tick, since the oracle reads the whole state between activations.
-    let mut buffers = std::mem::take(&mut state.buffers);
-    let Buffers { seen, acted } = &mut buffers;
-    acted.clear();
-    acted.grow(state.bots.len());
-    for &id in order {
-        let i = id as usize;
-        if i >= state.bots.len() || acted.put(i) {
-            continue;
-        }
-        if !activate_with(ctrl, state, id, seen, events, oracle, &mut so_far) {
-            state.buffers = buffers;
-            return;
-        }
+    if activations(ctrl, state, order, events, oracle, &mut so_far) {
+        end_tick(state, so_far, oracle);
     }
-    state.buffers = buffers;
-    end_tick(state, so_far, oracle);
 }
 
 /// What the activations of a tick so far did that [`end_tick`] judges progress by. Part of
@@ -642,100 +625,97 @@ pub struct TickSoFar {
     dropped: bool,
 }
 
-/// One activation of bot `id` in the current tick, after [`begin_tick`] and before
-/// [`end_tick`]: nothing if the bot is not active. Returns `false` if the oracle found a
-/// violation, which ended the run (the tick must not be ended then). [`act`] is this for
-/// each bot of its order, and then [`end_tick`]; `verify` calls the steps itself, so that
-/// orders sharing a prefix share its activations.
-pub fn activate<C: Controller>(
+/// The activations of `order` in the current tick (ids not active, or repeated within
+/// `order`, are skipped), after [`begin_tick`] and before [`end_tick`]. Returns `false` if
+/// the run has ended: by the oracle's finding, which ends it in the middle of the tick, or
+/// before (the tick must not be ended then). [`act`] is this and then [`end_tick`];
+/// `verify` calls it one bot at a time, so that orders sharing a prefix share its
+/// activations. (One loop, not a call per activation: out of line, an activation of a
+/// 16-bot pentagram run cost 43 instructions more.)
+pub fn activations<C: Controller>(
     ctrl: &C,
     state: &mut State<C::Memory>,
-    id: BotId,
+    order: &[BotId],
     events: &mut Vec<Event>,
     oracle: &mut Oracle,
     so_far: &mut TickSoFar,
 ) -> bool {
-    if state.outcome.is_some() || id as usize >= state.bots.len() {
-        return state.outcome.is_none();
-    }
-    let mut buffers = std::mem::take(&mut state.buffers);
-    let go = activate_with(ctrl, state, id, &mut buffers.seen, events, oracle, so_far);
-    state.buffers = buffers;
-    go
-}
-
-/// [`activate`] with the sensing buffer taken out of the state.
-fn activate_with<C: Controller>(
-    ctrl: &C,
-    state: &mut State<C::Memory>,
-    id: BotId,
-    seen: &mut Vec<CellId>,
-    events: &mut Vec<Event>,
-    oracle: &mut Oracle,
-    so_far: &mut TickSoFar,
-) -> bool {
-    let (t, i) = (state.tick, id as usize);
-    if !matches!(state.bots[i].status, Status::Active) {
-        return true;
-    }
-    let world = &mut state.world;
-    // The window, once for both senses.
-    let wbox = world.arena.window_box(state.bots[i].at, state.radius);
-    sense_bots(world, &state.bots, id, t, wbox, seen);
-    let bot = &mut state.bots[i];
-    bot.stats.activations += 1;
-    sense(world, bot, t, state.radius, wbox);
-    let view = View {
-        arena: &world.arena,
-        known_blocks: &bot.known,
-        known_count: bot.known_count,
-        bots_seen: seen,
-        id,
-        at: bot.at,
-        carrying: bot.carrying,
-        feedback: bot.feedback,
-        radius: state.radius,
-        tick: t,
-    };
-    let decision = ctrl.decide(&view, &mut bot.mem);
-    bot.stats.replans += u64::from(decision.replans);
-    // Most decisions bump no counter: one comparison instead of a dozen additions.
-    if decision.tally.0 != [0; crate::controller::MAX_TALLIES] {
-        for (s, v) in bot.stats.tally.iter_mut().zip(decision.tally.0) {
-            *s += u64::from(v);
-        }
-    }
-    bot.waiting_for = match decision.action {
-        Action::Wait => decision.wants,
-        _ => None,
-    };
-    let Some(kind) = apply(world, bot, id, decision.action, &mut state.loaded) else {
-        return true;
-    };
-    so_far.progressed |= matches!(
-        kind,
-        EventKind::Move { .. } | EventKind::Load { .. } | EventKind::Drop { .. }
-    );
-    so_far.dropped |= matches!(kind, EventKind::Drop { .. });
-    if kind == EventKind::Finish {
-        note_stranded(state, id);
-    }
-    events.push(Event {
-        tick: t,
-        bot: id,
-        kind,
-    });
-    // The judge, after every action and every drop; its first finding ends the run.
-    let found = oracle
-        .after_action(state, id, &kind)
-        .or_else(|| match kind {
-            EventKind::Drop { at } => oracle.after_drop(state, id, at),
-            _ => None,
-        });
-    if let Some(f) = found {
-        stop(state, t, f);
+    let t = state.tick;
+    if state.outcome.is_some() {
         return false;
     }
+    // Taken out for the tick, since the oracle reads the whole state between activations.
+    let mut buffers = std::mem::take(&mut state.buffers);
+    let Buffers { seen, acted } = &mut buffers;
+    acted.clear();
+    acted.grow(state.bots.len());
+    for &id in order {
+        let i = id as usize;
+        if i >= state.bots.len() || acted.put(i) || !matches!(state.bots[i].status, Status::Active)
+        {
+            continue;
+        }
+        let world = &mut state.world;
+        // The window, once for both senses.
+        let wbox = world.arena.window_box(state.bots[i].at, state.radius);
+        sense_bots(world, &state.bots, id, t, wbox, seen);
+        let bot = &mut state.bots[i];
+        bot.stats.activations += 1;
+        sense(world, bot, t, state.radius, wbox);
+        let view = View {
+            arena: &world.arena,
+            known_blocks: &bot.known,
+            known_count: bot.known_count,
+            bots_seen: seen,
+            id,
+            at: bot.at,
+            carrying: bot.carrying,
+            feedback: bot.feedback,
+            radius: state.radius,
+            tick: t,
+        };
+        let decision = ctrl.decide(&view, &mut bot.mem);
+        bot.stats.replans += u64::from(decision.replans);
+        // Most decisions bump no counter: one comparison instead of a dozen additions.
+        if decision.tally.0 != [0; crate::controller::MAX_TALLIES] {
+            for (s, v) in bot.stats.tally.iter_mut().zip(decision.tally.0) {
+                *s += u64::from(v);
+            }
+        }
+        bot.waiting_for = match decision.action {
+            Action::Wait => decision.wants,
+            _ => None,
+        };
+        let Some(kind) = apply(world, bot, id, decision.action, &mut state.loaded) else {
+            continue;
+        };
+        so_far.progressed |= matches!(
+            kind,
+            EventKind::Move { .. } | EventKind::Load { .. } | EventKind::Drop { .. }
+        );
+        so_far.dropped |= matches!(kind, EventKind::Drop { .. });
+        if kind == EventKind::Finish {
+            note_stranded(state, id);
+        }
+        events.push(Event {
+            tick: t,
+            bot: id,
+            kind,
+        });
+        // The judge, after every action and every drop; its first finding ends the run.
+        let found = oracle
+            .after_action(state, id, &kind)
+            .or_else(|| match kind {
+                EventKind::Drop { at } => oracle.after_drop(state, id, at),
+                _ => None,
+            });
+        if let Some(f) = found {
+            stop(state, t, f);
+            state.buffers = buffers;
+            return false;
+        }
+    }
+    state.buffers = buffers;
     true
 }
 

@@ -1012,16 +1012,24 @@ pub fn each_successor<C: Controller>(
                     path.pop().expect("not empty").state
                 };
                 work.oracle.set_sound(sound);
-                engine::activate(
+                // The states after the prefixes no later order shares are not kept, so
+                // the activations up to the next state that is (or to the order's end) run
+                // in one go. (`needed` holds up to a depth and not beyond.)
+                let end = if needed(depth + 1) {
+                    depth + 1
+                } else {
+                    order.len()
+                };
+                engine::activations(
                     ctrl,
                     &mut st,
-                    order[depth],
+                    &order[depth..end],
                     &mut ev,
                     &mut work.oracle,
                     &mut so_far,
                 );
                 path.push(Mid {
-                    depth: depth + 1,
+                    depth: end,
                     state: st,
                     so_far,
                     sound: work.oracle.sound(),
