@@ -196,9 +196,24 @@ impl Frontier {
         at: CellId,
         r: u32,
     ) {
-        // Most activations learn nothing: that test stays inline, the work does not.
-        if self.stale || self.blocks.len() != arena.len() as usize || self.count != known_count {
+        // Most activations learn nothing: that test stays inline, the work does not. A
+        // frontier not kept (fresh, or forgotten as a copy's is) has nothing to bring up
+        // to date: [`Frontier::ready`] builds it when placement first reads it. (`verify`
+        // expands copies, whose first activation each rebuilt it: 6 % of sq4's
+        // instructions, most of them for activations that place nothing.)
+        if !self.stale && self.blocks.len() == arena.len() as usize && self.count != known_count {
             self.catch_up(arena, known, known_count, at, r);
+        }
+    }
+
+    /// Makes the candidates ready to read: builds them where the frontier is not kept
+    /// (fresh, or forgotten); a kept one is up to date ([`Frontier::sync`]). Built here
+    /// or at the last activation, the candidates are the same (both are the target cells
+    /// beside known blocks), and the cells buried since are only ever out of reach, so
+    /// skipping them or searching them gives the same placement.
+    pub fn ready(&mut self, arena: &Arena, known: &FixedBitSet, known_count: u32) {
+        if self.stale || self.blocks.len() != arena.len() as usize || self.count != known_count {
+            self.rebuild(arena, known, known_count);
         }
     }
 

@@ -751,8 +751,9 @@ fn learn(view: &View<'_>, mem: &mut PaperMemory, placement: Placement) {
     if mem.path.last() == Some(&view.at) {
         mem.path.pop();
     }
-    // Every activation, so that new blocks are found in the window just sensed; only the
-    // centre-out placement reads the frontier (the baselines scan the targets in order).
+    // Every activation, so that new blocks are found in the window just sensed (in a kept
+    // frontier; placement builds one that is not); only the centre-out placement reads
+    // the frontier (the baselines scan the targets in order).
     if placement == Placement::CentreOut {
         mem.scratch.frontier.sync(
             view.arena,

@@ -208,6 +208,7 @@ pub fn next_position_searched(
     excluded: &[CellId],
     s: &mut nav::Scratch,
 ) -> Option<CellId> {
+    s.frontier.ready(arena, known, known_count);
     if knows_no_block(known) {
         let key = (arena.len(), arena.width(), arena.targets().len());
         let centre = match s.centroid {
