@@ -302,7 +302,7 @@ pub trait Controller: Sync {
     /// [`Controller::refit_memory`] to give to a memory that has none. The contract: a shed
     /// memory decides as a clone of it does, at every later activation. The default sheds
     /// nothing.
-    fn shed_memory(&self, mem: &mut Self::Memory) -> Option<nav::Scratch> {
+    fn shed_memory(&self, mem: &mut Self::Memory) -> Option<Box<nav::Scratch>> {
         let _ = mem;
         None
     }
@@ -312,7 +312,11 @@ pub trait Controller: Sync {
     /// `spare` back untouched if the memory has buffers of its own. The contract: the
     /// memory decides as before (the buffers' caches are forgotten, so nothing of the
     /// memory they came from is read). The default takes nothing.
-    fn refit_memory(&self, mem: &mut Self::Memory, spare: nav::Scratch) -> Option<nav::Scratch> {
+    fn refit_memory(
+        &self,
+        mem: &mut Self::Memory,
+        spare: Box<nav::Scratch>,
+    ) -> Option<Box<nav::Scratch>> {
         let _ = mem;
         Some(spare)
     }

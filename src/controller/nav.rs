@@ -332,6 +332,56 @@ impl Frontier {
 
 not_state!(Scratch);
 
+/// A bot's [`Scratch`], boxed and made at its first use. A memory that holds none (a
+/// clone's, or one `verify` shed) is one pointer wide instead of 824 bytes: `verify` copies
+/// a state per successor and holds every state of a level, and with two bots of `paper`
+/// a `State`'s bots were 2,400 bytes, two thirds of them empty buffers. Reading one that
+/// holds none reads an empty scratch; writing makes one.
+#[derive(Default)]
+pub struct ScratchBox(Option<Box<Scratch>>);
+
+not_state!(ScratchBox);
+
+/// What a [`ScratchBox`] holding none reads as.
+static EMPTY_SCRATCH: std::sync::LazyLock<Scratch> = std::sync::LazyLock::new(Scratch::default);
+
+impl std::ops::Deref for ScratchBox {
+    type Target = Scratch;
+    fn deref(&self) -> &Scratch {
+        self.0.as_deref().unwrap_or(&EMPTY_SCRATCH)
+    }
+}
+
+impl std::ops::DerefMut for ScratchBox {
+    fn deref_mut(&mut self) -> &mut Scratch {
+        self.0.get_or_insert_with(Box::default)
+    }
+}
+
+impl ScratchBox {
+    /// Whether it holds no buffers that a search has grown (none at all, or a bare one).
+    pub fn is_bare(&self) -> bool {
+        self.0.as_ref().is_none_or(|s| s.is_bare())
+    }
+
+    /// Forgets the caches, keeping the buffers ([`Scratch::forget`]).
+    pub fn forget(&mut self) {
+        if let Some(s) = &mut self.0 {
+            s.forget();
+        }
+    }
+
+    /// Takes the buffers out, leaving none.
+    pub fn take(&mut self) -> Option<Box<Scratch>> {
+        self.0.take()
+    }
+
+    /// Holds `s` from now on.
+    pub fn put(&mut self, s: Box<Scratch>) {
+        self.0 = Some(s);
+    }
+}
+
 impl Scratch {
     /// Whether this is a fresh scratch that no search has used: a clone's, or what a
     /// memory is left with when `verify` takes its buffers for another.

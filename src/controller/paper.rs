@@ -294,7 +294,7 @@ pub struct PaperMemory {
     pub order_seed: u64,
     /// Search buffers: no part of the state (ignored by equality, hashing and serde).
     #[serde(skip)]
-    pub scratch: nav::Scratch,
+    pub scratch: nav::ScratchBox,
 }
 
 /// By hand for `clone_from`, which reuses the destination's lists and search buffers
@@ -512,23 +512,30 @@ impl Controller for Paper {
     }
 
     /// The search buffers: a fresh set is what a clone starts with.
-    fn shed_memory(&self, mem: &mut PaperMemory) -> Option<nav::Scratch> {
-        Some(std::mem::take(&mut mem.scratch))
+    fn shed_memory(&self, mem: &mut PaperMemory) -> Option<Box<nav::Scratch>> {
+        mem.scratch.take()
     }
 
-    fn refit_memory(&self, mem: &mut PaperMemory, spare: nav::Scratch) -> Option<nav::Scratch> {
+    fn refit_memory(
+        &self,
+        mem: &mut PaperMemory,
+        spare: Box<nav::Scratch>,
+    ) -> Option<Box<nav::Scratch>> {
         refit_scratch(&mut mem.scratch, spare)
     }
 }
 
 /// [`Controller::refit_memory`] for a memory whose search buffers are `own`: gives it
 /// `spare`, its caches forgotten, if `own` is bare (as a clone's are); else hands it back.
-pub fn refit_scratch(own: &mut nav::Scratch, mut spare: nav::Scratch) -> Option<nav::Scratch> {
+pub fn refit_scratch(
+    own: &mut nav::ScratchBox,
+    mut spare: Box<nav::Scratch>,
+) -> Option<Box<nav::Scratch>> {
     if !own.is_bare() {
         return Some(spare);
     }
     spare.forget();
-    *own = spare;
+    own.put(spare);
     None
 }
 
@@ -570,11 +577,15 @@ impl Controller for Baseline {
         decide_with(view, mem, p, Options::PRACTICAL)
     }
 
-    fn shed_memory(&self, mem: &mut PaperMemory) -> Option<nav::Scratch> {
+    fn shed_memory(&self, mem: &mut PaperMemory) -> Option<Box<nav::Scratch>> {
         Paper::DEFAULT.shed_memory(mem)
     }
 
-    fn refit_memory(&self, mem: &mut PaperMemory, spare: nav::Scratch) -> Option<nav::Scratch> {
+    fn refit_memory(
+        &self,
+        mem: &mut PaperMemory,
+        spare: Box<nav::Scratch>,
+    ) -> Option<Box<nav::Scratch>> {
         Paper::DEFAULT.refit_memory(mem, spare)
     }
 }

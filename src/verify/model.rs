@@ -706,7 +706,8 @@ pub struct Spares<M> {
     /// Boxed as nodes hold them, so that a state goes back into a node without a move.
     #[allow(clippy::vec_box)]
     states: Vec<Box<State<M>>>,
-    scratches: Vec<crate::controller::nav::Scratch>,
+    #[allow(clippy::vec_box)]
+    scratches: Vec<Box<crate::controller::nav::Scratch>>,
     buffers: Vec<engine::Buffers>,
 }
 

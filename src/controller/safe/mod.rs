@@ -295,7 +295,7 @@ pub struct SafeMemory {
     /// Search buffers reused between activations; no part of the state (equality, hashing
     /// and serde ignore them, and they never decide anything).
     #[serde(skip)]
-    pub scratch: nav::Scratch,
+    pub scratch: nav::ScratchBox,
 }
 
 /// Written by hand for `clone_from`, which `verify` copies every successor's memories
@@ -636,11 +636,15 @@ impl Controller for Safe {
     }
 
     /// The search buffers: a fresh set is what a clone starts with.
-    fn shed_memory(&self, mem: &mut SafeMemory) -> Option<nav::Scratch> {
-        Some(std::mem::take(&mut mem.scratch))
+    fn shed_memory(&self, mem: &mut SafeMemory) -> Option<Box<nav::Scratch>> {
+        mem.scratch.take()
     }
 
-    fn refit_memory(&self, mem: &mut SafeMemory, spare: nav::Scratch) -> Option<nav::Scratch> {
+    fn refit_memory(
+        &self,
+        mem: &mut SafeMemory,
+        spare: Box<nav::Scratch>,
+    ) -> Option<Box<nav::Scratch>> {
         crate::controller::paper::refit_scratch(&mut mem.scratch, spare)
     }
 
