@@ -629,9 +629,10 @@ pub struct TickSoFar {
 /// `order`, are skipped), after [`begin_tick`] and before [`end_tick`]. Returns `false` if
 /// the run has ended: by the oracle's finding, which ends it in the middle of the tick, or
 /// before (the tick must not be ended then). [`act`] is this and then [`end_tick`];
-/// `verify` calls it one bot at a time, so that orders sharing a prefix share its
-/// activations. (One loop, not a call per activation: out of line, an activation of a
-/// 16-bot pentagram run cost 43 instructions more.)
+/// `verify` calls it for a part of an order at a time (up to the next state it keeps), so
+/// that orders sharing a prefix share its activations. (One loop, not a call per
+/// activation: out of line, an activation of a 16-bot pentagram run cost 43 instructions
+/// more.)
 pub fn activations<C: Controller>(
     ctrl: &C,
     state: &mut State<C::Memory>,

@@ -1193,9 +1193,7 @@ fn successors_afresh(
     let judge = || {
         let mut o = Oracle::default();
         o.reset(space.check);
-        if space.root_sound {
-            o.assume_sound();
-        }
+        o.set_sound(space.root_sound);
         o
     };
     let mut out = Vec::new();
@@ -1227,31 +1225,39 @@ fn successors_afresh(
 }
 
 /// The successor function continues a prefix of activations shared by several orders
-/// instead of activating each order from the start of the tick. Over the first states of
-/// a breadth-first walk (three bots under `subsets`, where most orders share a prefix, and
-/// two bots under both schedules, all with one fault), every state expanded has exactly
-/// the successors, in the same order, with the same events, as activating each order
-/// afresh. Each judge starts either sound (as `verify` has them on these worlds) or not
-/// (so that the soundness a first drop's full check gives is carried along a prefix).
+/// instead of activating each order from the start of the tick. Every state expanded must
+/// have exactly the successors, in the same order, with the same events, as activating
+/// each order afresh. The states expanded: the first of a breadth-first walk, and a dive
+/// of a few hundred ticks down one successor at a time (so that drops are judged and
+/// runs end in the middle of a tick, and later activations of an order meet a state
+/// that a finding stopped). The worlds: three bots under `subsets`, where most orders
+/// share a prefix; two under both schedules; a bot walled in by obstacles, whose world
+/// is unsound from the start, so that its judge's first full check fails at a drop. All
+/// with one fault; judges that start sound and not, so that the soundness a full check
+/// gives is carried along a prefix.
 #[test]
 fn shared_prefixes_give_the_successors_of_fresh_orders() {
     use swarmcheck::verify::model::{self, FaultKinds, Node, Space};
     let ctrl = Paper::default();
-    for (w, schedule, root_sound) in [
-        ("cross3", S, true),
-        ("cross3", S, false),
-        ("sq4", S, true),
-        ("ring3", P, true),
+    let walled = scenario(
+        "walled",
+        "F....XXX\n.##..XBX\n.##..XXX\n........\n",
+        "bots = 2\nradius = 1",
+    );
+    let (mut drops, mut stopped) = (0, 0);
+    for (s, schedule, root_sound) in [
+        (world("cross3"), S, true),
+        (world("cross3"), S, false),
+        (world("sq4"), S, true),
+        (world("ring3"), P, true),
+        (walled.clone(), S, false),
+        (walled, P, false),
     ] {
-        let s = world(w);
+        let w = s.name.clone();
         let root = Node {
             state: Box::new(State::new(&ctrl, &s, 0)),
             faults_left: 1,
         };
-        assert!(
-            swarmcheck::oracle::full_check(&*root.state, None).is_none(),
-            "{w}"
-        );
         let space = Space {
             schedule,
             por: false,
@@ -1259,15 +1265,12 @@ fn shared_prefixes_give_the_successors_of_fresh_orders() {
             kinds: FaultKinds::ALL,
             root_sound,
         };
-        let mut queue = std::collections::VecDeque::from([root]);
+        // Compares the successors of `node` and returns them.
         let (mut expanded, mut compared) = (0, 0);
-        while let Some(node) = queue.pop_front() {
-            if expanded == 150 {
-                break;
-            }
-            expanded += 1;
-            let got = model::successors(&ctrl, &node, &space);
-            let want = successors_afresh(&ctrl, &node, &space);
+        let mut expand = |node: &Node<PaperMemory>| {
+            expanded += usize::from(node.state.outcome.is_none());
+            let got = model::successors(&ctrl, node, &space);
+            let want = successors_afresh(&ctrl, node, &space);
             assert_eq!(got.len(), want.len(), "{w}, tick {}", node.state.tick);
             for (g, (faults, order, st, ev)) in got.iter().zip(&want) {
                 let at = format!(
@@ -1278,15 +1281,40 @@ fn shared_prefixes_give_the_successors_of_fresh_orders() {
                 assert_eq!(&g.decision.order, order, "{at}");
                 assert_eq!(&*g.node.state, st, "{at}");
                 assert_eq!(&g.events, ev, "{at}");
+                drops += ev
+                    .iter()
+                    .filter(|e| matches!(e.kind, EventKind::Drop { .. }))
+                    .count();
+                stopped += usize::from(
+                    matches!(st.outcome, Some(Outcome::Violation { .. })) && order.len() > 1,
+                );
                 compared += 1;
             }
-            queue.extend(got.into_iter().map(|s| s.node));
+            got
+        };
+        let mut queue = std::collections::VecDeque::from([root.clone()]);
+        for _ in 0..100 {
+            let node = queue.pop_front().expect("the walk ran out of states");
+            queue.extend(expand(&node).into_iter().map(|s| s.node));
         }
-        assert_eq!(expanded, 150, "{w}: the walk ran out of states");
-        // At least two orders for every state expanded.
+        let mut node = root;
+        for step in 0..300usize {
+            let next: Vec<_> = expand(&node)
+                .into_iter()
+                .filter(|s| s.node.state.outcome.is_none())
+                .collect();
+            if next.is_empty() {
+                break;
+            }
+            let pick = (step * 7 + 3) % next.len();
+            node = next.into_iter().nth(pick).expect("in range").node;
+        }
+        // Every state expanded has a successor, and most have several.
         assert!(
-            compared >= 2 * expanded,
-            "{w}: only {compared} successors compared"
+            compared > expanded,
+            "{w}: only {compared} successors of {expanded} states compared"
         );
     }
+    assert!(drops > 100, "only {drops} drops compared");
+    assert!(stopped > 0, "no order continued past a finding");
 }

@@ -201,7 +201,7 @@ impl Frontier {
         // to date: [`Frontier::ready`] builds it when placement first reads it. (`verify`
         // expands copies, whose first activation each rebuilt it: 6 % of sq4's
         // instructions, most of them for activations that place nothing.)
-        if !self.stale && self.blocks.len() == arena.len() as usize && self.count != known_count {
+        if self.in_use(arena.len() as usize) && self.count != known_count {
             self.catch_up(arena, known, known_count, at, r);
         }
     }
@@ -212,7 +212,7 @@ impl Frontier {
     /// beside known blocks), and the cells buried since are only ever out of reach, so
     /// skipping them or searching them gives the same placement.
     pub fn ready(&mut self, arena: &Arena, known: &FixedBitSet, known_count: u32) {
-        if self.stale || self.blocks.len() != arena.len() as usize || self.count != known_count {
+        if !self.in_use(arena.len() as usize) || self.count != known_count {
             self.rebuild(arena, known, known_count);
         }
     }
@@ -225,6 +225,8 @@ impl Frontier {
         self.dead.clear();
     }
 
+    /// [`Frontier::sync`]'s work on a kept frontier: the blocks new in the window, and a
+    /// rebuild if the map learnt others elsewhere.
     fn catch_up(
         &mut self,
         arena: &Arena,
@@ -233,41 +235,37 @@ impl Frontier {
         at: CellId,
         r: u32,
     ) {
-        let n = arena.len() as usize;
+        let mut found = 0;
         // Whether a candidate became a block: only then has the list anything to drop.
-        let mut filled = true;
-        if self.blocks.len() == n && !self.stale {
-            let mut found = 0;
-            filled = false;
-            // Row by row, as plain loops (the window's iterator costs more than the test),
-            // a word of the map at a time: most of the window was in it last time.
-            let (x0, y0, x1, y1) = arena.window_box(at, r);
-            let w = arena.width();
-            let words = known.as_slice();
-            for y in y0..=y1 {
-                let (lo, hi) = ((y * w + x0) as usize, (y * w + x1) as usize + 1);
-                for_words(lo, hi, |word, mask| {
-                    let mut new = words[word] & !self.blocks.as_slice()[word] & mask;
-                    while new != 0 {
-                        let c = (word * BITS + new.trailing_zeros() as usize) as CellId;
-                        new &= new - 1;
-                        self.blocks.insert(c as usize);
-                        found += 1;
-                        filled |= self.member.contains(c as usize);
-                        for t in arena.n4(c) {
-                            if arena.is_target(t)
-                                && !known.contains(t as usize)
-                                && !self.member.put(t as usize)
-                            {
-                                self.cells.push(t);
-                            }
+        let mut filled = false;
+        // Row by row, as plain loops (the window's iterator costs more than the test), a
+        // word of the map at a time: most of the window was in it last time.
+        let (x0, y0, x1, y1) = arena.window_box(at, r);
+        let w = arena.width();
+        let words = known.as_slice();
+        for y in y0..=y1 {
+            let (lo, hi) = ((y * w + x0) as usize, (y * w + x1) as usize + 1);
+            for_words(lo, hi, |word, mask| {
+                let mut new = words[word] & !self.blocks.as_slice()[word] & mask;
+                while new != 0 {
+                    let c = (word * BITS + new.trailing_zeros() as usize) as CellId;
+                    new &= new - 1;
+                    self.blocks.insert(c as usize);
+                    found += 1;
+                    filled |= self.member.contains(c as usize);
+                    for t in arena.n4(c) {
+                        if arena.is_target(t)
+                            && !known.contains(t as usize)
+                            && !self.member.put(t as usize)
+                        {
+                            self.cells.push(t);
                         }
                     }
-                });
-            }
-            self.count += found;
+                }
+            });
         }
-        if self.stale || self.blocks.len() != n || self.count != known_count {
+        self.count += found;
+        if self.count != known_count {
             self.rebuild(arena, known, known_count);
             filled = true;
         }
@@ -301,8 +299,9 @@ impl Frontier {
         }
     }
 
-    /// Whether the frontier is kept for a map of `n` cells: synced since it was made or
-    /// last forgotten (only then may a search bury cells in it).
+    /// Whether the frontier is kept for a map of `n` cells: built since it was made or
+    /// last forgotten (only then is there anything to bring up to date, and only then
+    /// may a search bury cells in it).
     fn in_use(&self, n: usize) -> bool {
         !self.stale && self.dead.len() == n
     }

@@ -9,7 +9,7 @@
 //! neighbourhood keeps its free cells in one piece (Yokoi's 4-connectivity number ≤ 1)
 //! cannot disconnect anything, so if the world was sound before the drop it is sound after.
 //! Otherwise, or before the oracle has seen a sound world (or been told of one,
-//! [`Oracle::assume_sound`]), it runs the full check: a
+//! [`Oracle::set_sound`]), it runs the full check: a
 //! petgraph breadth-first search over the implicit grid graph of [`grid::Grid`].
 
 pub mod grid;
@@ -76,7 +76,7 @@ pub struct Oracle {
     pub mode: CheckMode,
     /// What it did (instrumentation, not run state).
     pub stats: OracleStats,
-    /// A full check has passed (or the caller vouched for the world, [`Oracle::assume_sound`]),
+    /// A full check has passed (or the caller vouched for the world, [`Oracle::set_sound`]),
     /// so the fast path may reason from a sound world.
     verified: bool,
     wait_for: WaitFor,
@@ -244,26 +244,22 @@ impl Oracle {
         self.verified = false;
     }
 
-    /// Lets the fast path judge drops at once, as after a passed full check. Only for a run
-    /// whose world is sound: one a full check passed on, or reached from such a world by
-    /// drops that were all judged. Between drops soundness lasts: only a drop changes which
-    /// cells are passable, a move keeps its bot in its piece of free space, and no fault
-    /// makes a cell impassable or moves a bot. `verify` judges each successor with a reset
-    /// judge; a sound start makes every state it reaches sound, and without this every
-    /// successor's first drop would pay for a full search even where the local test
-    /// already proves that the search would pass.
-    pub fn assume_sound(&mut self) {
-        self.verified = true;
-    }
-
-    /// Whether the fast path may judge the next drop: all a judge carries from one
-    /// activation of a run to the next. `verify` continues one prefix of a tick's
-    /// activations in several ways; each goes on with the judge as the prefix left it.
+    /// Whether the fast path may judge the next drop: a full check has passed, or the
+    /// caller said the world is sound ([`Oracle::set_sound`]). All a judge carries from one
+    /// activation of a run to the next.
     pub fn sound(&self) -> bool {
         self.verified
     }
 
-    /// Puts back what [`Oracle::sound`] said of the same run at an earlier activation.
+    /// Tells the judge whether the world is sound, so that with `true` the fast path judges
+    /// drops at once, as after a passed full check. `true` only for a world that is: one a
+    /// full check passed on, or reached from such a world by drops that were all judged.
+    /// Between drops soundness lasts: only a drop changes which cells are passable, a move
+    /// keeps its bot in its piece of free space, and no fault makes a cell impassable or
+    /// moves a bot. `verify` judges each successor with a reset judge, told that the world
+    /// is sound when the search's root was (without that, every successor's first drop paid
+    /// for a full search even where the local test already proves that it would pass), and
+    /// continues a prefix of a tick's activations with what [`Oracle::sound`] said after it.
     pub fn set_sound(&mut self, sound: bool) {
         self.verified = sound;
     }
@@ -391,9 +387,12 @@ impl Oracle {
     /// has an edge from each active bot that waited for a cell to the bot standing on that
     /// cell, and petgraph's strongly connected components find the cycle. The smallest such
     /// cycle (sorted, compared as a list of ids) is returned, sorted.
+    ///
+    /// Inlined into the end of every tick: a cycle needs two edges, and most ticks fewer
+    /// than two bots wait on anybody, so a count comes first, and the graph only out of line
+    /// (left to the compiler, whether it inlined the whole moved 34 instructions a tick).
+    #[inline(always)]
     pub fn wait_for_cycle<J: Judged>(&mut self, st: &J) -> Option<&[BotId]> {
-        // A cycle needs two edges, and most ticks fewer than two bots wait on anybody: a
-        // count first, before any buffer is touched.
         let waiting = st
             .bots()
             .iter()
@@ -403,6 +402,12 @@ impl Oracle {
         if waiting < 2 {
             return None;
         }
+        self.wait_for_graph(st)
+    }
+
+    /// [`Oracle::wait_for_cycle`] where two bots or more wait.
+    #[inline(never)]
+    fn wait_for_graph<J: Judged>(&mut self, st: &J) -> Option<&[BotId]> {
         let w = &mut self.wait_for;
         // Sized for the worst case at once (each bot waits on at most one other), so that
         // no later tick allocates when more bots wait than ever before.

@@ -579,7 +579,7 @@ pub struct Space {
     pub kinds: FaultKinds,
     /// The initial state's world passed the oracle's full check: every state reached
     /// without a violation is then sound as well, and each successor is judged by an
-    /// oracle that may take the fast path from its first drop ([`Oracle::assume_sound`]).
+    /// oracle that may take the fast path from its first drop ([`Oracle::set_sound`]).
     /// The verdicts are the same either way; only the cost differs.
     pub root_sound: bool,
 }
@@ -588,9 +588,7 @@ pub struct Space {
 /// search's root was ([`Space::root_sound`]).
 fn judge_afresh(oracle: &mut Oracle, space: &Space) {
     oracle.reset(space.check);
-    if space.root_sound {
-        oracle.assume_sound();
-    }
+    oracle.set_sound(space.root_sound);
 }
 
 /// Every successor of `node`, in the canonical decision order (fault sets, then orders),
@@ -639,7 +637,7 @@ pub struct Work<M> {
     orders: std::collections::HashMap<u64, Vec<Vec<BotId>>>,
     decision: Decision,
     plan: Vec<FaultEvent>,
-    events: Vec<Event>,
+    /// The tick's events: the faults', then each order's on top of its prefix's.
     ev: Vec<Event>,
     active: Vec<BotId>,
     /// With partial-order reduction, the orders depend on the set of active bots and on
@@ -669,6 +667,30 @@ struct Mid<M> {
     events: usize,
 }
 
+/// Goes on from the state at the top of `path`: a copy of it if a later order still
+/// needs it, else the state itself, taken off; with the tick's events and the judge put
+/// back as they were after it.
+fn resume<M: Clone + PartialEq + std::fmt::Debug>(
+    path: &mut Vec<Mid<M>>,
+    needed: impl Fn(usize) -> bool,
+    spares: &mut Spares<M>,
+    ev: &mut Vec<Event>,
+    oracle: &mut Oracle,
+) -> Mid<M> {
+    let top = path.last().expect("the path holds a prefix of every order");
+    let m = if needed(top.depth) {
+        Mid {
+            state: spares.copy(&top.state),
+            ..*top
+        }
+    } else {
+        path.pop().expect("not empty")
+    };
+    ev.truncate(m.events);
+    oracle.set_sound(m.sound);
+    m
+}
+
 /// How many leading activations two orders share.
 fn shared_prefix(a: &[BotId], b: &[BotId]) -> usize {
     a.iter().zip(b).take_while(|(x, y)| x == y).count()
@@ -686,7 +708,6 @@ impl<M> Default for Work<M> {
                 order: Vec::new(),
             },
             plan: Vec::new(),
-            events: Vec::new(),
             ev: Vec::new(),
             active: Vec::new(),
             oracle: Oracle::default(),
@@ -898,7 +919,6 @@ pub fn each_successor<C: Controller>(
     let mut state = node.state;
     work.spares.refit(ctrl, &mut state);
     let mut parent = Some(state);
-    let mut events = std::mem::take(&mut work.events);
     let mut ev = std::mem::take(&mut work.ev);
     let mut active = std::mem::take(&mut work.active);
     let mut plan = std::mem::take(&mut work.plan);
@@ -924,9 +944,9 @@ pub fn each_successor<C: Controller>(
         } else {
             work.spares.copy(parent.as_ref().expect("not yet taken"))
         };
-        events.clear();
+        ev.clear();
         judge_afresh(&mut work.oracle, space);
-        engine::begin_tick(&mut after, &plan, &mut events, &mut work.oracle);
+        engine::begin_tick(&mut after, &plan, &mut ev, &mut work.oracle);
         let left = faults_left - faults.len() as u32;
         decision.faults.clone_from(faults);
         if after.outcome.is_some() {
@@ -938,7 +958,7 @@ pub fn each_successor<C: Controller>(
                     state: after,
                     faults_left: left,
                 },
-                &events,
+                &ev,
                 &mut work.spares,
             );
             if !go {
@@ -985,9 +1005,7 @@ pub fn each_successor<C: Controller>(
         // far and the judge's soundness, and copies decide as the originals do.
         let mut path = std::mem::take(&mut work.path);
         path.clear();
-        ev.clear();
-        ev.extend_from_slice(&events);
-        judge_afresh(&mut work.oracle, space);
+        // The judge goes on from the faults, as a run's does.
         path.push(Mid {
             depth: 0,
             state: after,
@@ -1000,61 +1018,51 @@ pub fn each_successor<C: Controller>(
             // not even the start of the tick (there is no next).
             let keep = all.get(oi + 1).map(|next| shared_prefix(order, next));
             let needed = |depth: usize| keep.is_some_and(|k| depth <= k);
-            loop {
-                let top = path.last().expect("the path holds a prefix of every order");
-                if top.depth == order.len() {
-                    break;
-                }
-                let (depth, mut so_far, sound) = (top.depth, top.so_far, top.sound);
-                ev.truncate(top.events);
-                let mut st = if needed(depth) {
-                    work.spares.copy(&top.state)
-                } else {
-                    path.pop().expect("not empty").state
-                };
-                work.oracle.set_sound(sound);
+            while path.last().expect("a prefix of every order").depth < order.len() {
+                let mut m = resume(
+                    &mut path,
+                    needed,
+                    &mut work.spares,
+                    &mut ev,
+                    &mut work.oracle,
+                );
                 // The states after the prefixes no later order shares are not kept, so
                 // the activations up to the next state that is (or to the order's end) run
                 // in one go. (`needed` holds up to a depth and not beyond.)
-                let end = if needed(depth + 1) {
-                    depth + 1
+                let end = if needed(m.depth + 1) {
+                    m.depth + 1
                 } else {
                     order.len()
                 };
                 engine::activations(
                     ctrl,
-                    &mut st,
-                    &order[depth..end],
+                    &mut m.state,
+                    &order[m.depth..end],
                     &mut ev,
                     &mut work.oracle,
-                    &mut so_far,
+                    &mut m.so_far,
                 );
-                path.push(Mid {
-                    depth: end,
-                    state: st,
-                    so_far,
-                    sound: work.oracle.sound(),
-                    events: ev.len(),
-                });
+                m.depth = end;
+                m.sound = work.oracle.sound();
+                m.events = ev.len();
+                path.push(m);
             }
-            let top = path.last().expect("the order's own state");
-            let (so_far, sound) = (top.so_far, top.sound);
-            ev.truncate(top.events);
-            let mut st = if needed(order.len()) {
-                work.spares.copy(&top.state)
-            } else {
-                path.pop().expect("not empty").state
-            };
-            work.oracle.set_sound(sound);
-            if st.outcome.is_none() {
-                engine::end_tick(&mut st, so_far, &mut work.oracle);
+            let mut m = resume(
+                &mut path,
+                needed,
+                &mut work.spares,
+                &mut ev,
+                &mut work.oracle,
+            );
+            if m.state.outcome.is_none() {
+                engine::end_tick(&mut m.state, m.so_far, &mut work.oracle);
             }
             n += 1;
             decision.order.clone_from(order);
             let go = f(
                 &decision,
                 Node {
-                    state: st,
+                    state: m.state,
                     faults_left: left,
                 },
                 &ev,
@@ -1073,7 +1081,6 @@ pub fn each_successor<C: Controller>(
         }
         work.path = path;
     }
-    work.events = events;
     work.ev = ev;
     work.active = active;
     work.plan = plan;
