@@ -678,7 +678,7 @@ pub fn activations<C: Controller>(
         let decision = ctrl.decide(&view, &mut bot.mem);
         bot.stats.replans += u64::from(decision.replans);
         // Most decisions bump no counter: one comparison instead of a dozen additions.
-        if decision.tally.0 != [0; crate::controller::MAX_TALLIES] {
+        if !decision.tally.is_empty() {
             for (s, v) in bot.stats.tally.iter_mut().zip(decision.tally.0) {
                 *s += u64::from(v);
             }
@@ -828,12 +828,18 @@ fn sense<M>(
         }
     }
     bot.sensed.0 = Some((bot.at, placed));
-    debug_assert!(
-        arena
-            .window(bot.at, radius)
-            .all(|c| !world.has_block(c) || bot.known.contains(c as usize)),
-        "sensing left a block of the window out of the map"
-    );
+    // Checked cell by cell, independently of the word loop above, in builds with debug
+    // assertions (the tests' and the fuzzers'). A row at a time over the window's box:
+    // the window as an iterator of cells cost a fuzzing build 11 % of its time.
+    #[cfg(debug_assertions)]
+    for y in y0..=y1 {
+        for c in y * w + x0..=y * w + x1 {
+            assert!(
+                !world.has_block(c) || bot.known.contains(c as usize),
+                "sensing left a block of the window out of the map"
+            );
+        }
+    }
 }
 
 /// The bots bot `id` sees (SPEC §2): the cells of its window with another bot on them and

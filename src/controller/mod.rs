@@ -181,6 +181,19 @@ impl Tally {
     pub fn bump(&mut self, i: usize) {
         self.0[i] += 1;
     }
+
+    /// Whether no counter moved: most activations, so the engine adds a tally only when
+    /// this is false.
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        // Compiled, the comparison is a call to `bcmp`, which is the cheapest form
+        // natively, but which a libFuzzer build intercepts and records on every activation
+        // (3 % of the `schedule` target's time). Built for fuzzing, the slots are ORed.
+        #[cfg(not(fuzzing))]
+        return self.0 == [0; MAX_TALLIES];
+        #[cfg(fuzzing)]
+        return self.0.iter().fold(0, |a, &v| a | v) == 0;
+    }
 }
 
 /// What the controller decided, with what it cost, for the metrics.
