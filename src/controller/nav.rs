@@ -67,6 +67,13 @@ pub struct Scratch {
     pub centroid: Option<((u32, u32, usize), Option<CellId>)>,
     /// Floods kept for as long as the map they were made on (see [`Kept`]).
     kept: Kept,
+    /// Set by a search that failed with nothing in its way but the map's blocks: (the
+    /// cell it started from, the map's block count). Its marks are then exactly the piece
+    /// of the map that cell can reach, whatever its goal and bound, and a [`closest_of`]
+    /// from there on the same map reads them instead of flooding the piece again. A bot
+    /// whose drop cell is cut off plans, fails, and chooses anew at once: 19 of the 81
+    /// failed searches of a 16-bot pentagram run. Cleared when a search begins.
+    flooded: Option<(CellId, u32)>,
 }
 
 /// Floods of the map kept for as long as the map they were made on: a map only grows, so
@@ -410,10 +417,12 @@ impl Scratch {
             f.0 = u32::MAX;
         }
         kept.groups.forget();
+        self.flooded = None;
     }
 
     /// Starts a search over `n` cells.
     fn begin(&mut self, n: usize) {
+        self.flooded = None;
         if self.node.len() != n {
             self.node = vec![Node::default(); n];
             self.target = vec![0; n];
@@ -745,6 +754,25 @@ pub fn path_into(
     true
 }
 
+/// [`path_into`] with nothing in the way but the map's blocks. A search that fails has
+/// flooded everything reachable from `from`, and says so (`Scratch::flooded`) for a
+/// [`closest_of`] that follows.
+pub fn plan_into(
+    arena: &Arena,
+    known: &FixedBitSet,
+    from: CellId,
+    goal: impl Fn(CellId) -> bool,
+    bound: Bound<'_>,
+    s: &mut Scratch,
+    out: &mut Vec<CellId>,
+) -> bool {
+    let found = path_into(arena, known, from, goal, bound, |_| false, s, out);
+    if !found {
+        s.flooded = Some((from, known.count_ones(..) as u32));
+    }
+    found
+}
+
 /// Breadth-first [`path_to`] on reused buffers: exactly its path (neighbours in
 /// [`Dir::ALL`](crate::world::Dir::ALL) order), written into `out` last step first, with no
 /// allocation once the buffers have grown. `safe` plans with it (it covers everything
@@ -818,6 +846,19 @@ pub fn closest_of(
     if targets.contains(&from) {
         return Some(from);
     }
+    // What the search below would settle if it found nothing is marked already: no target
+    // in that piece, and the answer, burials included, is the search's. (Checked before
+    // the targets are marked: a mark left for a search that never ran would be read by
+    // the next one.)
+    let blocks = || known.count_ones(..) as u32;
+    if s.flooded.is_some_and(|(f, b)| f == from && b == blocks())
+        && targets
+            .iter()
+            .all(|&t| s.node[t as usize].closed != s.stamp)
+    {
+        s.bury_unreached();
+        return None;
+    }
     // Marked under the stamp the search is about to take.
     let n = arena.len() as usize;
     if s.target.len() != n || s.stamp == u32::MAX {
@@ -840,6 +881,7 @@ pub fn closest_of(
         // The search settled everything the bot can reach: a candidate it missed is out of
         // reach for good.
         s.bury_unreached();
+        s.flooded = Some((from, blocks()));
         return None;
     };
     let d = s.node[first as usize].g;
@@ -1527,5 +1569,112 @@ mod tests {
             known.insert(b as usize);
             count += 1;
         }
+    }
+
+    /// A [`closest_of`] that reads the marks of a failed search instead of searching
+    /// (`Scratch::flooded`) answers as one that searches, and buries the same candidates:
+    /// after failed and successful plans from the same cell and from others, searches with
+    /// bots in the way, and none, as the map fills a ring round a pocket. Its twin forgets
+    /// the marks before each `closest_of`, and so always searches.
+    #[test]
+    fn a_failed_plan_s_marks_answer_as_a_search_would() {
+        let a = arena(&[
+            "F.........",
+            "..######..",
+            "..#....#..",
+            "..#.##.#..",
+            "..######..",
+        ]);
+        let n = a.len();
+        let mut known = FixedBitSet::with_capacity(n as usize);
+        let (mut s, mut twin) = (Scratch::default(), Scratch::default());
+        let mut x = 11u64;
+        let mut next = move || {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (x >> 33) as u32
+        };
+        let mut order: Vec<CellId> = a.targets().to_vec();
+        for i in (1..order.len()).rev() {
+            order.swap(i, next() as usize % (i + 1));
+        }
+        let (mut count, mut read, mut out) = (0, 0, Vec::new());
+        for &b in &order {
+            for _ in 0..80 {
+                let open_cells: Vec<CellId> = (0..n).filter(|&c| open(&a, &known, c)).collect();
+                let pick = |r: u32| open_cells[r as usize % open_cells.len()];
+                let from = pick(next());
+                // Often inside the ring, which the bot outside cannot reach once it is shut.
+                let inside = [23, 24, 25, 26, 33, 34, 35, 36];
+                let goal = if next() % 2 == 0 {
+                    inside[next() as usize % inside.len()]
+                } else {
+                    next() % n
+                };
+                let other = pick(next());
+                let (blocked, prior) = (pick(next()), next() % 4);
+                for sc in [&mut s, &mut twin] {
+                    match prior {
+                        0 => {}
+                        1 => {
+                            plan_into(
+                                &a,
+                                &known,
+                                from,
+                                |c| c == goal,
+                                Bound::Point(goal),
+                                sc,
+                                &mut out,
+                            );
+                        }
+                        2 => {
+                            plan_into(&a, &known, other, |c| c == goal, Bound::Zero, sc, &mut out);
+                        }
+                        _ => {
+                            let goal = |c| c == goal;
+                            path_into(
+                                &a,
+                                &known,
+                                from,
+                                goal,
+                                Bound::Zero,
+                                |c| c == blocked,
+                                sc,
+                                &mut out,
+                            );
+                        }
+                    }
+                }
+                let all_targets = next() % 2 == 0;
+                let targets: Vec<CellId> = a
+                    .targets()
+                    .iter()
+                    .copied()
+                    .filter(|&t| open(&a, &known, t) && next() % 3 == 0)
+                    .filter(|t| all_targets || inside.contains(t))
+                    .collect();
+                let shortcut = s.flooded.is_some_and(|(f, _)| f == from);
+                twin.flooded = None;
+                for sc in [&mut s, &mut twin] {
+                    sc.frontier.ready(&a, &known, count);
+                }
+                let (got, want) = (
+                    closest_of(&a, &known, from, &targets, &mut s),
+                    closest_of(&a, &known, from, &targets, &mut twin),
+                );
+                assert_eq!(got, want, "from {from} to {targets:?}, {count} blocks");
+                read += usize::from(shortcut && got.is_none());
+                let dead =
+                    |sc: &Scratch| (0..n).map(|c| sc.frontier.is_dead(c)).collect::<Vec<_>>();
+                assert_eq!(dead(&s), dead(&twin), "burials from {from}, {count} blocks");
+            }
+            known.insert(b as usize);
+            count += 1;
+        }
+        assert!(
+            read >= 40,
+            "only {read} answers were read from a failed plan's marks"
+        );
     }
 }

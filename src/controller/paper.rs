@@ -1017,13 +1017,12 @@ fn navigate(
         // search of everything reachable, cannot have changed.
         let key = (at, view.known_count, goal_key(goal));
         let found = mem.scratch.failed_plan != Some(key)
-            && nav::path_into(
+            && nav::plan_into(
                 arena,
                 known,
                 at,
                 reached,
                 bound(arena, goal),
-                |_| false,
                 &mut mem.scratch,
                 &mut mem.path,
             );
