@@ -382,6 +382,18 @@ impl ScratchBox {
         self.0.take()
     }
 
+    /// [`crate::controller::Controller::refit_memory`] for a memory whose search buffers
+    /// these are: takes `spare`, its caches forgotten, if these are bare (as a clone's
+    /// are); else hands it back.
+    pub fn refit(&mut self, mut spare: Box<Scratch>) -> Option<Box<Scratch>> {
+        if !self.is_bare() {
+            return Some(spare);
+        }
+        spare.forget();
+        self.put(spare);
+        None
+    }
+
     /// Holds `s` from now on.
     pub fn put(&mut self, s: Box<Scratch>) {
         self.0 = Some(s);

@@ -521,22 +521,8 @@ impl Controller for Paper {
         mem: &mut PaperMemory,
         spare: Box<nav::Scratch>,
     ) -> Option<Box<nav::Scratch>> {
-        refit_scratch(&mut mem.scratch, spare)
+        mem.scratch.refit(spare)
     }
-}
-
-/// [`Controller::refit_memory`] for a memory whose search buffers are `own`: gives it
-/// `spare`, its caches forgotten, if `own` is bare (as a clone's are); else hands it back.
-pub fn refit_scratch(
-    own: &mut nav::ScratchBox,
-    mut spare: Box<nav::Scratch>,
-) -> Option<Box<nav::Scratch>> {
-    if !own.is_bare() {
-        return Some(spare);
-    }
-    spare.forget();
-    own.put(spare);
-    None
 }
 
 impl Controller for Baseline {

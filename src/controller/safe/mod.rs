@@ -645,7 +645,7 @@ impl Controller for Safe {
         mem: &mut SafeMemory,
         spare: Box<nav::Scratch>,
     ) -> Option<Box<nav::Scratch>> {
-        crate::controller::paper::refit_scratch(&mut mem.scratch, spare)
+        mem.scratch.refit(spare)
     }
 
     /// The lanes' timetables: each repeats every two halves, all of them together every
