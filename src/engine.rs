@@ -828,9 +828,10 @@ fn sense<M>(
         }
     }
     bot.sensed.0 = Some((bot.at, placed));
-    // Checked cell by cell, independently of the word loop above, in builds with debug
-    // assertions (the tests' and the fuzzers'). A row at a time over the window's box:
-    // the window as an iterator of cells cost a fuzzing build 11 % of its time.
+    // Checked cell by cell, independently of the word loop above (over the same box,
+    // which `Arena::window_box` made for this bot's cell), in builds with debug assertions
+    // (the tests' and the fuzzers'). A row at a time: the window as an iterator of cells
+    // cost a fuzzing build 11 % of its time.
     #[cfg(debug_assertions)]
     for y in y0..=y1 {
         for c in y * w + x0..=y * w + x1 {

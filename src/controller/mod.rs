@@ -311,8 +311,9 @@ pub trait Controller: Sync {
 
     /// Takes out what a memory holds only to save work (search buffers, caches), for a
     /// state that `verify` keeps waiting in a breadth-first level, where such buffers would
-    /// take most of the memory; returns the search buffers, their caches forgotten, for
-    /// [`Controller::refit_memory`] to give to a memory that has none. The contract: a shed
+    /// take most of the memory; returns the search buffers for
+    /// [`Controller::refit_memory`] to give to a memory that has none (which forgets
+    /// their caches: they were the shed memory's). The contract: a shed
     /// memory decides as a clone of it does, at every later activation. The default sheds
     /// nothing.
     fn shed_memory(&self, mem: &mut Self::Memory) -> Option<Box<nav::Scratch>> {

@@ -71,9 +71,14 @@ pub struct Scratch {
     /// cell it started from, the map's block count). Its marks are then exactly the piece
     /// of the map that cell can reach, whatever its goal and bound, and a [`closest_of`]
     /// from there on the same map reads them instead of flooding the piece again. A bot
-    /// whose drop cell is cut off plans, fails, and chooses anew at once: 19 of the 81
-    /// failed searches of a 16-bot pentagram run. Cleared when a search begins.
+    /// whose drop cell is cut off waits where it stands (the failed plan is not searched
+    /// again while nothing changes), until its patience rejects the cell and placement
+    /// looks for another from the same cell: 19 of the 81 failed searches of a 16-bot
+    /// pentagram run were such second floods. Cleared when a search begins.
     flooded: Option<(CellId, u32)>,
+    /// How many `closest_of`s read those marks instead of searching (for the tests).
+    #[cfg(test)]
+    flood_reads: u32,
 }
 
 /// Floods of the map kept for as long as the map they were made on: a map only grows, so
@@ -869,6 +874,10 @@ pub fn closest_of(
             .all(|&t| s.node[t as usize].closed != s.stamp)
     {
         s.bury_unreached();
+        #[cfg(test)]
+        {
+            s.flood_reads += 1;
+        }
         return None;
     }
     // Marked under the stamp the search is about to take.
@@ -1586,8 +1595,11 @@ mod tests {
     /// A [`closest_of`] that reads the marks of a failed search instead of searching
     /// (`Scratch::flooded`) answers as one that searches, and buries the same candidates:
     /// after failed and successful plans from the same cell and from others, searches with
-    /// bots in the way, and none, as the map fills a ring round a pocket. Its twin forgets
-    /// the marks before each `closest_of`, and so always searches.
+    /// a bot in the way, and none, as the map fills a ring round a pocket. Its twin forgets
+    /// the marks before each `closest_of`, and so always searches. Each call's burials are
+    /// compared alone (both frontiers forgotten before it), three calls from one cell in a
+    /// row (as placement asks level after level), and the first activation after a block
+    /// is learnt keeps the marks made before it.
     #[test]
     fn a_failed_plan_s_marks_answer_as_a_search_would() {
         let a = arena(&[
@@ -1611,12 +1623,16 @@ mod tests {
         for i in (1..order.len()).rev() {
             order.swap(i, next() as usize % (i + 1));
         }
-        let (mut count, mut read, mut out) = (0, 0, Vec::new());
+        let (mut count, mut out) = (0, Vec::new());
+        let mut from = 0;
         for &b in &order {
-            for _ in 0..80 {
+            for i in 0..80 {
                 let open_cells: Vec<CellId> = (0..n).filter(|&c| open(&a, &known, c)).collect();
                 let pick = |r: u32| open_cells[r as usize % open_cells.len()];
-                let from = pick(next());
+                // Kept from before the block at the first activation after it.
+                if i > 0 || !open(&a, &known, from) {
+                    from = pick(next());
+                }
                 // Often inside the ring, which the bot outside cannot reach once it is shut.
                 let inside = [23, 24, 25, 26, 33, 34, 35, 36];
                 let goal = if next() % 2 == 0 {
@@ -1625,7 +1641,7 @@ mod tests {
                     next() % n
                 };
                 let other = pick(next());
-                let (blocked, prior) = (pick(next()), next() % 4);
+                let (blocked, prior) = (pick(next()), if i == 0 { 0 } else { next() % 4 });
                 for sc in [&mut s, &mut twin] {
                     match prior {
                         0 => {}
@@ -1658,35 +1674,84 @@ mod tests {
                         }
                     }
                 }
-                let all_targets = next() % 2 == 0;
-                let targets: Vec<CellId> = a
-                    .targets()
-                    .iter()
-                    .copied()
-                    .filter(|&t| open(&a, &known, t) && next() % 3 == 0)
-                    .filter(|t| all_targets || inside.contains(t))
-                    .collect();
-                let shortcut = s.flooded.is_some_and(|(f, _)| f == from);
-                twin.flooded = None;
-                for sc in [&mut s, &mut twin] {
-                    sc.frontier.ready(&a, &known, count);
+                for _ in 0..3 {
+                    let all_targets = next() % 2 == 0;
+                    let targets: Vec<CellId> = a
+                        .targets()
+                        .iter()
+                        .copied()
+                        .filter(|&t| open(&a, &known, t) && next() % 3 == 0)
+                        .filter(|t| all_targets || inside.contains(t))
+                        .collect();
+                    twin.flooded = None;
+                    for sc in [&mut s, &mut twin] {
+                        sc.frontier.forget();
+                        sc.frontier.ready(&a, &known, count);
+                    }
+                    let (got, want) = (
+                        closest_of(&a, &known, from, &targets, &mut s),
+                        closest_of(&a, &known, from, &targets, &mut twin),
+                    );
+                    assert_eq!(got, want, "from {from} to {targets:?}, {count} blocks");
+                    let dead =
+                        |sc: &Scratch| (0..n).map(|c| sc.frontier.is_dead(c)).collect::<Vec<_>>();
+                    assert_eq!(dead(&s), dead(&twin), "burials from {from}, {count} blocks");
                 }
-                let (got, want) = (
-                    closest_of(&a, &known, from, &targets, &mut s),
-                    closest_of(&a, &known, from, &targets, &mut twin),
-                );
-                assert_eq!(got, want, "from {from} to {targets:?}, {count} blocks");
-                read += usize::from(shortcut && got.is_none());
-                let dead =
-                    |sc: &Scratch| (0..n).map(|c| sc.frontier.is_dead(c)).collect::<Vec<_>>();
-                assert_eq!(dead(&s), dead(&twin), "burials from {from}, {count} blocks");
             }
             known.insert(b as usize);
             count += 1;
         }
+        assert_eq!(twin.flood_reads, 0);
         assert!(
-            read >= 40,
-            "only {read} answers were read from a failed plan's marks"
+            s.flood_reads >= 50,
+            "only {} answers were read from a failed plan's marks",
+            s.flood_reads
         );
+    }
+
+    /// The marks are read only on the map they were made on: a block learnt since may
+    /// have cut off cells that the failed search reached, which a search now buries.
+    /// Two rings of target cells: the left one shut, the right one open at its top; a plan
+    /// into the left one fails, then a block shuts the right one.
+    #[test]
+    fn a_failed_plan_s_marks_are_not_read_on_a_grown_map() {
+        let a = arena(&["F.........", "..###.###.", "..###.###.", "..###.###."]);
+        let n = a.len();
+        let id = |x, y| a.id(crate::world::Pos::new(x, y));
+        let mut known = FixedBitSet::with_capacity(n as usize);
+        for (x0, gap) in [(2, None), (6, Some(id(7, 1)))] {
+            for y in 1..=3 {
+                for x in x0..x0 + 3 {
+                    let c = id(x, y);
+                    if (x, y) != (x0 + 1, 2) && Some(c) != gap {
+                        known.insert(c as usize);
+                    }
+                }
+            }
+        }
+        let (left, right) = (id(3, 2), id(7, 2));
+        let (from, mut out) = (id(5, 0), Vec::new());
+        let (mut s, mut fresh) = (Scratch::default(), Scratch::default());
+        assert!(!plan_into(
+            &a,
+            &known,
+            from,
+            |c| c == left,
+            Bound::Point(left),
+            &mut s,
+            &mut out
+        ));
+        known.insert(id(7, 1) as usize);
+        let count = known.count_ones(..) as u32;
+        for sc in [&mut s, &mut fresh] {
+            sc.frontier.ready(&a, &known, count);
+            assert_eq!(closest_of(&a, &known, from, &[left], sc), None);
+        }
+        assert_eq!(s.flood_reads, 0, "marks of the smaller map were read");
+        assert!(
+            s.frontier.is_dead(right),
+            "the shut ring's cell was not buried"
+        );
+        assert!(fresh.frontier.is_dead(right));
     }
 }
