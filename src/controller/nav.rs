@@ -42,9 +42,13 @@ pub struct Scratch {
     tmp_cells: Vec<CellId>,
     /// A piece of the map flooded by [`Scratch::closed_piece`].
     tmp_cells_piece: Vec<CellId>,
-    /// A rule-1 search that found no way round: (cell, map size, goal key, seen bots), so
-    /// that the same failed search is not repeated while nothing it read has changed.
-    pub failed: Option<(CellId, u32, u64, Vec<CellId>)>,
+    /// Rule-1 searches that found no way round: (cell, map size, goal key, seen bots), so
+    /// that the same failed search is not repeated while nothing it read has changed. One
+    /// per kind of goal (the controller chooses the slot): a stuck bot asks for its way
+    /// out and then for its way to work in one activation, and with a single record each
+    /// search overwrote the other's, so that both were searched again every activation of a
+    /// jam (in a stalled fuzz case, 3,958 of the run's 19,226 searches).
+    pub failed: [Option<FailedSearch>; FAILED_SLOTS],
     /// The same for a plan that ignores bots: (cell, map size, goal key). A bot whose drop
     /// cell turned out walled in on its map waits for its patience to run out, asking every
     /// activation; each failed search covers everything it can reach.
@@ -79,7 +83,17 @@ pub struct Scratch {
     /// How many `closest_of`s read those marks instead of searching (for the tests).
     #[cfg(test)]
     flood_reads: u32,
+    /// How many searches and floods began (for the tests).
+    #[cfg(test)]
+    pub(crate) begun: u32,
 }
+
+/// How many failed rule-1 searches a [`Scratch`] remembers, one per kind of goal.
+pub const FAILED_SLOTS: usize = 3;
+
+/// A rule-1 search that found no way round: (the bot's cell, its map's block count, the
+/// goal's key, the cells of the bots it saw).
+pub type FailedSearch = (CellId, u32, u64, Vec<CellId>);
 
 /// Floods of the map kept for as long as the map they were made on: a map only grows, so
 /// its size names it. A bot that finds no drop cell its rules allow asks the same
@@ -423,7 +437,10 @@ impl Scratch {
             kept,
             ..
         } = self;
-        *failed = None;
+        // The seen bots' buffers stay; without their keys none is read again.
+        for f in failed.iter_mut().flatten() {
+            f.0 = CellId::MAX;
+        }
         *failed_plan = None;
         *new_piece = None;
         frontier.forget();
@@ -439,6 +456,10 @@ impl Scratch {
 
     /// Starts a search over `n` cells.
     fn begin(&mut self, n: usize) {
+        #[cfg(test)]
+        {
+            self.begun += 1;
+        }
         self.flooded = None;
         if self.node.len() != n {
             self.node = vec![Node::default(); n];

@@ -943,9 +943,17 @@ fn plan_round_bots(
     reached: impl Fn(CellId) -> bool,
 ) -> bool {
     let (at, known_count, key) = (view.at, view.known_count, goal_key(goal));
-    let again = mem.scratch.failed.as_ref().is_some_and(|(c, k, g, bots)| {
-        *c == at && *k == known_count && *g == key && bots.as_slice() == view.bots_seen
-    });
+    // The way out, the way aside and the way to work each keep their own record.
+    let slot = match goal {
+        Goal::Leave => 0,
+        Goal::Aside => 1,
+        Goal::Loading | Goal::Beside(_) | Goal::None => 2,
+    };
+    let again = mem.scratch.failed[slot]
+        .as_ref()
+        .is_some_and(|(c, k, g, bots)| {
+            *c == at && *k == known_count && *g == key && bots.as_slice() == view.bots_seen
+        });
     if again {
         return false;
     }
@@ -963,10 +971,13 @@ fn plan_round_bots(
     if found {
         std::mem::swap(&mut mem.path, &mut tmp);
     } else {
-        let mut bots = mem.scratch.failed.take().map(|f| f.3).unwrap_or_default();
+        let mut bots = mem.scratch.failed[slot]
+            .take()
+            .map(|f| f.3)
+            .unwrap_or_default();
         bots.clear();
         bots.extend_from_slice(view.bots_seen);
-        mem.scratch.failed = Some((at, known_count, key, bots));
+        mem.scratch.failed[slot] = Some((at, known_count, key, bots));
     }
     mem.scratch.tmp = tmp;
     found
@@ -1053,5 +1064,57 @@ fn navigate(
     match arena.dir_to(at, next) {
         Some(d) => Action::Move(d),
         None => Action::Wait,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Scenario;
+    use fixedbitset::FixedBitSet;
+    use std::path::Path;
+
+    /// A stuck bot boxed in by bots on all four sides asks, every activation, for its way
+    /// out and then for its way to a factory, and neither search can succeed while nothing
+    /// changes. Each answer is kept in its own record, so the second activation searches
+    /// nothing (with one record shared by both, each overwrote the other and both were
+    /// searched again) and decides as a memory without the records does.
+    #[test]
+    fn a_boxed_in_stuck_bot_does_not_search_again() {
+        let text =
+            "name = \"box\"\nmargin = 2\n[shape]\npolygon = [[0, 0], [5, 0], [5, 5], [0, 5]]\n";
+        let s = Scenario::from_toml("box.toml", text, Path::new("."), "box".into()).unwrap();
+        let a = &s.arena;
+        let at = a.targets()[a.targets().len() / 2];
+        let mut bots: Vec<CellId> = a.n4(at).collect();
+        bots.sort_unstable();
+        assert_eq!(bots.len(), 4);
+        let map = FixedBitSet::with_capacity(a.len() as usize);
+        let view = View {
+            bots_seen: &bots,
+            ..View::new(a, &map, 0, at)
+        };
+        let paper = Paper::DEFAULT;
+        let mut mem = paper.init(a, 0, at, 7);
+        mem.leaving = true;
+        mem.stuck = paper.options.stuck;
+        let first = paper.decide(&view, &mut mem);
+        assert_eq!(first.action, Action::Wait);
+        assert_eq!(
+            mem.path_goal,
+            Goal::Loading,
+            "the bot planned its way to work"
+        );
+        let begun = mem.scratch.begun;
+        assert!(begun >= 2, "the first activation searched {begun} times");
+        let mut fresh = mem.clone();
+        let second = paper.decide(&view, &mut mem);
+        assert_eq!(
+            mem.scratch.begun, begun,
+            "the second activation searched again"
+        );
+        let again = paper.decide(&view, &mut fresh);
+        assert_eq!(second, again);
+        assert!(mem == fresh, "the records decided something");
     }
 }
