@@ -235,7 +235,7 @@ fn kept_map_digests_match_the_maps() {
 }
 
 /// `paper` keeps caches between activations (the candidate frontier, cells proven out of
-/// reach, failed searches, the centroid) outside the hashed memory. They must never
+/// reach, the answers of path searches, the centroid) outside the hashed memory. They must never
 /// decide: a run whose bots start every activation with empty caches is the same run.
 #[test]
 fn caches_never_decide() {
@@ -256,6 +256,26 @@ fn caches_never_decide() {
             self.0.decide(v, m)
         }
     }
+    // The run with its caches and the run without, in lockstep; the first's end state.
+    let lockstep = |s: &Scenario,
+                    sched: &dyn Fn() -> Box<dyn Schedule>,
+                    faults: &FaultPlan,
+                    seed,
+                    what: &str| {
+        let (ctrl, fresh) = (Paper::DEFAULT, Fresh(Paper::DEFAULT));
+        let mut a = Sim::new(&ctrl, s, sched(), faults.clone(), seed);
+        let mut b = Sim::new(&fresh, s, sched(), faults.clone(), seed);
+        let (mut ea, mut eb) = (Vec::new(), Vec::new());
+        while a.state.outcome.is_none() || b.state.outcome.is_none() {
+            ea.clear();
+            eb.clear();
+            a.tick(&mut ea);
+            b.tick(&mut eb);
+            assert_eq!(ea, eb, "{what} tick {}", a.state.tick);
+        }
+        assert!(a.state == b.state, "{what}: final states differ");
+        a.state
+    };
     for (name, bots, seeds) in [
         ("pentagram.toml", 16, 0..2),
         ("ring.toml", 4, 0..6),
@@ -265,36 +285,34 @@ fn caches_never_decide() {
     ] {
         let s = spec(name, bots);
         for seed in seeds {
-            let ctrl = Paper::DEFAULT;
-            let mut a = Sim::new(
-                &ctrl,
-                &s,
-                Box::new(Shuffle::new(seed)),
-                FaultPlan::default(),
-                seed,
-            );
-            let fresh = Fresh(Paper::DEFAULT);
-            let mut b = Sim::new(
-                &fresh,
-                &s,
-                Box::new(Shuffle::new(seed)),
-                FaultPlan::default(),
-                seed,
-            );
-            let (mut ea, mut eb) = (Vec::new(), Vec::new());
-            while a.state.outcome.is_none() || b.state.outcome.is_none() {
-                ea.clear();
-                eb.clear();
-                a.tick(&mut ea);
-                b.tick(&mut eb);
-                assert_eq!(ea, eb, "{name} seed {seed} tick {}", a.state.tick);
-            }
-            assert!(
-                a.state == b.state,
-                "{name} seed {seed}: final states differ"
-            );
+            let sched = || -> Box<dyn Schedule> { Box::new(Shuffle::new(seed)) };
+            let what = format!("{name} seed {seed}");
+            lockstep(&s, &sched, &FaultPlan::default(), seed, &what);
         }
     }
+    // A jam from the `schedule` fuzz corpus: 6 bots on an 11 x 12 grid that livelock, asking
+    // the same questions of their searches activation after activation (rule 1 reroutes
+    // in more than two activations of five), which is what the kept plans answer.
+    use swarmcheck::explore::fuzz::Input;
+    let mut bytes = vec![0x74, 0x11, 0x83, 0xfc, 0xbd];
+    bytes.extend([0x9d; 106]);
+    bytes.extend([
+        0x4e, 0x9b, 0xc5, 0x1d, 0x2b, 0xd9, 0x00, 0xbd, 0x74, 0x74, 0xad,
+    ]);
+    let case = Input::from_bytes(&bytes)
+        .and_then(|i| i.case())
+        .expect("the jam decodes");
+    let sched = || -> Box<dyn Schedule> {
+        Box::new(swarmcheck::schedule::Bytes::new(case.schedule.clone()))
+    };
+    let st = lockstep(&case.scenario, &sched, &case.faults, 0, "the jam");
+    let acts: u64 = st.bots.iter().map(|b| b.stats.activations).sum();
+    let reroutes: u64 = st.bots.iter().map(|b| b.stats.tally[0]).sum();
+    assert!(
+        st.outcome == Some(Outcome::Livelock) && 5 * reroutes > 2 * acts,
+        "the jam is no jam: {:?}, {reroutes} reroutes in {acts} activations",
+        st.outcome
+    );
 }
 
 /// Sensing skips the cells that cannot hold a block new to the bot (it remembers where it
