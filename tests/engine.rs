@@ -235,7 +235,7 @@ fn kept_map_digests_match_the_maps() {
 }
 
 /// `paper` keeps caches between activations (the candidate frontier, cells proven out of
-/// reach, the answers of path searches, the centroid) outside the hashed memory. They must never
+/// reach, failed searches, the centroid) outside the hashed memory. They must never
 /// decide: a run whose bots start every activation with empty caches is the same run.
 #[test]
 fn caches_never_decide() {
@@ -292,7 +292,8 @@ fn caches_never_decide() {
     }
     // A jam from the `schedule` fuzz corpus: 6 bots on an 11 x 12 grid that livelock, asking
     // the same questions of their searches activation after activation (rule 1 reroutes
-    // in more than two activations of five), which is what the kept plans answer.
+    // in more than two activations of five), which is where the records of failed
+    // searches are read.
     use swarmcheck::explore::fuzz::Input;
     let mut bytes = vec![0x74, 0x11, 0x83, 0xfc, 0xbd];
     bytes.extend([0x9d; 106]);

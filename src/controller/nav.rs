@@ -42,8 +42,17 @@ pub struct Scratch {
     tmp_cells: Vec<CellId>,
     /// A piece of the map flooded by [`Scratch::closed_piece`].
     tmp_cells_piece: Vec<CellId>,
-    /// The answers of the path searches a bot made from where it stands (see [`Plans`]).
-    pub plans: Plans,
+    /// Rule-1 searches that found no way round: (cell, map size, goal key, seen bots), so
+    /// that the same failed search is not repeated while nothing it read has changed. One
+    /// per kind of goal (the controller chooses the slot): a stuck bot asks for its way
+    /// out and then for its way to work in one activation, and with a single record each
+    /// search overwrote the other's, so that both were searched again every activation of a
+    /// jam (in a stalled fuzz case, 3,958 of the run's 19,226 searches).
+    pub failed: [Option<FailedSearch>; FAILED_SLOTS],
+    /// The same for a plan that ignores bots: (cell, map size, goal key). A bot whose drop
+    /// cell turned out walled in on its map waits for its patience to run out, asking every
+    /// activation; each failed search covers everything it can reach.
+    pub failed_plan: Option<(CellId, u32, u64)>,
     /// The extension's new-piece rule's last answer: (cell, map size, rejected cells, cell
     /// chosen). A bot left with no candidate asks it every activation, and the answer, a
     /// flood of its map, cannot change while those are the same (a map only grows, so its
@@ -79,89 +88,12 @@ pub struct Scratch {
     pub(crate) begun: u32,
 }
 
-/// How many answers [`Plans`] keeps.
-pub const PLAN_SLOTS: usize = 8;
+/// How many failed rule-1 searches a [`Scratch`] remembers, one per kind of goal.
+pub const FAILED_SLOTS: usize = 3;
 
-/// The answers of a bot's path searches ([`path_kept`]), each kept while the bot stands
-/// where it asked and its map is the one it asked on (a map only grows, so its block
-/// count names it). In a jam a bot asks the same questions activation after activation
-/// without moving: the way round the bots it sees, the way out when stuck, and, as it
-/// rejects one drop cell after another beyond the jam, a plan to each in turn. In the
-/// `schedule` fuzz corpus 39 % of the plans and 35 % of the searches round bots repeated
-/// one of the same bot's last eight. The answers are those the searches give, so no
-/// decision changes: a search is a function of the cell, the map, the goal and the cells
-/// it may not enter.
-#[derive(Default)]
-pub struct Plans {
-    slots: Vec<Plan>,
-    /// The slot the next answer takes once all are in use (round-robin).
-    next: usize,
-}
-
-/// One kept answer.
-#[derive(Default)]
-struct Plan {
-    at: CellId,
-    /// The map's block count; `u32::MAX` once forgotten (no map has that many).
-    count: u32,
-    goal: u64,
-    /// The cells the search might not enter (the bots it went round), ascending.
-    bots: Vec<CellId>,
-    found: bool,
-    path: Vec<CellId>,
-}
-
-impl Plans {
-    /// Writes the kept answer into `out` and returns whether it found a goal, if there is
-    /// one for this question.
-    fn read(
-        &self,
-        at: CellId,
-        count: u32,
-        goal: u64,
-        bots: &[CellId],
-        out: &mut Vec<CellId>,
-    ) -> Option<bool> {
-        let p = self.slots.iter().find(|p| {
-            p.at == at && p.count == count && p.goal == goal && p.bots.as_slice() == bots
-        })?;
-        out.clear();
-        out.extend_from_slice(&p.path);
-        Some(p.found)
-    }
-
-    /// Keeps an answer, in a new slot or, once all are in use, in the next one round.
-    fn keep(
-        &mut self,
-        at: CellId,
-        count: u32,
-        goal: u64,
-        bots: &[CellId],
-        found: bool,
-        path: &[CellId],
-    ) {
-        let p = if self.slots.len() < PLAN_SLOTS {
-            self.slots.push(Plan::default());
-            self.slots.last_mut().expect("just pushed")
-        } else {
-            let i = self.next;
-            self.next = (i + 1) % PLAN_SLOTS;
-            &mut self.slots[i]
-        };
-        (p.at, p.count, p.goal, p.found) = (at, count, goal, found);
-        p.bots.clear();
-        p.bots.extend_from_slice(bots);
-        p.path.clear();
-        p.path.extend_from_slice(path);
-    }
-
-    /// Forgets every answer, keeping the buffers.
-    fn forget(&mut self) {
-        for p in &mut self.slots {
-            p.count = u32::MAX;
-        }
-    }
-}
+/// A rule-1 search that found no way round: (the bot's cell, its map's block count, the
+/// goal's key, the cells of the bots it saw).
+pub type FailedSearch = (CellId, u32, u64, Vec<CellId>);
 
 /// Floods of the map kept for as long as the map they were made on: a map only grows, so
 /// its size names it. A bot that finds no drop cell its rules allow asks the same
@@ -497,14 +429,19 @@ impl Scratch {
     /// Forgets every cache (what a clone starts without), keeping the buffers.
     pub fn forget(&mut self) {
         let Scratch {
-            plans,
+            failed,
+            failed_plan,
             new_piece,
             frontier,
             centroid,
             kept,
             ..
         } = self;
-        plans.forget();
+        // The seen bots' buffers stay; without their keys none is read again.
+        for f in failed.iter_mut().flatten() {
+            f.0 = CellId::MAX;
+        }
+        *failed_plan = None;
         *new_piece = None;
         frontier.forget();
         *centroid = None;
@@ -871,39 +808,6 @@ pub fn plan_into(
     if !found {
         s.flooded = Some((from, known.count_ones(..) as u32));
     }
-    found
-}
-
-/// [`path_into`] answered from [`Scratch::plans`] when the same question was asked on
-/// the same map: from `from`, on a map of `count` blocks, towards the goal numbered
-/// `goal_key` (which must name `goal` and `bound` together), entering none of the cells
-/// `bots` (ascending; `blocked` must say exactly whether a cell is one of them). Searched
-/// with nothing in the way (`bots` empty), it is [`plan_into`], and a failure says so for
-/// a [`closest_of`] that follows; read, it leaves the search's marks as they were, and
-/// what they say with them.
-#[allow(clippy::too_many_arguments)]
-pub fn path_kept(
-    arena: &Arena,
-    known: &FixedBitSet,
-    count: u32,
-    from: CellId,
-    goal_key: u64,
-    goal: impl Fn(CellId) -> bool,
-    bound: Bound<'_>,
-    bots: &[CellId],
-    blocked: impl Fn(CellId) -> bool,
-    s: &mut Scratch,
-    out: &mut Vec<CellId>,
-) -> bool {
-    if let Some(found) = s.plans.read(from, count, goal_key, bots, out) {
-        return found;
-    }
-    let found = if bots.is_empty() {
-        plan_into(arena, known, from, goal, bound, s, out)
-    } else {
-        path_into(arena, known, from, goal, bound, blocked, s, out)
-    };
-    s.plans.keep(from, count, goal_key, bots, found, out);
     found
 }
 

@@ -894,8 +894,7 @@ fn bound(arena: &Arena, goal: Goal) -> nav::Bound<'_> {
     }
 }
 
-/// A goal as a number, for the kept plans ([`nav::Plans`]): it names the goal's cells and
-/// its bound together.
+/// A goal as a number, for the failed-search cache.
 fn goal_key(goal: Goal) -> u64 {
     match goal {
         Goal::None => 0,
@@ -934,31 +933,51 @@ fn step_aside(view: &View<'_>, mem: &mut PaperMemory) -> Option<Action> {
 /// Plans a shortest path round the bots in view to a cell satisfying `reached` (rule 1's
 /// "treating that bot as an obstacle"; also the ways aside and out), into `mem.path`.
 /// Returns whether there is one with at least one step; without one, `mem.path` is left as
-/// it was. A search is not repeated while the bot's cell, its map, the goal and the bots
-/// it sees are the same ([`nav::Plans`]): in a jam a bot asks every activation, and the
-/// answer cannot have changed.
+/// it was. A search that failed is not repeated while the bot's cell, its map, the goal
+/// and the bots it sees are the same: in a jam a bot asks every activation, and the
+/// answer, a search of everything reachable, cannot have changed.
 fn plan_round_bots(
     view: &View<'_>,
     mem: &mut PaperMemory,
     goal: Goal,
     reached: impl Fn(CellId) -> bool,
 ) -> bool {
+    let (at, known_count, key) = (view.at, view.known_count, goal_key(goal));
+    // The way out, the way aside and the way to work each keep their own record.
+    let slot = match goal {
+        Goal::Leave => 0,
+        Goal::Aside => 1,
+        Goal::Loading | Goal::Beside(_) | Goal::None => 2,
+    };
+    let again = mem.scratch.failed[slot]
+        .as_ref()
+        .is_some_and(|(c, k, g, bots)| {
+            *c == at && *k == known_count && *g == key && bots.as_slice() == view.bots_seen
+        });
+    if again {
+        return false;
+    }
     let mut tmp = std::mem::take(&mut mem.scratch.tmp);
-    let found = nav::path_kept(
+    let found = nav::path_into(
         view.arena,
         view.known_blocks,
-        view.known_count,
-        view.at,
-        goal_key(goal),
+        at,
         reached,
         bound(view.arena, goal),
-        view.bots_seen,
         |c| view.sees_bot_at(c),
         &mut mem.scratch,
         &mut tmp,
     ) && !tmp.is_empty();
     if found {
         std::mem::swap(&mut mem.path, &mut tmp);
+    } else {
+        let mut bots = mem.scratch.failed[slot]
+            .take()
+            .map(|f| f.3)
+            .unwrap_or_default();
+        bots.clear();
+        bots.extend_from_slice(view.bots_seen);
+        mem.scratch.failed[slot] = Some((at, known_count, key, bots));
     }
     mem.scratch.tmp = tmp;
     found
@@ -991,21 +1010,23 @@ fn navigate(
             dec.replans += 1;
         }
         mem.path_goal = goal;
-        // Not searched again while the bot, its map and its goal are the same.
-        let found = nav::path_kept(
-            arena,
-            known,
-            view.known_count,
-            at,
-            goal_key(goal),
-            reached,
-            bound(arena, goal),
-            &[],
-            |_| false,
-            &mut mem.scratch,
-            &mut mem.path,
-        );
+        // Not repeated while the bot, its map and its goal are the same: the answer, a
+        // search of everything reachable, cannot have changed.
+        let key = (at, view.known_count, goal_key(goal));
+        let found = mem.scratch.failed_plan != Some(key)
+            && nav::plan_into(
+                arena,
+                known,
+                at,
+                reached,
+                bound(arena, goal),
+                &mut mem.scratch,
+                &mut mem.path,
+            );
         if !found || mem.path.is_empty() {
+            if !found {
+                mem.scratch.failed_plan = Some(key);
+            }
             mem.path.clear();
             return Action::Wait;
         }
@@ -1055,9 +1076,9 @@ mod tests {
 
     /// A stuck bot boxed in by bots on all four sides asks, every activation, for its way
     /// out and then for its way to a factory, and neither search can succeed while nothing
-    /// changes. Both answers are kept ([`nav::Plans`]), so the second activation searches
-    /// nothing (when one record of a failure served both, each overwrote the other and both
-    /// were searched again) and decides as a memory without them does.
+    /// changes. Each answer is kept in its own record, so the second activation searches
+    /// nothing (with one record shared by both, each overwrote the other and both were
+    /// searched again) and decides as a memory without the records does.
     #[test]
     fn a_boxed_in_stuck_bot_does_not_search_again() {
         let text =
