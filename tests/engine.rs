@@ -308,7 +308,8 @@ fn caches_never_decide() {
     };
     let st = lockstep(&case.scenario, &sched, &case.faults, 0, "the jam");
     let acts: u64 = st.bots.iter().map(|b| b.stats.activations).sum();
-    let reroutes: u64 = st.bots.iter().map(|b| b.stats.tally[0]).sum();
+    let rule1 = swarmcheck::controller::paper::tally::RULE1_REROUTES;
+    let reroutes: u64 = st.bots.iter().map(|b| b.stats.tally[rule1]).sum();
     assert!(
         st.outcome == Some(Outcome::Livelock) && 5 * reroutes > 2 * acts,
         "the jam is no jam: {:?}, {reroutes} reroutes in {acts} activations",

@@ -1546,11 +1546,10 @@ mod tests {
         groups
     }
 
-    /// The kept floods answer exactly as fresh floods do, through a map growing block by
-    /// block, other searches in between, the same question asked twice, and more closed
-    /// cells asked about than there are slots.
-    #[test]
-    fn kept_floods_are_the_floods_they_stand_for() {
+    /// A ring of target cells round a pocket, beside a factory; its target cells in an
+    /// order shuffled by a small generator seeded with `seed`, and the generator, for
+    /// tests that fill the ring block by block.
+    fn ring_walk(seed: u64) -> (Arena, Vec<CellId>, impl FnMut() -> u32) {
         let a = arena(&[
             "F.........",
             "..######..",
@@ -1558,22 +1557,31 @@ mod tests {
             "..#.##.#..",
             "..######..",
         ]);
-        let n = a.len();
-        let mut known = FixedBitSet::with_capacity(n as usize);
-        let (mut kept, mut fresh) = (Scratch::default(), Scratch::default());
-        let mut x = 7u64;
+        let mut x = seed;
         let mut next = move || {
             x = x
                 .wrapping_mul(6364136223846793005)
                 .wrapping_add(1442695040888963407);
             (x >> 33) as u32
         };
-        let mut count = 0;
         let mut order: Vec<CellId> = a.targets().to_vec();
         for i in (1..order.len()).rev() {
             order.swap(i, next() as usize % (i + 1));
         }
-        for &b in &order {
+        (a, order, next)
+    }
+
+    /// The kept floods answer exactly as fresh floods do, through a map growing block by
+    /// block, other searches in between, the same question asked twice, and more closed
+    /// cells asked about than there are slots.
+    #[test]
+    fn kept_floods_are_the_floods_they_stand_for() {
+        let (a, order, mut next) = ring_walk(7);
+        let n = a.len();
+        let mut known = FixedBitSet::with_capacity(n as usize);
+        let (mut kept, mut fresh) = (Scratch::default(), Scratch::default());
+        for (count, &b) in order.iter().enumerate() {
+            let count = count as u32;
             for _ in 0..12 {
                 let extra = next() % n;
                 for _ in 0..2 {
@@ -1609,7 +1617,6 @@ mod tests {
                 }
             }
             known.insert(b as usize);
-            count += 1;
         }
     }
 
@@ -1623,27 +1630,10 @@ mod tests {
     /// is learnt keeps the marks made before it.
     #[test]
     fn a_failed_plan_s_marks_answer_as_a_search_would() {
-        let a = arena(&[
-            "F.........",
-            "..######..",
-            "..#....#..",
-            "..#.##.#..",
-            "..######..",
-        ]);
+        let (a, order, mut next) = ring_walk(11);
         let n = a.len();
         let mut known = FixedBitSet::with_capacity(n as usize);
         let (mut s, mut twin) = (Scratch::default(), Scratch::default());
-        let mut x = 11u64;
-        let mut next = move || {
-            x = x
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (x >> 33) as u32
-        };
-        let mut order: Vec<CellId> = a.targets().to_vec();
-        for i in (1..order.len()).rev() {
-            order.swap(i, next() as usize % (i + 1));
-        }
         let (mut count, mut out) = (0, Vec::new());
         let mut from = 0;
         for &b in &order {
