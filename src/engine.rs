@@ -887,7 +887,7 @@ fn bots_by_window(
 
 /// [`sense_bots`] from the bots' cells, sorted into the window's order. Out of line, so that
 /// `sense_bots` is small enough to be inlined into the activation loop: a lone bot, which
-/// sees no other, then pays no call (a 1-bot pentagram run 50.46 M -> 49.58 M instructions).
+/// sees no other, then pays no call (a 1-bot pentagram run 50.34 M -> 49.49 M instructions).
 #[inline(never)]
 fn bots_by_cells<M>(
     world: &World,
