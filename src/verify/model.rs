@@ -283,9 +283,20 @@ fn put_u64(out: &mut Vec<u8>, v: u64) {
 
 /// The outcome's class: what a terminal state is keyed by.
 pub fn outcome_class(o: &Outcome) -> String {
+    let mut out = Vec::new();
+    put_outcome_class(&mut out, o);
+    String::from_utf8(out).expect("an outcome's name and an invariant's are UTF-8")
+}
+
+/// Writes [`outcome_class`] into `out`: a terminal state's key is made without building
+/// the string (one of every four successors on sq4 is terminal).
+fn put_outcome_class(out: &mut Vec<u8>, o: &Outcome) {
     match o {
-        Outcome::Violation { invariant, .. } => format!("violation:{invariant}"),
-        o => o.name().to_string(),
+        Outcome::Violation { invariant, .. } => {
+            out.extend_from_slice(b"violation:");
+            out.extend_from_slice(invariant.as_bytes());
+        }
+        o => out.extend_from_slice(o.name().as_bytes()),
     }
 }
 
@@ -299,7 +310,7 @@ impl Keyer {
         if let Some(o) = &st.outcome {
             self.buf.clear();
             self.buf.push(0xff);
-            self.buf.extend_from_slice(outcome_class(o).as_bytes());
+            put_outcome_class(&mut self.buf, o);
             let full = xxh3_128(&self.buf);
             return Key {
                 full,
@@ -622,8 +633,12 @@ pub fn successors<C: Controller>(
 /// [`Spares::spend`]); it returns whether to go on.
 pub type OnSuccessor<'a, M> = dyn FnMut(&Decision, Node<M>, &[Event], &mut Spares<M>) -> bool + 'a;
 
-/// The most spent states kept for reuse.
-const SPARES: usize = 8;
+/// The most spent states kept for reuse. A breadth-first level spends its duplicates in
+/// bursts and keeps its new states in bursts, so a small pool drops states that a fresh
+/// clone then replaces: with 8, sq4 (`--schedule subsets --faults 1`) dropped 45,000 and
+/// cloned 45,000 afresh (4.3 % of its instructions more than with 64; 256 saves 0.6 %
+/// more, for a pool four times the size).
+const SPARES: usize = 64;
 
 /// Scratch space of the successor function, one per search (per worker with threads): spent
 /// states kept for their allocations, the activation orders of each set of active bots,
