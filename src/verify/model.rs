@@ -640,6 +640,11 @@ pub type OnSuccessor<'a, M> = dyn FnMut(&Decision, Node<M>, &[Event], &mut Spare
 /// more, for a pool four times the size).
 const SPARES: usize = 64;
 
+/// The answers of a pure function of a small key, looked up once per expanded state and
+/// never iterated (so the hasher decides nothing): foldhash with its fixed seed, since std's
+/// SipHash cost 160 instructions a lookup, 1.7 % of sq4's.
+type Memo<K, V> = std::collections::HashMap<K, V, foldhash::fast::FixedState>;
+
 /// Scratch space of the successor function, one per search (per worker with threads): spent
 /// states kept for their allocations, the activation orders of each set of active bots,
 /// and the tick's buffers. None of it is part of any state: a successor made from a spare
@@ -649,7 +654,7 @@ pub struct Work<M> {
     pub spares: Spares<M>,
     /// Without partial-order reduction, the orders over a set of active bots depend on the
     /// set alone (and the schedule space, fixed per search): by bit mask of the set.
-    orders: std::collections::HashMap<u64, Vec<Vec<BotId>>>,
+    orders: Memo<u64, Vec<Vec<BotId>>>,
     decision: Decision,
     plan: Vec<FaultEvent>,
     /// The tick's events: the faults', then each order's on top of its prefix's.
@@ -658,14 +663,14 @@ pub struct Work<M> {
     /// With partial-order reduction, the orders depend on the set of active bots and on
     /// which pairs of them are independent this tick, nothing else: by (bit mask of the set,
     /// [`super::reduce::Regions::pair_mask`]).
-    por_orders: std::collections::HashMap<(u64, u64), Vec<Vec<BotId>>>,
+    por_orders: Memo<(u64, u64), Vec<Vec<BotId>>>,
     /// The regions of the state being expanded (buffers reused from state to state).
     regions: super::reduce::Regions,
     /// The judge of every successor, reset before each (it keeps only buffers).
     oracle: Oracle,
     /// The fault choices depend only on the budget and on which bots are removed, crashed
     /// or active: by (budget, two bits per bot), for up to 32 bots.
-    choices: std::collections::HashMap<(u32, u64), Vec<FaultSet>>,
+    choices: Memo<(u32, u64), Vec<FaultSet>>,
     /// The states after the prefixes of a tick's order still to be continued (see
     /// [`each_successor`]), reused from tick to tick.
     path: Vec<Mid<M>>,
