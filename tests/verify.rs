@@ -314,6 +314,32 @@ fn a_world_without_failure_is_proved() {
     assert!(r.bounded && r.vacuous(), "{}", r.text());
 }
 
+/// Coverage counts the blocks of every terminal state. Terminal states share one key per
+/// outcome class, so only the first of each class is new to the visited set: on line5 cut
+/// at 8 ticks, the fourth target cell is filled only in states that the tick bound ends, and
+/// not in the first of them (covered only from states new to the visited set, 3 cells).
+#[test]
+fn coverage_counts_every_terminal_state() {
+    let s = scenario(
+        "line5",
+        "F..\n.#.\n.#.\n.#.\n.#.\n.#.\n...\n",
+        "bots = 3\nradius = 1\nmax_ticks = 8",
+    );
+    let r = verify(&Paper::default(), &s, &cfg(P, 0));
+    assert_eq!(r.verdict, Verdict::Holds, "{}", r.text());
+    assert!(r.bounded);
+    let filled = r.coverage.iter().filter(|c| c.1).count();
+    assert_eq!(filled, 4, "{:?}", r.coverage);
+    // The fourth is filled at the bound's last tick: with one tick more, its states go on
+    // and are new to the visited set.
+    let mut longer = s.clone();
+    longer.max_ticks = 9;
+    let r9 = verify(&Paper::default(), &longer, &cfg(P, 0));
+    for (c8, c9) in r.coverage.iter().zip(&r9.coverage) {
+        assert!(!c8.1 || c9.1, "{c8:?} covered at 8 ticks and not at 9");
+    }
+}
+
 /// The oracle's fast path reasons from a sound world, and `verify` lets it do so from the
 /// first drop of every successor when the initial world passed the full check. A world
 /// that starts unsound (a bot shut in by obstacles, where each drop is locally harmless)

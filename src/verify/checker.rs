@@ -453,8 +453,12 @@ impl Merge {
             return None;
         };
         let st = &node.state;
-        book.s.covered.union_with(st.world.blocks());
         let terminal = st.outcome.is_some();
+        // A state booked before had its blocks covered then; terminal states share a key
+        // per outcome class whatever their blocks, so each of them counts.
+        if terminal || found.is_none() {
+            book.s.covered.union_with(st.world.blocks());
+        }
         if terminal {
             self.all_same = false;
         }
