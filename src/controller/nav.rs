@@ -49,7 +49,8 @@ pub struct Scratch {
     /// search overwrote the other's, so that both were searched again every activation of a
     /// jam (in a stalled fuzz case, 3,958 of the run's 19,226 searches).
     pub failed: [Option<FailedSearch>; FAILED_SLOTS],
-    /// The same for a plan that ignores bots: (cell, map size, goal key). A bot whose drop
+    /// The same for a plan that ignores bots: (cell, map size, goal key), which holds for
+    /// every larger map of the same bot too (a map only gains blocks). A bot whose drop
     /// cell turned out walled in on its map waits for its patience to run out, asking every
     /// activation; each failed search covers everything it can reach.
     pub failed_plan: Option<(CellId, u32, u64)>,
