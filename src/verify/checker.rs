@@ -249,11 +249,16 @@ fn item<C: Controller>(
     decision: &super::model::Decision,
 ) -> Item<C::Memory> {
     let key = keyer.key(ctrl, &node, &p.canon);
-    let canon = p
-        .collect
-        .iter()
-        .map(|c| keyer.key(ctrl, &node, c).full)
-        .collect();
+    // Empty but for the reductions' tests: the collecting call alone cost 28 instructions
+    // a successor.
+    let canon = if p.collect.is_empty() {
+        Vec::new()
+    } else {
+        p.collect
+            .iter()
+            .map(|c| keyer.key(ctrl, &node, c).full)
+            .collect()
+    };
     Item {
         key,
         node: Some(node),
