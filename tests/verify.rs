@@ -314,6 +314,23 @@ fn a_world_without_failure_is_proved() {
     assert!(r.bounded && r.vacuous(), "{}", r.text());
 }
 
+/// specs/verify/sq4.toml, the world of scripts/verify_instructions.sh, is the sq4 of the
+/// pinned counts: the same states under `subsets` as the table's.
+#[test]
+fn the_sq4_spec_is_the_pinned_sq4() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let s = Scenario::load(&root.join("specs/verify/sq4.toml")).unwrap();
+    let pinned = PINNED
+        .iter()
+        .find(|p| (p.0, p.1, p.2, p.3, p.4) == ("sq4", "paper", S, 0, "none"))
+        .expect("sq4 is pinned")
+        .5;
+    let r = verify(&Paper::default(), &s, &cfg(S, 0));
+    assert_eq!(r.states, pinned, "{}", r.text());
+    let inline = verify(&Paper::default(), &world("sq4"), &cfg(S, 0));
+    assert_eq!(r.transitions, inline.transitions);
+}
+
 /// Coverage counts the blocks of every terminal state. Terminal states share one key per
 /// outcome class, so only the first of each class is new to the visited set: on line5 cut
 /// at 8 ticks, the fourth target cell is filled only in states that the tick bound ends, and
