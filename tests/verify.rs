@@ -332,16 +332,15 @@ fn the_sq4_spec_is_the_pinned_sq4() {
 }
 
 /// Coverage counts the blocks of every terminal state. Terminal states share one key per
-/// outcome class, so only the first of each class is new to the visited set: on line5 cut
-/// at 8 ticks, the fourth target cell is filled only in states that the tick bound ends, and
-/// not in the first of them (covered only from states new to the visited set, 3 cells).
+/// outcome class, so only the first of each class is new to the visited set: on line5
+/// (specs/verify/line5.toml) with `paper`, cut at 8 ticks, the fourth target cell is filled
+/// only in states that the tick bound ends, and not in the first of them (covered only from
+/// states new to the visited set, 3 cells).
 #[test]
 fn coverage_counts_every_terminal_state() {
-    let s = scenario(
-        "line5",
-        "F..\n.#.\n.#.\n.#.\n.#.\n.#.\n...\n",
-        "bots = 3\nradius = 1\nmax_ticks = 8",
-    );
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut s = Scenario::load(&root.join("specs/verify/line5.toml")).unwrap();
+    s.max_ticks = 8;
     let r = verify(&Paper::default(), &s, &cfg(P, 0));
     assert_eq!(r.verdict, Verdict::Holds, "{}", r.text());
     assert!(r.bounded);

@@ -1015,11 +1015,11 @@ fn navigate(
         // bot's map only gains blocks (its block count names it) and every goal here is a
         // set of cells fixed by the arena or by a drop cell. (6 of the 41 failed plans of
         // a 16-bot pentagram run were such repeats on a grown map.)
-        let key = (at, view.known_count, goal_key(goal));
+        let (count, key) = (view.known_count, goal_key(goal));
         let again = mem
             .scratch
             .failed_plan
-            .is_some_and(|(c, k, g)| c == at && g == key.2 && k <= key.1);
+            .is_some_and(|(c, k, g)| c == at && g == key && k <= count);
         let found = !again
             && nav::plan_into(
                 arena,
@@ -1032,7 +1032,7 @@ fn navigate(
             );
         if !found || mem.path.is_empty() {
             if !found {
-                mem.scratch.failed_plan = Some(key);
+                mem.scratch.failed_plan = Some((at, count, key));
             }
             mem.path.clear();
             return Action::Wait;
@@ -1081,15 +1081,47 @@ mod tests {
     use fixedbitset::FixedBitSet;
     use std::path::Path;
 
+    /// A filled square of target cells `side` wide, in a margin of 2.
+    fn square(side: u32) -> Scenario {
+        let m = side - 1;
+        let text = format!(
+            "name = \"box\"\nmargin = 2\n[shape]\npolygon = [[0, 0], [{m}, 0], [{m}, {m}], [0, {m}]]\n"
+        );
+        Scenario::from_toml("box.toml", &text, Path::new("."), "box".into()).unwrap()
+    }
+
+    /// Decides again with `mem`, which its records must answer without a search, and with
+    /// a clone of it, which starts without them and so searches: both must decide the same
+    /// and be left equal. The first activation must have searched `at_least` times.
+    fn decides_again_without_searching(
+        mem: &mut PaperMemory,
+        decide: impl Fn(&mut PaperMemory) -> Decision,
+        at_least: u32,
+    ) {
+        let begun = mem.scratch.begun;
+        assert!(
+            begun >= at_least,
+            "the first activation searched {begun} times"
+        );
+        let mut fresh = mem.clone();
+        let second = decide(mem);
+        assert_eq!(mem.scratch.begun, begun, "the activation searched again");
+        let again = decide(&mut fresh);
+        assert!(
+            fresh.scratch.begun >= 1,
+            "the memory without records searched"
+        );
+        assert_eq!(second, again);
+        assert!(*mem == fresh, "the records decided something");
+    }
+
     /// A loaded bot whose drop cell is walled in on its map waits, and its failed plan is
     /// not searched again from the same cell when its map has grown since: a map only gains
     /// blocks, so a goal out of reach stays out of reach. It decides as a memory without
     /// the record does (the search is made there, and fails).
     #[test]
     fn a_failed_plan_is_not_searched_again_on_a_grown_map() {
-        let text =
-            "name = \"box\"\nmargin = 2\n[shape]\npolygon = [[0, 0], [7, 0], [7, 7], [0, 7]]\n";
-        let s = Scenario::from_toml("box.toml", text, Path::new("."), "box".into()).unwrap();
+        let s = square(8);
         let a = &s.arena;
         let t = a.targets();
         let d = t[t.len() / 2];
@@ -1112,22 +1144,11 @@ mod tests {
         let first = decide(&mut mem, &map);
         assert_eq!(first.action, Action::Wait);
         assert_eq!(mem.path_goal, Goal::Beside(d));
-        let begun = mem.scratch.begun;
-        assert!(begun >= 1, "the first activation searched {begun} times");
         // A block learnt far from both: the map has grown, the goal is no nearer.
         let far = *t.last().expect("targets");
         assert!(far != at && !a.adjacent(far, d) && !map.contains(far as usize));
         map.insert(far as usize);
-        let mut fresh = mem.clone();
-        let second = decide(&mut mem, &map);
-        assert_eq!(
-            mem.scratch.begun, begun,
-            "the failed plan was searched again on the grown map"
-        );
-        let again = decide(&mut fresh, &map);
-        assert!(fresh.scratch.begun >= 1, "the fresh memory searched");
-        assert_eq!(second, again);
-        assert!(mem == fresh, "the record decided something");
+        decides_again_without_searching(&mut mem, |m| decide(m, &map), 1);
     }
 
     /// A stuck bot boxed in by bots on all four sides asks, every activation, for its way
@@ -1137,9 +1158,7 @@ mod tests {
     /// searched again) and decides as a memory without the records does.
     #[test]
     fn a_boxed_in_stuck_bot_does_not_search_again() {
-        let text =
-            "name = \"box\"\nmargin = 2\n[shape]\npolygon = [[0, 0], [5, 0], [5, 5], [0, 5]]\n";
-        let s = Scenario::from_toml("box.toml", text, Path::new("."), "box".into()).unwrap();
+        let s = square(6);
         let a = &s.arena;
         let at = a.targets()[a.targets().len() / 2];
         let mut bots: Vec<CellId> = a.n4(at).collect();
@@ -1161,16 +1180,6 @@ mod tests {
             Goal::Loading,
             "the bot planned its way to work"
         );
-        let begun = mem.scratch.begun;
-        assert!(begun >= 2, "the first activation searched {begun} times");
-        let mut fresh = mem.clone();
-        let second = paper.decide(&view, &mut mem);
-        assert_eq!(
-            mem.scratch.begun, begun,
-            "the second activation searched again"
-        );
-        let again = paper.decide(&view, &mut fresh);
-        assert_eq!(second, again);
-        assert!(mem == fresh, "the records decided something");
+        decides_again_without_searching(&mut mem, |m| paper.decide(&view, m), 2);
     }
 }
