@@ -241,6 +241,66 @@ fn dfs_and_threads_agree_with_bfs() {
     );
 }
 
+/// The threaded search books what one thread books, a batch of a level after another: the
+/// same report, its clock and thread count aside, and the same reachable states. On sq4
+/// with a fault (levels of many batches, sibling successors with the same key), on the
+/// line of five under `safe` with bot symmetry and partial-order reduction, and cut by a
+/// state limit in the middle of a level.
+#[test]
+fn threads_book_what_one_thread_books() {
+    fn without_clock(r: &Report) -> serde_json::Value {
+        let mut j = r.to_json();
+        let o = j.as_object_mut().expect("a report is an object");
+        for k in ["threads", "seconds", "states_per_second"] {
+            assert!(o.remove(k).is_some(), "the report has {k}");
+        }
+        j
+    }
+    fn agree<C: Controller>(ctrl: &C, s: &Scenario, c: Config) -> u64 {
+        let one = verify(
+            ctrl,
+            s,
+            &Config {
+                threads: 1,
+                ..c.clone()
+            },
+        );
+        let two = verify(ctrl, s, &Config { threads: 2, ..c });
+        assert_eq!(without_clock(&one), without_clock(&two), "{}", s.name);
+        assert!(one.keys.is_some());
+        assert_eq!(one.keys, two.keys, "{}", s.name);
+        assert_eq!(one.sym_keys, two.sym_keys, "{}", s.name);
+        one.states
+    }
+    let sq4 = world("sq4");
+    assert_eq!(agree(&Paper::default(), &sq4, cfg(S, 1)), 86_114);
+    let cut = agree(
+        &Paper::default(),
+        &sq4,
+        Config {
+            max_states: 5_000,
+            ..cfg(S, 1)
+        },
+    );
+    assert_eq!(cut, 5_000);
+    let line5 = Scenario::load(Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/specs/verify/line5.toml"
+    )))
+    .unwrap();
+    let states = agree(
+        &swarmcheck::controller::Safe,
+        &line5,
+        Config {
+            symmetry: true,
+            por: true,
+            fail_incomplete: true,
+            ..cfg(P, 0)
+        },
+    );
+    assert_eq!(states, 101_141);
+}
+
 fn failing_outcome(t: &Trace) -> (&'static str, String) {
     match &t.outcome {
         Outcome::Violation { invariant, .. } => ("violation", invariant.clone()),

@@ -277,18 +277,34 @@ fn expand<C: Controller>(
     p: &Params,
     known: &IdMap<Packed, u32>,
     work: &mut Work<C::Memory>,
+    (siblings, hint): (&mut Vec<u128>, &mut usize),
 ) -> Vec<Item<C::Memory>> {
-    let mut out = Vec::new();
+    // As many as the last state's (grown one by one: 24 M instructions of sq4's 2,811 M
+    // with a fault, two threads).
+    let mut out = Vec::with_capacity(*hint);
+    // The keys of this state's successors so far that go on (not terminal, not known): a
+    // later one with the same key is booked before it by the merge, which would drop it.
+    siblings.clear();
     each_successor(ctrl, node, &p.space, work, &mut |d, n, _, spares| {
         let mut it = item(ctrl, keyer, n, p, d);
-        if it.node.as_ref().is_some_and(|n| n.state.outcome.is_none())
-            && known.contains_key(&Packed::new(it.key.full))
-        {
-            spares.spend(it.node.take().expect("just checked").state);
+        if it.node.as_ref().is_some_and(|n| n.state.outcome.is_none()) {
+            let k = it.key.full;
+            if known.contains_key(&Packed::new(k)) || siblings.contains(&k) {
+                spares.spend(it.node.take().expect("just checked").state);
+            } else {
+                siblings.push(k);
+                // Shed here, as the one-thread search sheds what it books: what a frontier
+                // state gives up comes back to the worker that expands states, not to the
+                // thread that books them. (Shed by the booking thread, its buffers never
+                // reached a worker, and every bot's searches in every expanded state
+                // allocated theirs afresh.)
+                shed(ctrl, it.node.as_mut().expect("just checked"), spares);
+            }
         }
         out.push(it);
         true
     });
+    *hint = out.len();
     out
 }
 
@@ -451,7 +467,8 @@ impl Merge {
                 .push((self.idx, j, item.label.clone().unwrap_or_default()));
         }
         let Some(node) = item.node.take() else {
-            // A non-terminal state booked before: only its core edge is new.
+            // A non-terminal state booked before (or by an earlier successor of the same
+            // state): only its core edge is new.
             let j = found.expect("a key the expansion knew is in the visited set");
             let c = book.s.recs[j as usize].core;
             self.edge(book, c, key.exact);
@@ -588,8 +605,31 @@ fn init_job<C: Controller>(
 /// it is not encoded again) and the state.
 type Job<M> = (u32, u64, Node<M>);
 
-/// Frontier states expanded in parallel before their successors are booked.
+/// How many of a level's states are expanded between checks of the memory limit.
 const CHUNK: usize = 4096;
+
+/// Frontier states expanded in parallel before their successors are booked (a divisor of
+/// [`CHUNK`]). Small, so that the workers' states are seldom new allocations: a worker drops
+/// into its own spares a successor booked before its batch (or by an earlier sibling), and
+/// what the bookings drop comes back to the workers after each batch. With the whole chunk
+/// as a batch, most successors were booked after it and so dropped by the booking thread:
+/// two threads on sq4 (`--schedule subsets --faults 1`, one run each) took 1.36 s, with
+/// batches of 256 0.54 s, against one thread's 0.35 s.
+const BATCH: usize = 64;
+const _: () = assert!(CHUNK % BATCH == 0);
+
+/// The scale of each worker's pool of spares in the threaded search, and of the booking
+/// thread's (`Spares::scaled`). A worker gets back only after its batch what the bookings
+/// drop, so it holds more than the one-thread search needs, and the booking thread holds a
+/// batch's drops until it hands them over. Callgrind, two threads, whole process (one
+/// thread: sq4 `--schedule subsets --faults 1` 2,407 M, line5 `--controller safe
+/// --symmetry on --por on` 5,544 M): booking 16 and workers 4, 2,787 M and 5,756 M;
+/// workers 1, 3,273 M and 6,048 M; booking 4, 2,915 M (sq4) and 5,781 M (line5). The
+/// pools are not counted against `--memory-limit` (nor is the one-thread search's): on
+/// these worlds two threads peak at 33 and 40 MB against one's 27 and 31 MB.
+const WORKER_SPARES: usize = 4;
+/// See [`WORKER_SPARES`].
+const BOOKING_SPARES: usize = 16;
 
 /// Expands `node` and books its successors as they come. Returns whether to stop.
 #[allow(clippy::too_many_arguments)]
@@ -628,6 +668,27 @@ fn bfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Bo
         .flatten();
     let mut keyer = Keyer::default();
     let mut work = Work::default();
+    // Each worker's key buffers, memos, spent states and shed buffers, kept for the whole
+    // search (and its sibling keys and list size, see `expand`). Made afresh for every
+    // piece rayon split a chunk into (`map_init`), with the frontier's buffers shed to the
+    // booking thread and whole chunks as batches, they kept almost nothing: nearly every
+    // successor was a new allocation freed by another thread, and two threads took three
+    // times one's wall time on sq4 (`--schedule subsets --faults 1`: 5,057 M instructions
+    // against 2,407 M, most of the difference in malloc and free).
+    type Slot<M> = (Keyer, Work<M>, Vec<u128>, usize);
+    let slots: Vec<std::sync::Mutex<Slot<C::Memory>>> = match &pool {
+        Some(_) => (0..p.threads)
+            .map(|_| {
+                let mut w = Work::default();
+                w.spares = Spares::scaled(WORKER_SPARES);
+                std::sync::Mutex::new((Keyer::default(), w, Vec::new(), 0))
+            })
+            .collect(),
+        None => Vec::new(),
+    };
+    if pool.is_some() {
+        work.spares = Spares::scaled(BOOKING_SPARES);
+    }
     let mut frontier = vec![init_job(ctrl, &mut keyer, init, p)];
     let mut depth = 0u32;
     while !frontier.is_empty() {
@@ -648,13 +709,14 @@ fn bfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Bo
                 }
             }
             Some(pool) => {
-                // Expanded in parallel chunk by chunk, booked in frontier order: the same
-                // bookings as one thread makes. A successor whose key was booked before
-                // its chunk is dropped by the worker (the merge would drop it too).
-                let mut left = frontier.len();
+                // Expanded in parallel a few states at a time, booked in frontier order:
+                // the same bookings as one thread makes. A successor whose key was booked
+                // before its batch is dropped by the worker (the merge would drop it too).
+                let level = frontier.len();
+                let mut left = level;
                 let mut jobs = frontier.into_iter();
                 loop {
-                    let chunk: Vec<Job<C::Memory>> = jobs.by_ref().take(CHUNK).collect();
+                    let chunk: Vec<Job<C::Memory>> = jobs.by_ref().take(BATCH).collect();
                     if chunk.is_empty() {
                         break;
                     }
@@ -664,13 +726,17 @@ fn bfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Bo
                     let exps: Vec<Exp<C::Memory>> = pool.install(|| {
                         chunk
                             .into_par_iter()
-                            .map_init(
-                                || (Keyer::default(), Work::default()),
-                                |(k, w), (idx, exact, node)| {
-                                    let exact = parent_exact(exact, p);
-                                    (idx, exact, expand(ctrl, k, node, p, known, w))
-                                },
-                            )
+                            .map(|(idx, exact, node)| {
+                                // The pool's thread `i` alone takes slot `i`, one job at a
+                                // time, so the lock is never contended.
+                                let i = rayon::current_thread_index().unwrap_or(0);
+                                let mut slot = slots[i % slots.len()]
+                                    .lock()
+                                    .unwrap_or_else(std::sync::PoisonError::into_inner);
+                                let (k, w, sib, hint) = &mut *slot;
+                                let exact = parent_exact(exact, p);
+                                (idx, exact, expand(ctrl, k, node, p, known, w, (sib, hint)))
+                            })
                             .collect()
                     });
                     for (idx, exact, items) in exps {
@@ -686,7 +752,16 @@ fn bfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Bo
                             return;
                         }
                     }
-                    if book.over_memory(left + next.len(), p) {
+                    // What the bookings dropped goes back to the workers.
+                    for (i, slot) in slots.iter().enumerate() {
+                        let mut slot = slot
+                            .lock()
+                            .unwrap_or_else(std::sync::PoisonError::into_inner);
+                        work.spares.share(&mut slot.1.spares, slots.len() - i);
+                    }
+                    // Where the one-thread search checks: after each chunk of the level.
+                    let done = level - left;
+                    if (done % CHUNK == 0 || left == 0) && book.over_memory(left + next.len(), p) {
                         return;
                     }
                 }

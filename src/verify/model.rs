@@ -129,12 +129,12 @@ pub struct Node<M> {
 /// and held in a fraction of the memory.
 pub fn shed<C: Controller>(ctrl: &C, node: &mut Node<C::Memory>, spares: &mut Spares<C::Memory>) {
     let buffers = std::mem::take(&mut node.state.buffers);
-    if spares.buffers.len() < SPARE_BUFFERS && !buffers.is_bare() {
+    if spares.buffers.len() < spares.buffer_cap() && !buffers.is_bare() {
         spares.buffers.push(buffers);
     }
     for b in &mut node.state.bots {
         if let Some(s) = ctrl.shed_memory(&mut b.mem) {
-            if spares.scratches.len() < SPARE_BUFFERS && !s.is_bare() {
+            if spares.scratches.len() < spares.buffer_cap() && !s.is_bare() {
                 spares.scratches.push(s);
             }
         }
@@ -638,7 +638,7 @@ pub type OnSuccessor<'a, M> = dyn FnMut(&Decision, Node<M>, &[Event], &mut Spare
 /// clone then replaces: with 8, sq4 (`--schedule subsets --faults 1`) dropped 45,000 and
 /// cloned 45,000 afresh (4.3 % of its instructions more than with 64; 256 saves 0.6 %
 /// more, for a pool four times the size).
-const SPARES: usize = 64;
+pub const SPARES: usize = 64;
 
 /// The answers of a pure function of a small key, looked up once per expanded state and
 /// never iterated (so the hasher decides nothing): foldhash with its fixed seed, since std's
@@ -740,9 +740,9 @@ impl<M> Default for Work<M> {
 /// The most shed search buffers and tick buffers kept for reuse, of each kind.
 const SPARE_BUFFERS: usize = 4 * SPARES;
 
-/// States no longer needed, kept for their allocations (at most `SPARES`), and the
-/// buffers that [`shed`] took out of states waiting in a level (at most `SPARE_BUFFERS`
-/// of each kind), for the states expanded next.
+/// States no longer needed, kept for their allocations (at most `SPARES` times the pool's
+/// scale), and the buffers that [`shed`] took out of states waiting in a level (at most
+/// `SPARE_BUFFERS` times the scale, of each kind), for the states expanded next.
 pub struct Spares<M> {
     /// Boxed as nodes hold them, so that a state goes back into a node without a move.
     #[allow(clippy::vec_box)]
@@ -750,22 +750,57 @@ pub struct Spares<M> {
     #[allow(clippy::vec_box)]
     scratches: Vec<Box<crate::controller::nav::Scratch>>,
     buffers: Vec<engine::Buffers>,
+    scale: usize,
 }
 
 impl<M> Default for Spares<M> {
     fn default() -> Self {
+        Spares::scaled(1)
+    }
+}
+
+impl<M> Spares<M> {
+    /// A pool `scale` times the usual size: the threaded search's booking thread holds
+    /// what a batch's bookings drop until it hands them to the workers.
+    pub fn scaled(scale: usize) -> Self {
         Spares {
             states: Vec::new(),
             scratches: Vec::new(),
             buffers: Vec::new(),
+            scale: scale.max(1),
         }
+    }
+
+    fn state_cap(&self) -> usize {
+        SPARES * self.scale
+    }
+
+    fn buffer_cap(&self) -> usize {
+        SPARE_BUFFERS * self.scale
+    }
+
+    /// Moves a `1/parts` share (rounded up) of these spares into `to`, as far as its caps
+    /// allow: the threaded search hands what its booking thread was given back to the
+    /// workers, which are the ones that copy states and run searches.
+    pub fn share(&mut self, to: &mut Spares<M>, parts: usize) {
+        fn take<T>(from: &mut Vec<T>, to: &mut Vec<T>, parts: usize, cap: usize) {
+            let n = from
+                .len()
+                .div_ceil(parts.max(1))
+                .min(cap.saturating_sub(to.len()));
+            to.extend(from.drain(from.len() - n..));
+        }
+        let (states, buffers) = (to.state_cap(), to.buffer_cap());
+        take(&mut self.states, &mut to.states, parts, states);
+        take(&mut self.scratches, &mut to.scratches, parts, buffers);
+        take(&mut self.buffers, &mut to.buffers, parts, buffers);
     }
 }
 
 impl<M: Clone> Spares<M> {
     /// Keeps a state that is no longer needed, for the allocations of its next use.
     pub fn spend(&mut self, st: Box<State<M>>) {
-        if self.states.len() < SPARES {
+        if self.states.len() < self.state_cap() {
             self.states.push(st);
         }
     }
