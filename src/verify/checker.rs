@@ -728,14 +728,31 @@ fn bfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Bo
                             .into_par_iter()
                             .map(|(idx, exact, node)| {
                                 // The pool's thread `i` alone takes slot `i`, one job at a
-                                // time, so the lock is never contended.
+                                // time, so the lock is never contended. Were it ever held
+                                // (a job that waits inside rayon and is handed another), a
+                                // slot of its own serves: what a slot holds decides nothing.
                                 let i = rayon::current_thread_index().unwrap_or(0);
-                                let mut slot = slots[i % slots.len()]
-                                    .lock()
-                                    .unwrap_or_else(std::sync::PoisonError::into_inner);
-                                let (k, w, sib, hint) = &mut *slot;
                                 let exact = parent_exact(exact, p);
-                                (idx, exact, expand(ctrl, k, node, p, known, w, (sib, hint)))
+                                match slots[i % slots.len()].try_lock() {
+                                    Ok(mut slot) => {
+                                        let (k, w, sib, hint) = &mut *slot;
+                                        (
+                                            idx,
+                                            exact,
+                                            expand(ctrl, k, node, p, known, w, (sib, hint)),
+                                        )
+                                    }
+                                    Err(_) => {
+                                        let (mut k, mut w, mut sib, mut hint) =
+                                            (Keyer::default(), Work::default(), Vec::new(), 0);
+                                        let sh = (&mut sib, &mut hint);
+                                        (
+                                            idx,
+                                            exact,
+                                            expand(ctrl, &mut k, node, p, known, &mut w, sh),
+                                        )
+                                    }
+                                }
                             })
                             .collect()
                     });
