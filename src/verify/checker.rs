@@ -230,7 +230,8 @@ impl Book {
 }
 
 /// A successor as the merge sees it: its key, and its state unless the expansion already
-/// knew the key (a non-terminal state reached before this level: only its key matters).
+/// knew the key (a non-terminal state booked before its batch, or reached by an earlier
+/// successor of the same state: only its key matters).
 struct Item<M> {
     key: Key,
     node: Option<Node<M>>,
@@ -268,8 +269,9 @@ fn item<C: Controller>(
 }
 
 /// The successors of `node` as items, in canonical order (for the parallel expansion). A
-/// successor whose key `known` holds is spent (not a terminal state, whose blocks count for
-/// coverage): the merge needs only its key.
+/// successor whose key `known` holds, or an earlier successor of `node` has, is spent (not
+/// a terminal state, whose blocks count for coverage): the merge, which books the earlier
+/// one first, needs only its key. `siblings` and `hint` are buffers kept by the worker.
 fn expand<C: Controller>(
     ctrl: &C,
     keyer: &mut Keyer,
@@ -277,13 +279,13 @@ fn expand<C: Controller>(
     p: &Params,
     known: &IdMap<Packed, u32>,
     work: &mut Work<C::Memory>,
-    (siblings, hint): (&mut Vec<u128>, &mut usize),
+    (siblings, hint): (&mut Siblings, &mut usize),
 ) -> Vec<Item<C::Memory>> {
     // As many as the last state's (grown one by one: 24 M instructions of sq4's 2,811 M
     // with a fault, two threads).
     let mut out = Vec::with_capacity(*hint);
-    // The keys of this state's successors so far that go on (not terminal, not known): a
-    // later one with the same key is booked before it by the merge, which would drop it.
+    // The keys of this state's successors so far that go on (not terminal, not known): the
+    // merge books the first with a key before any later one, which it then drops.
     siblings.clear();
     each_successor(ctrl, node, &p.space, work, &mut |d, n, _, spares| {
         let mut it = item(ctrl, keyer, n, p, d);
@@ -293,12 +295,6 @@ fn expand<C: Controller>(
                 spares.spend(it.node.take().expect("just checked").state);
             } else {
                 siblings.push(k);
-                // Shed here, as the one-thread search sheds what it books: what a frontier
-                // state gives up comes back to the worker that expands states, not to the
-                // thread that books them. (Shed by the booking thread, its buffers never
-                // reached a worker, and every bot's searches in every expanded state
-                // allocated theirs afresh.)
-                shed(ctrl, it.node.as_mut().expect("just checked"), spares);
             }
         }
         out.push(it);
@@ -605,13 +601,18 @@ fn init_job<C: Controller>(
 /// it is not encoded again) and the state.
 type Job<M> = (u32, u64, Node<M>);
 
+/// The keys of a state's successors, for [`expand`]. A list, searched from the start: a
+/// state has tens of successors, and a hash set (foldhash) cost line5 0.7 % more.
+type Siblings = Vec<u128>;
+
 /// How many of a level's states are expanded between checks of the memory limit.
 const CHUNK: usize = 4096;
 
 /// Frontier states expanded in parallel before their successors are booked (a divisor of
 /// [`CHUNK`]). Small, so that the workers' states are seldom new allocations: a worker drops
-/// into its own spares a successor booked before its batch (or by an earlier sibling), and
-/// what the bookings drop comes back to the workers after each batch. With the whole chunk
+/// into its own spares a successor booked before its batch (or reached by an earlier
+/// successor of the same state), and what the bookings drop or shed comes back to the
+/// workers after each batch. With the whole chunk
 /// as a batch, most successors were booked after it and so dropped by the booking thread:
 /// two threads on sq4 (`--schedule subsets --faults 1`, one run each) took 1.36 s, with
 /// batches of 256 0.54 s, against one thread's 0.35 s.
@@ -620,13 +621,13 @@ const _: () = assert!(CHUNK % BATCH == 0);
 
 /// The scale of each worker's pool of spares in the threaded search, and of the booking
 /// thread's (`Spares::scaled`). A worker gets back only after its batch what the bookings
-/// drop, so it holds more than the one-thread search needs, and the booking thread holds a
-/// batch's drops until it hands them over. Callgrind, two threads, whole process (one
-/// thread: sq4 `--schedule subsets --faults 1` 2,407 M, line5 `--controller safe
-/// --symmetry on --por on` 5,544 M): booking 16 and workers 4, 2,787 M and 5,756 M;
-/// workers 1, 3,273 M and 6,048 M; booking 4, 2,915 M (sq4) and 5,781 M (line5). The
-/// pools are not counted against `--memory-limit` (nor is the one-thread search's): on
-/// these worlds two threads peak at 33 and 40 MB against one's 27 and 31 MB.
+/// drop and shed, so it holds more than the one-thread search needs, and the booking
+/// thread holds a batch's worth until it hands them over. Callgrind, two threads, whole
+/// process (one thread: sq4 `--schedule subsets --faults 1` 2,407 M, line5 `--controller
+/// safe --symmetry on --por on` 5,544 M): booking 16 and workers 4, 2,666 M and 5,611 M;
+/// workers 1, 3,194 M and 5,892 M; booking 4 and workers 4, 2,770 M (sq4); booking 1 and
+/// workers 1, 3,319 M (sq4); workers 8, 2,607 M (sq4). The pools are not counted against
+/// `--memory-limit` (nor is the one-thread search's).
 const WORKER_SPARES: usize = 4;
 /// See [`WORKER_SPARES`].
 const BOOKING_SPARES: usize = 16;
@@ -668,20 +669,20 @@ fn bfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Bo
         .flatten();
     let mut keyer = Keyer::default();
     let mut work = Work::default();
-    // Each worker's key buffers, memos, spent states and shed buffers, kept for the whole
+    // Each worker's key buffers, memos, spent states and search buffers, kept for the whole
     // search (and its sibling keys and list size, see `expand`). Made afresh for every
-    // piece rayon split a chunk into (`map_init`), with the frontier's buffers shed to the
-    // booking thread and whole chunks as batches, they kept almost nothing: nearly every
-    // successor was a new allocation freed by another thread, and two threads took three
-    // times one's wall time on sq4 (`--schedule subsets --faults 1`: 5,057 M instructions
-    // against 2,407 M, most of the difference in malloc and free).
-    type Slot<M> = (Keyer, Work<M>, Vec<u128>, usize);
+    // piece rayon split a chunk into (`map_init`), with what the booking thread dropped
+    // and shed never handed back, and whole chunks as batches, they kept almost nothing:
+    // nearly every successor was a new allocation freed by another thread, and two threads
+    // took three times one's wall time on sq4 (`--schedule subsets --faults 1`: 5,057 M
+    // instructions against 2,407 M, most of the difference in malloc and free).
+    type Slot<M> = (Keyer, Work<M>, Siblings, usize);
     let slots: Vec<std::sync::Mutex<Slot<C::Memory>>> = match &pool {
         Some(_) => (0..p.threads)
             .map(|_| {
                 let mut w = Work::default();
                 w.spares = Spares::scaled(WORKER_SPARES);
-                std::sync::Mutex::new((Keyer::default(), w, Vec::new(), 0))
+                std::sync::Mutex::new((Keyer::default(), w, Siblings::default(), 0))
             })
             .collect(),
         None => Vec::new(),
@@ -711,7 +712,8 @@ fn bfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Bo
             Some(pool) => {
                 // Expanded in parallel a few states at a time, booked in frontier order:
                 // the same bookings as one thread makes. A successor whose key was booked
-                // before its batch is dropped by the worker (the merge would drop it too).
+                // before its batch, or that an earlier successor of the same state reached,
+                // is dropped by the worker (the merge would drop it too).
                 let level = frontier.len();
                 let mut left = level;
                 let mut jobs = frontier.into_iter();
@@ -743,8 +745,12 @@ fn bfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Bo
                                         )
                                     }
                                     Err(_) => {
-                                        let (mut k, mut w, mut sib, mut hint) =
-                                            (Keyer::default(), Work::default(), Vec::new(), 0);
+                                        let (mut k, mut w, mut sib, mut hint) = (
+                                            Keyer::default(),
+                                            Work::default(),
+                                            Siblings::default(),
+                                            0,
+                                        );
                                         let sh = (&mut sib, &mut hint);
                                         (
                                             idx,
@@ -769,7 +775,8 @@ fn bfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Bo
                             return;
                         }
                     }
-                    // What the bookings dropped goes back to the workers.
+                    // What the bookings dropped, and the buffers they shed from the
+                    // frontier's states, go back to the workers.
                     for (i, slot) in slots.iter().enumerate() {
                         let mut slot = slot
                             .lock()

@@ -638,7 +638,7 @@ pub type OnSuccessor<'a, M> = dyn FnMut(&Decision, Node<M>, &[Event], &mut Spare
 /// clone then replaces: with 8, sq4 (`--schedule subsets --faults 1`) dropped 45,000 and
 /// cloned 45,000 afresh (4.3 % of its instructions more than with 64; 256 saves 0.6 %
 /// more, for a pool four times the size).
-pub const SPARES: usize = 64;
+const SPARES: usize = 64;
 
 /// The answers of a pure function of a small key, looked up once per expanded state and
 /// never iterated (so the hasher decides nothing): foldhash with its fixed seed, since std's
@@ -760,8 +760,9 @@ impl<M> Default for Spares<M> {
 }
 
 impl<M> Spares<M> {
-    /// A pool `scale` times the usual size: the threaded search's booking thread holds
-    /// what a batch's bookings drop until it hands them to the workers.
+    /// A pool `scale` times the usual size, for the threaded search: its booking thread
+    /// holds what a batch's bookings drop and shed until it hands them to the workers, and
+    /// a worker gets them only after its batch.
     pub fn scaled(scale: usize) -> Self {
         Spares {
             states: Vec::new(),
