@@ -245,7 +245,7 @@ fn dfs_and_threads_agree_with_bfs() {
 /// same report, its clock and thread count aside, and the same reachable states. On sq4
 /// with a fault (levels of many batches, sibling successors with the same key), on the
 /// line of five under `safe` with bot symmetry and partial-order reduction, and cut by a
-/// state limit in the middle of a level.
+/// state limit in the middle of a level and by the memory limit.
 #[test]
 fn threads_book_what_one_thread_books() {
     fn without_clock(r: &Report) -> serde_json::Value {
@@ -283,6 +283,18 @@ fn threads_book_what_one_thread_books() {
         },
     );
     assert_eq!(cut, 5_000);
+    // Stopped by the memory limit, checked every 4,096 states of a level (sq4's reach
+    // 8,002) at either thread count.
+    let limited = Config {
+        memory_limit: 24 << 20,
+        ..cfg(S, 1)
+    };
+    let stopped = agree(&Paper::default(), &sq4, limited.clone());
+    assert!(stopped > 5_000 && stopped < 86_114, "{stopped}");
+    assert_eq!(
+        verify(&Paper::default(), &sq4, &limited).verdict,
+        Verdict::Inconclusive
+    );
     let line5 = Scenario::load(Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/specs/verify/line5.toml"
