@@ -256,7 +256,8 @@ fn threads_book_what_one_thread_books() {
         }
         j
     }
-    fn agree<C: Controller>(ctrl: &C, s: &Scenario, c: Config) -> u64 {
+    /// The one-thread report, once two threads gave the same.
+    fn agree<C: Controller>(ctrl: &C, s: &Scenario, c: Config) -> Report {
         let one = verify(
             ctrl,
             s,
@@ -270,10 +271,10 @@ fn threads_book_what_one_thread_books() {
         assert!(one.keys.is_some());
         assert_eq!(one.keys, two.keys, "{}", s.name);
         assert_eq!(one.sym_keys, two.sym_keys, "{}", s.name);
-        one.states
+        one
     }
     let sq4 = world("sq4");
-    assert_eq!(agree(&Paper::default(), &sq4, cfg(S, 1)), 86_114);
+    assert_eq!(agree(&Paper::default(), &sq4, cfg(S, 1)).states, 86_114);
     let cut = agree(
         &Paper::default(),
         &sq4,
@@ -282,25 +283,27 @@ fn threads_book_what_one_thread_books() {
             ..cfg(S, 1)
         },
     );
-    assert_eq!(cut, 5_000);
+    assert_eq!(cut.states, 5_000);
     // Stopped by the memory limit, checked every 4,096 states of a level (sq4's reach
     // 8,002) at either thread count.
     let limited = Config {
         memory_limit: 24 << 20,
         ..cfg(S, 1)
     };
-    let stopped = agree(&Paper::default(), &sq4, limited.clone());
-    assert!(stopped > 5_000 && stopped < 86_114, "{stopped}");
-    assert_eq!(
-        verify(&Paper::default(), &sq4, &limited).verdict,
-        Verdict::Inconclusive
+    let stopped = agree(&Paper::default(), &sq4, limited);
+    assert!(stopped.memory_limited, "{}", stopped.text());
+    assert_eq!(stopped.verdict, Verdict::Inconclusive);
+    assert!(
+        stopped.states > 5_000 && stopped.states < 86_114,
+        "{}",
+        stopped.states
     );
     let line5 = Scenario::load(Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/specs/verify/line5.toml"
     )))
     .unwrap();
-    let states = agree(
+    let on_line5 = agree(
         &swarmcheck::controller::Safe,
         &line5,
         Config {
@@ -310,7 +313,7 @@ fn threads_book_what_one_thread_books() {
             ..cfg(P, 0)
         },
     );
-    assert_eq!(states, 101_141);
+    assert_eq!(on_line5.states, 101_141);
 }
 
 fn failing_outcome(t: &Trace) -> (&'static str, String) {

@@ -612,10 +612,10 @@ const CHUNK: usize = 4096;
 /// [`CHUNK`]). Small, so that the workers' states are seldom new allocations: a worker drops
 /// into its own spares a successor booked before its batch (or reached by an earlier
 /// successor of the same state), and what the bookings drop or shed comes back to the
-/// workers after each batch. With the whole chunk
-/// as a batch, most successors were booked after it and so dropped by the booking thread:
-/// two threads on sq4 (`--schedule subsets --faults 1`, one run each) took 1.36 s, with
-/// batches of 256 0.54 s, against one thread's 0.35 s.
+/// workers after each batch. With the whole chunk as a batch, most successors were booked
+/// after it and so dropped by the booking thread: two threads on sq4 (`--schedule subsets
+/// --faults 1`, one run each) took 1.36 s, with batches of 256 0.54 s, against one
+/// thread's 0.35 s.
 const BATCH: usize = 64;
 const _: () = assert!(CHUNK % BATCH == 0);
 
@@ -677,18 +677,16 @@ fn bfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Bo
     // took three times one's wall time on sq4 (`--schedule subsets --faults 1`: 5,057 M
     // instructions against 2,407 M, most of the difference in malloc and free).
     type Slot<M> = (Keyer, Work<M>, Siblings, usize);
-    let slots: Vec<std::sync::Mutex<Slot<C::Memory>>> = match &pool {
-        Some(_) => (0..p.threads)
-            .map(|_| {
-                let mut w = Work::default();
-                w.spares = Spares::scaled(WORKER_SPARES);
-                std::sync::Mutex::new((Keyer::default(), w, Siblings::default(), 0))
-            })
-            .collect(),
-        None => Vec::new(),
-    };
+    let mut slots: Vec<std::sync::Mutex<Slot<C::Memory>>> = Vec::new();
     if pool.is_some() {
         work.spares = Spares::scaled(BOOKING_SPARES);
+        slots = (0..p.threads)
+            .map(|_| {
+                let mut slot = Slot::default();
+                slot.1.spares = Spares::scaled(WORKER_SPARES);
+                std::sync::Mutex::new(slot)
+            })
+            .collect();
     }
     let mut frontier = vec![init_job(ctrl, &mut keyer, init, p)];
     let mut depth = 0u32;
@@ -735,30 +733,13 @@ fn bfs<C: Controller>(ctrl: &C, init: Node<C::Memory>, p: &Params, book: &mut Bo
                                 // slot of its own serves: what a slot holds decides nothing.
                                 let i = rayon::current_thread_index().unwrap_or(0);
                                 let exact = parent_exact(exact, p);
-                                match slots[i % slots.len()].try_lock() {
-                                    Ok(mut slot) => {
-                                        let (k, w, sib, hint) = &mut *slot;
-                                        (
-                                            idx,
-                                            exact,
-                                            expand(ctrl, k, node, p, known, w, (sib, hint)),
-                                        )
-                                    }
-                                    Err(_) => {
-                                        let (mut k, mut w, mut sib, mut hint) = (
-                                            Keyer::default(),
-                                            Work::default(),
-                                            Siblings::default(),
-                                            0,
-                                        );
-                                        let sh = (&mut sib, &mut hint);
-                                        (
-                                            idx,
-                                            exact,
-                                            expand(ctrl, &mut k, node, p, known, &mut w, sh),
-                                        )
-                                    }
-                                }
+                                let mut held = slots[i % slots.len()].try_lock().ok();
+                                let mut own = None;
+                                let (k, w, sib, hint) = match held.as_deref_mut() {
+                                    Some(slot) => slot,
+                                    None => own.insert(Slot::default()),
+                                };
+                                (idx, exact, expand(ctrl, k, node, p, known, w, (sib, hint)))
                             })
                             .collect()
                     });
